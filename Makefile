@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/sod2d
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test bench bench-switches clean
+.PHONY: setup setup-parallel-hdf5 run test test-mpiio bench bench-switches clean
 
 setup: $(STAMP)
 
@@ -21,7 +21,11 @@ RANKS  ?= 2
 # A second environment, .venv-mpiio, with mpi4py and h5py built against the system's parallel HDF5
 # (Debian: apt-get install libhdf5-openmpi-dev): snapshots on N ranks then go through MPI-IO.
 PVENV := .venv-mpiio
-setup-parallel-hdf5:
+PSTAMP := $(PVENV)/.installed-stamp
+setup-parallel-hdf5: $(PSTAMP)
+
+$(PSTAMP): pyproject.toml
+	pkg-config --exists hdf5-openmpi || { echo "no parallel HDF5: apt-get install libhdf5-openmpi-dev" >&2; exit 1; }
 	$(PYTHON) -m venv $(PVENV)
 	$(PVENV)/bin/python -m pip install -q --upgrade pip setuptools wheel cython numpy pkgconfig
 	$(PVENV)/bin/python -m pip install -q --no-binary=mpi4py mpi4py
@@ -29,6 +33,12 @@ setup-parallel-hdf5:
 		--no-binary=h5py --no-build-isolation h5py
 	$(PVENV)/bin/python -m pip install -q numba scipy pyfftw matplotlib tqdm pytest pytest-timeout swiftsimio
 	$(PVENV)/bin/python -m pip install -q --no-deps -e .
+	touch $(PSTAMP)
+
+# The MPI-IO snapshot path (collective writes, swiftsimio reading them), under .venv-mpiio;
+# it fails, rather than skips, when h5py there has no MPI.
+test-mpiio: setup-parallel-hdf5
+	PASPH_REQUIRE_MPIIO=1 $(PVENV)/bin/python -m pytest tests/mpi/test_collective_hdf5.py $(PYTEST_ARGS)
 
 # The flagship scene (until gravity exists: the 2D Sod tube) on $(RANKS) MPI ranks: snapshots,
 # summary.json and a plot.

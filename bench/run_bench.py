@@ -55,19 +55,28 @@ def run_case(scene_name, sets):
     }
 
 
-def strong_scaling(ranks=(1, 2), n_side=128):
-    """2D Sedov on 1 and 2 ranks (mpiexec on the real command line): wall time per step, efficiency."""
+def strong_scaling(ranks=(1, 2), n_side=128, repeats=3):
+    """2D Sedov on 1 and 2 ranks (mpiexec on the real command line): wall time per step, efficiency.
+
+    The rank counts are run interleaved, `repeats` times each, and the fastest run of each counts:
+    on a shared machine the minimum is the run least disturbed by other load."""
     mpiexec = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
-    rows = []
-    for n in ranks:
-        with tempfile.TemporaryDirectory() as out:
-            cmd = [mpiexec, "-n", str(n), sys.executable, "-m", "pasph", "run", "sedov2d", "--out", out, "--quiet",
-                   "--set", f"initial.n_side={n_side}", "--set", "time.t_end=0.02", "--set", "output.snapshots=2"]
-            subprocess.run(cmd, check=True, capture_output=True, timeout=1200)
-            with open(os.path.join(out, "summary.json")) as fh:
-                s = json.load(fh)
-        rows.append({"ranks": n, "n_particles": s["n_particles"], "n_steps": s["n_steps"], "wall_s": s["wall_s"],
-                     "wall_per_step_s": s["wall_s"] / s["n_steps"], "imbalance_max": s["imbalance"]["max"]})
+    best = {}
+    for _ in range(repeats):
+        for n in ranks:
+            with tempfile.TemporaryDirectory() as out:
+                cmd = [mpiexec, "-n", str(n), sys.executable, "-m", "pasph", "run", "sedov2d", "--out", out,
+                       "--quiet", "--set", f"initial.n_side={n_side}", "--set", "time.t_end=0.02",
+                       "--set", "output.snapshots=2"]
+                subprocess.run(cmd, check=True, capture_output=True, timeout=1200)
+                with open(os.path.join(out, "summary.json")) as fh:
+                    s = json.load(fh)
+            row = {"ranks": n, "n_particles": s["n_particles"], "n_steps": s["n_steps"], "wall_s": s["wall_s"],
+                   "wall_per_step_s": s["wall_s"] / s["n_steps"], "imbalance_max": s["imbalance"]["max"],
+                   "repeats": repeats}
+            if n not in best or row["wall_per_step_s"] < best[n]["wall_per_step_s"]:
+                best[n] = row
+    rows = [best[n] for n in ranks]
     for r in rows:
         r["speedup"] = rows[0]["wall_per_step_s"] / r["wall_per_step_s"]
         r["efficiency"] = r["speedup"] / r["ranks"]

@@ -225,3 +225,26 @@ def sod_periodic_profile(x, t, box_lo, box_hi, x_interface, left, right, gamma):
     sol_a = riemann_profile(xw, t, x_interface, left, right, gamma)
     sol_b = riemann_profile(xw, t, box_hi, right, left, gamma)
     return tuple(np.where(near_a, qa, qb) for qa, qb in zip(sol_a, sol_b))
+
+
+def vacuum_profile(x, t, x0, gas, gamma):
+    """Exact expansion of a uniform gas at rest on x < x0 into vacuum on x >= x0 (Toro sec. 4.6).
+
+    A rarefaction fan from the head x0 - c0 t to the vacuum front x0 + 2 c0 t / (gamma - 1):
+    u = 2 (c0 + xi) / (gamma + 1), c = c0 - (gamma - 1) u / 2, isentropic, xi = (x - x0) / t.
+    Returns ``(rho, u, p)``; the vacuum has all three zero.
+    """
+    gamma = _check_gamma(gamma)
+    rho0, u0, p0 = _state(gas, "gas")
+    if u0 != 0.0:
+        raise ValueError(f"the gas must start at rest, got u = {u0!r}")
+    x = np.asarray(x, dtype=float)
+    c0 = _sound_speed(rho0, p0, gamma)
+    if t <= 0.0:
+        inside = x < x0
+        return rho0 * inside, np.zeros_like(x), p0 * inside
+    xi = (x - x0) / t
+    u = np.clip(2.0 * (c0 + xi) / (gamma + 1.0), 0.0, 2.0 * c0 / (gamma - 1.0))
+    c = np.maximum(c0 - 0.5 * (gamma - 1.0) * u, 0.0)
+    rho = rho0 * (c / c0) ** (2.0 / (gamma - 1.0))
+    return rho, np.where(rho > 0.0, u, 0.0), p0 * (rho / rho0) ** gamma

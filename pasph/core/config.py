@@ -164,6 +164,11 @@ BASE_SCHEMA = {
         "rebuild_every": Param(int, 0, "also rebuild every N steps (0: only when the skin is used up)",
                                check=non_negative, requirement=">= 0"),
     },
+    "parallel": {
+        "balance_threshold": Param(float, 1.1, "MPI slabs move to the work quantiles when max/mean work "
+                                   "exceeds this (hysteresis; a huge value keeps the slabs still)",
+                                   check=lambda v: v >= 1.0, requirement=">= 1"),
+    },
     "units": {
         "system": P(str, "dimensionless", "code units: dimensionless (cgs ones), cgs, astro (Mpc, 1e10 Msun, km/s)",
                     choices=("dimensionless", "cgs", "astro")),

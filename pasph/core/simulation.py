@@ -117,7 +117,7 @@ class Simulation:
         # the full velocity gradient costs ~1.5x in the SPH force loop: only where something reads it
         self.needs_gradient = self.smoothing.method == "asph" or self.viscosity.needs_gradient
         self.nlist = NeighbourList(cfg.neighbours.skin, cfg.neighbours.rebuild_every, self.smoothing.support,
-                                   self.decomposition)
+                                   self.decomposition, cfg.parallel.balance_threshold)
         self.units = UnitSystem.from_name(cfg.units.system)
         self.initial_totals = initial_totals
         self.snapshots_written = []
@@ -444,7 +444,8 @@ class Simulation:
             "smoothing_method": self.smoothing.method,
             "imbalance": {"max": max((row[5] for row in self.step_log), default=1.0),
                           "mean": float(np.mean([row[5] for row in self.step_log])) if self.step_log else 1.0,
-                          "rebalances": self.decomposition.rebalances if self.decomposition else 0},
+                          "rebalances": self.decomposition.rebalances if self.decomposition else 0,
+                          "empty_rank_builds": self.decomposition.empty_builds if self.decomposition else 0},
             "viscosity_switch": self.viscosity.switch,
             "diagnostics": dict(self.final_diagnostics(), **self.step_max),
             "snapshots": [os.path.basename(s) for s in self.snapshots_written],

@@ -84,6 +84,24 @@ class Comm:
         """objs[r] goes to rank r; returns what every rank sent here (pickled: for arrays of any shape)."""
         return list(objs) if self._mpi is None else self._mpi.alltoall(objs)
 
+    def alltoallv(self, blocks, recv_sizes):
+        """blocks[r] (1D float64) goes to rank r; recv_sizes[r] values come from rank r.
+
+        Buffer-based (no pickling): for the per-step ghost refresh, whose sizes are known."""
+        if self._mpi is None:
+            return [np.ascontiguousarray(b, dtype=np.float64) for b in blocks]
+        from mpi4py import MPI
+
+        send = np.concatenate([np.ascontiguousarray(b, dtype=np.float64).ravel() for b in blocks])
+        send_counts = np.array([b.size for b in blocks], dtype=np.int64)
+        recv_counts = np.asarray(recv_sizes, dtype=np.int64)
+        recv = np.empty(int(recv_counts.sum()), dtype=np.float64)
+        send_displ = np.concatenate([[0], np.cumsum(send_counts)[:-1]])
+        recv_displ = np.concatenate([[0], np.cumsum(recv_counts)[:-1]])
+        self._mpi.Alltoallv([send, (send_counts, send_displ), MPI.DOUBLE],
+                            [recv, (recv_counts, recv_displ), MPI.DOUBLE])
+        return np.split(recv, np.cumsum(recv_counts)[:-1])
+
     def mpi_communicator(self):
         """The underlying mpi4py communicator (for h5py's MPI-IO driver only), or None."""
         return self._mpi

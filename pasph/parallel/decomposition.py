@@ -32,10 +32,11 @@ class SlabDecomposition:
             self.edges = np.linspace(lo_estimate, hi_estimate, comm.size + 1)
             self.edges[0], self.edges[-1] = -np.inf, np.inf
         self.sends = []          # [(rank, indices, x shift)] of the last ghost exchange
-        self.recv_counts = []
+        self.recv_counts = [0] * comm.size   # ghosts received from each rank in the last exchange
         self.ghost_start = 0     # remote ghosts occupy slots [ghost_start, ghost_stop)
         self.ghost_stop = 0
         self.rebalances = 0
+        self.empty_builds = 0    # list builds after which some rank owned no particle
 
     def owner(self, x):
         """Rank owning each x."""
@@ -70,6 +71,8 @@ class SlabDecomposition:
                 arr[pos:pos + m] = block[name]
             pos += m
         p.n_local = n_new
+        if self.comm.min(n_new) == 0:
+            self.empty_builds += 1
         return int(leaving.sum())
 
     # ---- ghosts --------------------------------------------------------------------
@@ -130,10 +133,12 @@ class SlabDecomposition:
     def refresh(self, p, names):
         """Resend `names` for the ghosts of the last exchange (same particles, same order).
 
-        Each destination gets one contiguous float64 block (fields side by side), which MPI moves
-        far faster than a dict of arrays; ids and other integer fields are exact below 2^53."""
+        Each destination gets one contiguous float64 block (fields side by side), moved by a
+        buffer Alltoallv with the sizes the exchange fixed; ids and other integer fields are exact
+        below 2^53."""
         comm = self.comm
         layout = [(name, p.arrays[name].shape[1:], p.arrays[name].dtype) for name in names]
+        width = sum(int(np.prod(shape)) if shape else 1 for _, shape, _ in layout)
         outgoing = [[] for _ in range(comm.size)]
         for r, idx, shift in self.sends:
             cols = []
@@ -143,17 +148,16 @@ class SlabDecomposition:
                     values[:, 0] += shift
                 cols.append(values)
             outgoing[r].append(np.concatenate(cols, axis=1) if cols else np.empty((len(idx), 0)))
-        incoming = comm.alltoall(outgoing)
+        blocks = [np.concatenate(b).ravel() if b else np.empty(0) for b in outgoing]
+        incoming = comm.alltoallv(blocks, [c * width for c in self.recv_counts])
+        block = np.concatenate(incoming).reshape(-1, width)
+        m = len(block)
         pos = self.ghost_start
-        for blocks in incoming:
-            for block in blocks:
-                m = len(block)
-                col = 0
-                for name, shape, dtype in layout:
-                    width = int(np.prod(shape)) if shape else 1
-                    p.arrays[name][pos:pos + m] = block[:, col:col + width].reshape((m,) + shape).astype(dtype)
-                    col += width
-                pos += m
+        col = 0
+        for name, shape, dtype in layout:
+            w = int(np.prod(shape)) if shape else 1
+            p.arrays[name][pos:pos + m] = block[:, col:col + w].reshape((m,) + shape).astype(dtype)
+            col += w
 
     # ---- load balance ----------------------------------------------------------------
     def imbalance(self, work):

@@ -8,9 +8,11 @@ from .rotational_flow2d import RotationalFlow2D
 from .sedov2d import Sedov2D
 from .sod1d import Sod1D
 from .sod2d import Sod2D
+from .vacuum1d import Vacuum1D
+from .vacuum2d import Vacuum2D
 
 SCENES = {cls.name: cls for cls in (Sod1D, Sod2D, Sedov2D, Noh2D, Gresho2D, PlaneWave1D, PlaneWave2D,
-                                    PlaneWave3D, RotationalFlow2D)}
+                                    PlaneWave3D, RotationalFlow2D, Vacuum1D, Vacuum2D)}
 
 
 def get_scene(name):

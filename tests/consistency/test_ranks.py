@@ -4,6 +4,7 @@ and a run without mpiexec equals the 1-rank run bit for bit.
 Each case launches `mpiexec -n N python -m pasph run ...` on the real command line, with a timeout
 so that a hang fails instead of blocking, and compares the final snapshots sorted by ParticleIDs.
 """
+import json
 import os
 import shutil
 import subprocess
@@ -101,3 +102,24 @@ def test_two_rank_snapshot_is_per_rank_files_joined_by_a_virtual_dataset(tmp_pat
     rho = np.asarray(data.gas.densities.value)[order]
     assert np.array_equal(rho, two["Densities"])
     assert np.max(np.abs(rho - one["Densities"])) <= 1e-12 * np.max(one["Densities"])
+
+
+@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+@pytest.mark.parametrize("method", ["sph", "asph"])
+def test_ranks_with_no_particles_run_correctly(tmp_path, method):
+    """Gas in half the periodic box, slabs held still: the ranks over the vacuum start with no particle
+    and fill as the gas expands into them; the run equals the 1-rank one, which matches the exact solution."""
+    sets = ["initial.n_gas=48", "initial.rows=8", "time.t_end=0.04", "parallel.balance_threshold=1e30",
+            "output.check_ids=true", f"smoothing.method={method}"]
+    one, one_snap = run(tmp_path / "n1", "vacuum2d", sets, 1)
+    serial_l1 = json.loads((tmp_path / "n1" / "summary.json").read_text())["errors"]["rho"]
+    assert serial_l1 < 0.03
+    for ranks in (2, 3):
+        many, many_snap = run(tmp_path / f"n{ranks}", "vacuum2d", sets, ranks)
+        summary = json.loads((tmp_path / f"n{ranks}" / "summary.json").read_text())
+        assert summary["imbalance"]["empty_rank_builds"] >= 1
+        assert summary["imbalance"]["rebalances"] == 0
+        assert np.array_equal(one["ParticleIDs"], many["ParticleIDs"])
+        for name in FIELDS:
+            scale = np.max(np.abs(one[name]))
+            assert np.max(np.abs(one[name] - many[name])) <= 1e-12 * scale, f"{ranks} ranks: {name}"

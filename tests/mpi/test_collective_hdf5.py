@@ -29,8 +29,13 @@ def run(out, ranks, *sets):
     return {k: v[order] for k, v in snap.gas.items()}, snap
 
 
-@pytest.mark.skipif(not h5py.get_config().mpi or MPIEXEC is None, reason="h5py without MPI")
+REQUIRED = os.environ.get("PASPH_REQUIRE_MPIIO") == "1"      # make test-mpiio: a skip would hide the path
+
+
+@pytest.mark.skipif(not REQUIRED and (not h5py.get_config().mpi or MPIEXEC is None), reason="h5py without MPI")
 def test_collective_snapshot_is_one_file_equal_to_the_serial_run(tmp_path):
+    assert h5py.get_config().mpi, "PASPH_REQUIRE_MPIIO=1 but this h5py was built without MPI"
+    assert MPIEXEC is not None, "PASPH_REQUIRE_MPIIO=1 but no mpiexec"
     serial, _ = run(tmp_path / "serial", 0)
     collective, snap = run(tmp_path / "two", 2, "output.parallel_hdf5=collective")
     assert snap.metadata["ranks"] == 2

@@ -36,3 +36,12 @@ def test_sod2d_matches_the_1d_solution_and_converges(run_scene):
     assert coarse["errors"]["rho"] / base["errors"]["rho"] >= 1.5
     check_conservation(coarse)
     check_conservation(base)
+
+
+def test_vacuum1d_expansion_matches_the_exact_rarefaction_and_converges(run_scene):
+    base, _ = run_scene("vacuum1d", "output.snapshots=2")
+    fine, _ = run_scene("vacuum1d", "initial.n_gas=1600", "output.snapshots=2", name="fine")
+    assert base["errors"]["rho"] <= 0.002
+    assert base["errors"]["rho"] / fine["errors"]["rho"] >= 3.0
+    check_conservation(base)
+    check_conservation(fine)

@@ -257,3 +257,17 @@ def test_periodic_box_with_moving_gas_uses_gap_not_midpoint():
     x_b = np.linspace(0.96, 1.4, 89)  # around the interface at 1 == 0, given unwrapped
     np.testing.assert_allclose(np.array(sod_periodic_profile(x_b, t, 0.0, 1.0, 0.5, left, right, GAMMA)),
                                np.array(riemann_profile(x_b, t, 1.0, right, left, GAMMA)), rtol=1e-12, atol=1e-12)
+
+
+def test_vacuum_profile_is_the_limit_of_a_near_vacuum_riemann_problem():
+    from pasph.analysis.riemann import riemann_profile, vacuum_profile
+    gamma, t = 5.0 / 3.0, 0.1
+    x = np.linspace(0.5, 1.6, 500)
+    rho, u, p = vacuum_profile(x, t, 1.0, (1.0, 0.0, 1.0), gamma)
+    r_rho, r_u, r_p = riemann_profile(x, t, 1.0, (1.0, 0.0, 1.0), (1e-12, 0.0, 1e-18), gamma)
+    c0 = np.sqrt(gamma)
+    inside = x < 1.0 + 0.95 * 2.0 * c0 * t / (gamma - 1.0)
+    assert np.max(np.abs(rho - r_rho)) < 1e-3
+    assert np.max(np.abs(u - r_u)[inside]) < 1e-2 and np.max(np.abs(p - r_p)) < 1e-3
+    assert np.all(rho[x > 1.0 + 2.0 * c0 * t / (gamma - 1.0)] == 0.0)
+    assert rho[0] == 1.0 and p[0] == 1.0 and u[0] == 0.0

@@ -105,7 +105,7 @@ def cmd_plot(args, comm):
     from .analysis.plots import plot_run
 
     if comm.is_root:
-        path = plot_run(args.dir, args.output)
+        path = plot_run(args.dir, args.output, args.compare)
         print(path)
     return 0
 
@@ -126,6 +126,8 @@ def build_parser():
     plot = sub.add_parser("plot", help="plot the last snapshot of a run against the reference solution")
     plot.add_argument("dir", help="run directory holding snapshot_NNNN.h5")
     plot.add_argument("--output", help="PNG path (default DIR/SCENE.png)")
+    plot.add_argument("--compare", action="append", default=[], metavar="DIR",
+                      help="overlay another run of the same scene (pancakes: SPH beside ASPH; repeatable)")
     plot.set_defaults(func=cmd_plot)
     return parser
 

@@ -19,8 +19,9 @@ def snapshots(run_dir):
     return paths
 
 
-def plot_run(run_dir, output=None):
-    """Draw the scene's figure from a run directory; return the PNG path."""
+def plot_run(run_dir, output=None, compare=()):
+    """Draw the scene's figure from a run directory (with the last snapshots of the `compare` runs
+    of the same scene overlaid, where the figure supports it); return the PNG path."""
     from ..core.simulation import scene_config_from_values
     from ..scenes import get_scene
 
@@ -29,6 +30,19 @@ def plot_run(run_dir, output=None):
     scene = get_scene(snap.metadata["scene"])
     cfg = scene_config_from_values(scene, snap.metadata["config"], {})
     output = output or os.path.join(run_dir, f"{scene.name}.png")
+    if scene.figure == "pancake":
+        others = []
+        for other_dir in compare:
+            other = read_snapshot(snapshots(other_dir)[-1])
+            if other.metadata["scene"] != scene.name:
+                raise ConfigError("--compare", f"{other_dir} ran {other.metadata['scene']}, not {scene.name}")
+            other_cfg = scene_config_from_values(scene, other.metadata["config"], {})
+            label = f"{other_cfg.smoothing.method.upper()} ({other_cfg.viscosity.switch})"
+            others.append((label, other_cfg, other))
+        plot_pancake(scene, cfg, paths, snap, output, others)
+        return output
+    if compare:
+        raise ConfigError("--compare", f"the {scene.figure} figure of {scene.name} draws one run")
     draw = {"profile": plot_profile, "plane_wave": plot_plane_wave, "rotational_flow": plot_rotational_flow}
     draw[scene.figure](scene, cfg, paths, snap, output)
     return output
@@ -135,4 +149,65 @@ def plot_rotational_flow(scene, cfg, paths, snap, output):
                  "initial neighbours in black; kept ASPH / SPH")
     fig.tight_layout()
     fig.savefig(output, dpi=100)
+    plt.close(fig)
+
+
+def pancake_reference(scene, cfg, a, run_dir):
+    """The 1D Lagrangian reference (analysis.pancake_reference) at scale factor a, cached in run_dir."""
+    from .pancake_reference import run_pancake_reference
+
+    i, c = cfg.initial, cfg.cosmology
+    u_i = i.T_i * scene.u_per_kelvin(cfg)
+    key = np.array([a, c.a_start, i.a_caustic, i.omega_b, cfg.hydro.gamma, u_i, REFERENCE_CELLS])
+    cache = os.path.join(run_dir, "pancake_reference.npz")
+    if os.path.exists(cache):
+        with np.load(cache) as stored:
+            if np.array_equal(stored["key"], key):
+                return {name: stored[name] for name in stored.files if name != "key"}
+    ref = run_pancake_reference(a, n_cells=REFERENCE_CELLS, n_sheets=4 * REFERENCE_CELLS, a_i=c.a_start,
+                                a_c=i.a_caustic, f_b=i.omega_b, gamma=cfg.hydro.gamma, u_i=u_i)
+    out = {"x": ref["x"], "rho": ref["rho"], "v": ref["v"], "u": ref["u"]}
+    tmp = f"{cache}.tmp-{os.getpid()}.npz"
+    np.savez(tmp, key=key, **out)
+    os.replace(tmp, cache)
+    return out
+
+
+REFERENCE_CELLS = 4096
+
+
+def plot_pancake(scene, cfg, paths, snap, output, others=()):
+    """The paper's Fig. 3: density, temperature and velocity against the distance from the pancake
+    plane, this run (and `others`: (label, cfg, snap)) against the 1D reference solution."""
+    a = snap.scale_factor
+    ref = pancake_reference(scene, cfg, a, os.path.dirname(paths[-1]))
+    runs = [(f"{cfg.smoothing.method.upper()} ({cfg.viscosity.switch})", cfg, snap)] + list(others)
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.4))
+    markers = ("o", "x", "+", "s")
+    for k, (label, run_cfg, run_snap) in enumerate(runs):
+        gas = run_snap.gas
+        d = scene.distance(run_cfg, gas["Coordinates"])
+        side = d >= 0
+        ax_d = np.abs(d)
+        style = dict(ls="none", marker=markers[k % 4], ms=3.5, mfc="none", alpha=0.7, label=label)
+        axes[0].plot(ax_d, gas["Densities"] / run_cfg.initial.omega_b, **style)
+        axes[1].plot(ax_d, gas["Temperatures"], **style)
+        v = scene.profile_velocity(run_cfg, gas["Coordinates"], gas["Velocities"])
+        axes[2].plot(ax_d, np.where(side, v, -v), **style)
+    t_ref = ref["u"] / scene.u_per_kelvin(cfg)
+    for ax, values in zip(axes, (ref["rho"], t_ref, ref["v"])):
+        ax.plot(ref["x"], values, "-", color="k", lw=1.2, label="1D reference")
+        ax.set_xscale("log")
+        ax.set_xlim(1e-4, 0.5)
+        ax.set_xlabel(r"distance from the pancake plane $|d| / \lambda$")
+    axes[0].set_yscale("log")
+    axes[1].set_yscale("log")
+    axes[0].set_ylabel(r"gas density $\rho / \bar\rho_{gas}$")
+    axes[1].set_ylabel("temperature [K]")
+    axes[2].set_ylabel(r"velocity away from the plane $v \cdot \hat n$ [$\lambda H_0$]")
+    axes[0].legend(loc="best", fontsize=8)
+    fig.suptitle(f"{scene.name}: a / a_c = {a / cfg.initial.a_caustic:.3g} "
+                 f"({snap.gas['ParticleIDs'].size} gas particles, {cfg.gravity.mesh}^{scene.dimension} mesh)")
+    fig.tight_layout()
+    fig.savefig(output, dpi=110)
     plt.close(fig)

@@ -185,6 +185,25 @@ BASE_SCHEMA = {
 }
 
 
+# Sections a scene gets only when it declares that physics (Scene.physics): a scene without
+# gravity has no [gravity] section, and setting one is an error.
+PHYSICS_SCHEMA = {
+    "gravity": {
+        "mesh": Param(int, 128, "PM mesh cells per side (periodic)", check=lambda v: v >= 4, requirement=">= 4"),
+        "deconvolve": P(bool, True, "divide by the CIC window twice (assignment and interpolation)"),
+        "fft_threads": pos_int(1, "threads of each pyFFTW plan"),
+        "fft_planner": P(str, "estimate", "pyFFTW planner effort (plans are built once per run)",
+                         choices=("estimate", "measure", "patient")),
+    },
+    "cosmology": {
+        "H0": pos_float(1.0, "Hubble constant in code units (Einstein-de Sitter, Omega_m = 1)"),
+        "a_start": pos_float(1.0 / 28.0, "scale factor at the start"),
+        "a_end": pos_float(6.0 / 28.0, "scale factor at the end (snapshots are evenly spaced in a)"),
+        "max_dlna": pos_float(0.01, "timestep limit on the expansion: d ln a per step"),
+    },
+}
+
+
 class Config:
     """Validated configuration: `cfg.hydro.gamma`, `cfg.values` (nested dict)."""
 
@@ -210,11 +229,16 @@ def check_cross_fields(cfg):
     """Checks that involve several sections (the scene adds its own)."""
     if cfg.viscosity.alpha == 0 and cfg.viscosity.beta > 0:
         raise ConfigError("viscosity.beta", "must be 0 when viscosity.alpha is 0 (beta scales with alpha)")
+    if "cosmology" in cfg.values and cfg.cosmology.a_end <= cfg.cosmology.a_start:
+        raise ConfigError("cosmology.a_end", f"must be > cosmology.a_start = {cfg.cosmology.a_start}")
 
 
 def build_schema(scene):
     """The base schema with the scene's defaults applied and its `initial` section added."""
     schema = copy.deepcopy(BASE_SCHEMA)
+    for physics in scene.physics:
+        if physics in PHYSICS_SCHEMA:
+            schema[physics] = copy.deepcopy(PHYSICS_SCHEMA[physics])
     for section, entries in scene.defaults.items():
         for key, value in entries.items():
             if isinstance(value, Param):

@@ -47,6 +47,9 @@ GAS_FIELDS = {
     "L0": (lambda D: (D, D), np.float64),
 }
 
+# Collisionless (dark-matter) particles: gravity only, no hydro arrays.
+COLLISIONLESS_FIELDS = {name: GAS_FIELDS[name] for name in ("pos", "vel", "acc", "mass", "ids", "vel_half")}
+
 # Fields a ghost copies from its source (vectors are mapped by the ghost's sign).
 GHOST_SCALARS = ("mass", "u", "rho", "pressure", "cs", "h", "alpha", "balsara", "heat", "ids", "det_g")
 GHOST_VECTORS = ("vel",)

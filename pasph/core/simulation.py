@@ -22,13 +22,15 @@ from ..io.log import get_logger, progress_bar
 from ..io.snapshot import read_snapshot, register_field, write_snapshot
 from ..kernels.sph_kernel import KAPPA, kernel_id
 from ..parallel.decomposition import SlabDecomposition
+from ..physics.cosmology import make_cosmology
+from ..physics.gravity import PMGravity
 from ..physics.hydro import compute_forces, equation_of_state
 from ..physics.smoothing import SPHSmoothing, make_smoothing
 from ..physics.viscosity import Viscosity
 from .boundaries import Boundaries
 from .config import ConfigError
 from .neighbour_list import NeighbourList
-from .particles import GHOST_SCALARS, GHOST_TENSORS, Particles
+from .particles import COLLISIONLESS_FIELDS, GHOST_SCALARS, GHOST_TENSORS, Particles
 from .units import UnitSystem
 
 # Snapshot dataset <- particle field.  Everything a restart needs to continue bit for bit.
@@ -53,8 +55,13 @@ register_field("InverseHDeterminants", length_per_dim=-1, description="det G (re
 register_field("VelocityGradients", time=-1, shape="tensor", description="SPH velocity gradient dv_a/dx_b")
 register_field("PreviousVelocityDivergences", time=-1, description="div v of the step before (Cullen-Dehnen)")
 
+# Dark matter (PartType1) <- collisionless particle field.
+DARK_MATTER_FIELDS = {"Coordinates": "pos", "Velocities": "vel", "Masses": "mass", "ParticleIDs": "ids",
+                      "Accelerations": "acc"}
+
 # What a scene may declare in `Scene.physics`; the driver builds only what is declared.
-IMPLEMENTED_PHYSICS = {"hydro"}
+IMPLEMENTED_PHYSICS = {"hydro", "gravity", "cosmology", "dark_matter"}
+FFT_PLANNERS = {"estimate": "FFTW_ESTIMATE", "measure": "FFTW_MEASURE", "patient": "FFTW_PATIENT"}
 
 
 class SimulationError(Exception):
@@ -85,8 +92,8 @@ class Geometry:
 
 
 class Simulation:
-    def __init__(self, scene, cfg, comm, particles, t=0.0, step=0, next_output=0, initial_totals=None,
-                 x_extent=None):
+    def __init__(self, scene, cfg, comm, particles, t=None, step=0, next_output=0, initial_totals=None,
+                 x_extent=None, dark_matter=None):
         unknown = set(scene.physics) - IMPLEMENTED_PHYSICS
         if unknown:
             raise ConfigError("scene.name", f"{scene.name} needs physics this release lacks: {sorted(unknown)}")
@@ -94,8 +101,15 @@ class Simulation:
         self.cfg = cfg
         self.comm = comm
         self.p = particles
+        self.dm = dark_matter          # collisionless particles (Particles with COLLISIONLESS_FIELDS) or None
         self.dim = scene.dimension
-        self.t = t
+        self.cosmology = make_cosmology(cfg, scene)
+        if self.cosmology.comoving:
+            self.t_start = self.cosmology.t_of_a(cfg.cosmology.a_start)
+            self.t_end = self.cosmology.t_of_a(cfg.cosmology.a_end)
+        else:
+            self.t_start, self.t_end = 0.0, cfg.time.t_end
+        self.t = self.t_start if t is None else t
         self.step = step
         self.next_output = next_output
         self.log = get_logger(comm)
@@ -118,7 +132,13 @@ class Simulation:
         self.needs_gradient = self.smoothing.method == "asph" or self.viscosity.needs_gradient
         self.nlist = NeighbourList(cfg.neighbours.skin, cfg.neighbours.rebuild_every, self.smoothing.support,
                                    self.decomposition, cfg.parallel.balance_threshold)
-        self.units = UnitSystem.from_name(cfg.units.system)
+        self.units = scene.unit_system(cfg)
+        self.gravity = None
+        if "gravity" in scene.physics:
+            g = cfg.gravity
+            self.gravity = PMGravity(comm, self.dim, g.mesh, self.boundaries.lo, self.boundaries.box,
+                                     scene.gravitational_constant(cfg), deconvolve=g.deconvolve,
+                                     fft_threads=g.fft_threads, planner=FFT_PLANNERS[g.fft_planner])
         self.initial_totals = initial_totals
         self.snapshots_written = []
         self.collective_hdf5 = comm.size > 1 and use_collective_hdf5(cfg.output.parallel_hdf5)
@@ -146,8 +166,19 @@ class Simulation:
         kappa = float(KAPPA[kernel_id(cfg.kernel.name)])
         p.h[:n] = 2.0 * cfg.kernel.eta / kappa * state.spacing[mine]
         _check_initial_state(p)
-        sim = cls(scene, cfg, comm, p, x_extent=(state.pos[:, 0].min(), state.pos[:, 0].max()))
+        dm = None
+        if "dark_matter" in scene.physics:
+            cold = state.dark_matter
+            mine_dm = owned(scene, cfg, comm, cold.pos, state.pos)
+            dm = Particles(scene.dimension, int(mine_dm.sum()), fields=COLLISIONLESS_FIELDS)
+            for name in ("pos", "vel", "mass", "ids"):
+                dm.arrays[name][: dm.n_local] = getattr(cold, name)[mine_dm]
+            if not (np.all(np.isfinite(dm.pos[: dm.n_local])) and np.all(dm.mass[: dm.n_local] > 0)):
+                raise ConfigError("initial", "dark-matter positions must be finite and masses > 0")
+        sim = cls(scene, cfg, comm, p, x_extent=(state.pos[:, 0].min(), state.pos[:, 0].max()), dark_matter=dm)
         sim.boundaries.apply(p.pos[:n], p.vel[:n])
+        if dm is not None:
+            sim.boundaries.apply(dm.pos[: dm.n_local], dm.vel[: dm.n_local])
         sim.viscosity.initialise(p)
         if sim.smoothing.method == "asph":
             sim.start_isotropic()
@@ -169,12 +200,23 @@ class Simulation:
             if dataset not in gas:
                 raise ConfigError("restart", f"{path}: dataset PartType0/{dataset} is missing")
             p.arrays[name][: p.n_local] = gas[dataset][mine]
+        dm = None
+        if "dark_matter" in scene.physics:
+            cold = snap.species.get("PartType1")
+            if cold is None:
+                raise ConfigError("restart", f"{path}: the scene has dark matter but PartType1 is missing")
+            mine_dm = owned(scene, cfg, comm, cold["Coordinates"], gas["Coordinates"])
+            dm = Particles(scene.dimension, int(mine_dm.sum()), fields=COLLISIONLESS_FIELDS)
+            for dataset, name in DARK_MATTER_FIELDS.items():
+                if dataset not in cold:
+                    raise ConfigError("restart", f"{path}: dataset PartType1/{dataset} is missing")
+                dm.arrays[name][: dm.n_local] = cold[dataset][mine_dm]
         totals0 = meta["initial_totals"]
         totals0["momentum"] = np.asarray(totals0["momentum"])
         x = gas["Coordinates"][:, 0]
         return cls(scene, cfg, comm, p, t=meta["time"], step=meta["step"],
                    next_output=meta["next_output"], initial_totals=totals0,
-                   x_extent=(x.min(), x.max()) if len(x) else None)
+                   x_extent=(x.min(), x.max()) if len(x) else None, dark_matter=dm)
 
     def _h_max(self):
         h_max = self.cfg.smoothing.h_max or math.inf
@@ -200,17 +242,37 @@ class Simulation:
         self.refresh_ghosts(["pos"] + list(GHOST_TENSORS) + ["h", "det_g"])
         if nlist.is_stale(p, self.geometry, comm):
             nlist.build(p, self.geometry, self.boundaries, comm)
+            if self.dm is not None and self.decomposition is not None:
+                self.decomposition.migrate(self.dm, count_empty=False)
         n = p.n_local
         self.smoothing.density(self)
         equation_of_state(self.cfg.hydro.gamma, p.rho[:n], p.u[:n], p.pressure[:n], p.cs[:n])
         self.viscosity.update(p, self.smoothing, self.last_dt)
         self.refresh_ghosts(["vel"] + list(GHOST_SCALARS + GHOST_TENSORS))
         box3, per3 = self.geometry3
+        cosmo, a = self.cosmology, self.cosmology.a(self.t)
+        hubble = a * cosmo.hubble(self.t)
         compute_forces(p, nlist, box3, per3, self.kid, self.smoothing.method == "asph",
                        self.cfg.smoothing.pair_average == "tensor", self.viscosity,
-                       self.cfg.hydro.energy_equation == "symmetric", self.needs_gradient)
+                       self.cfg.hydro.energy_equation == "symmetric", self.needs_gradient, hubble)
+        if cosmo.comoving:
+            # du/dt = (SPH pdV and heating, per comoving length) / a - 3 H (gamma - 1) u
+            p.dudt[:n] = p.dudt[:n] / a - 3.0 * cosmo.hubble(self.t) * (self.cfg.hydro.gamma - 1.0) * p.u[:n]
+        if self.gravity is not None:
+            self.add_gravity(a)
         self.viscosity.after_forces(p, self.smoothing, self.last_dt)
         nlist.steps_since_build += 1
+
+    def add_gravity(self, a):
+        """PM accelerations g = -grad phi~ of gas and dark matter together; the canonical kick takes g / a."""
+        p, n = self.p, self.p.n_local
+        species = [(p.pos[:n], p.mass[:n])]
+        if self.dm is not None:
+            species.append((self.dm.pos[: self.dm.n_local], self.dm.mass[: self.dm.n_local]))
+        accs = self.gravity.accelerations(species)
+        p.acc[:n] += accs[0] / a
+        if self.dm is not None:
+            self.dm.acc[: self.dm.n_local] = accs[1] / a
 
     def refresh_ghosts(self, names):
         """Remote ghosts first (their values come from other ranks), then the wall mirrors after
@@ -222,46 +284,78 @@ class Simulation:
         self.p.refresh_ghosts(names, start=max(self.decomposition.ghost_stop, self.p.n_local))
 
     def timestep(self):
-        p, tc = self.p, self.cfg.time
+        """Courant, acceleration and energy-rate limits (comoving: h a / v_sig, sqrt(h a^2 / |F|) for the
+        canonical force F, and d ln a <= cosmology.max_dlna), the global minimum, clipped to the next output."""
+        p, tc, cosmo = self.p, self.cfg.time, self.cosmology
         n = p.n_local
-        dt = math.inf
+        dt = cosmo.dt_limit(self.t)
+        a_now = cosmo.a(self.t)
         if n:
             h_eff = self.smoothing.smallest_h(p, n)
-            dt = tc.courant * float(np.min(h_eff / p.vsig[:n]))
+            if cosmo.comoving:
+                h_eff = h_eff * a_now
+            dt = min(dt, tc.courant * float(np.min(h_eff / p.vsig[:n])))
             a = np.sqrt((p.acc[:n] ** 2).sum(axis=1))
             if a.max() > 0:
                 dt = min(dt, tc.accel_factor * float(np.min(np.sqrt(h_eff / np.maximum(a, 1e-300)))))
             cooling = p.dudt[:n] < 0
             if cooling.any():
                 dt = min(dt, tc.energy_factor * float(np.min(p.u[:n][cooling] / -p.dudt[:n][cooling])))
+        if self.dm is not None and self.dm.n_local:
+            # a dark-matter particle moves at most a fraction of a mesh cell per step
+            m = self.dm.n_local
+            cell = float(np.min(self.boundaries.box)) / self.cfg.gravity.mesh
+            speed = np.sqrt((self.dm.vel[:m] ** 2).sum(axis=1)).max() / a_now
+            acc = np.sqrt((self.dm.acc[:m] ** 2).sum(axis=1)).max() / a_now ** 2
+            if speed > 0:
+                dt = min(dt, tc.courant * cell / speed)
+            if acc > 0:
+                dt = min(dt, tc.accel_factor * math.sqrt(cell / acc))
         dt = self.comm.min(dt)
-        if not math.isfinite(dt) or dt < tc.dt_min * tc.t_end:
+        span = self.t_end - self.t_start
+        if not math.isfinite(dt) or dt < tc.dt_min * span:
             raise SimulationError("time.dt_min", f"timestep {dt:.3e} at t = {self.t:.6g} (step {self.step}) "
-                                  f"fell below dt_min * t_end = {tc.dt_min * tc.t_end:.3e}")
+                                  f"fell below dt_min * (run length) = {tc.dt_min * span:.3e}")
         return min(dt, self.output_time(self.next_output) - self.t)
 
     def advance(self, dt):
         """One kick-drift-kick step of length dt."""
-        p = self.p
+        """One kick-drift-kick step of length dt, in the canonical momentum p = a v (p = v without
+        cosmology, where a = 1 and every factor below is exactly 1 or dt)."""
+        p, cosmo = self.p, self.cosmology
         n = p.n_local
         half = 0.5 * dt
+        a0, a1 = cosmo.a(self.t), cosmo.a(self.t + dt)
+        drift = cosmo.drift(self.t, dt)
+        rate_dt = cosmo.rate_dt(self.t, dt)       # int dt / a: the step of comoving shape changes
         vel, u = p.vel[:n], p.u[:n]
+        if cosmo.comoving:
+            vel *= a0
         vel += half * p.acc[:n]
         u += half * p.dudt[:n]
-        p.pos[:n] += dt * vel
+        p.pos[:n] += drift * vel
         self.boundaries.apply(p.pos[:n], vel)   # walls flip the half-step velocity of reflected particles
         p.vel_half[:n] = vel
         p.u_half[:n] = u
         vel += half * p.acc[:n]
+        if cosmo.comoving:
+            vel /= a1
         u += half * p.dudt[:n]
-        self.smoothing.predict(p, dt)
-        self.last_dt = dt
+        if self.dm is not None:
+            self.kick_drift_dark_matter(a0, a1, half, drift)
+        self.smoothing.predict(p, rate_dt)
+        self.last_dt = rate_dt
+        self.t += dt
         self.compute_forces()           # may migrate particles between ranks: n changes
         n = p.n_local
         np.add(p.vel_half[:n], half * p.acc[:n], out=p.vel[:n])
+        if cosmo.comoving:
+            p.vel[:n] /= a1
         np.add(p.u_half[:n], half * p.dudt[:n], out=p.u[:n])
-        self.smoothing.finish(p, dt)
-        self.t += dt
+        if self.dm is not None:
+            m = self.dm.n_local
+            self.dm.vel[:m] = (self.dm.vel_half[:m] + half * self.dm.acc[:m]) / a1
+        self.smoothing.finish(p, rate_dt)
         self.step += 1
         self.check_state()
         if self.cfg.output.check_ids:
@@ -270,6 +364,15 @@ class Simulation:
         self.step_log.append((self.step, self.t, dt, flags, int(self.nlist.rebuilds), imbalance))
         for key, value in self.scene.step_counts(self.cfg, p).items():
             self.step_max[key] = max(self.step_max.get(key, 0), self.comm.sum(value))
+
+    def kick_drift_dark_matter(self, a0, a1, half, drift):
+        """The first half kick and the drift of the collisionless particles (p = a v, as the gas)."""
+        dm = self.dm
+        m = dm.n_local
+        dm.vel_half[:m] = a0 * dm.vel[:m] + half * dm.acc[:m]
+        dm.pos[:m] += drift * dm.vel_half[:m]
+        self.boundaries.apply(dm.pos[:m], dm.vel_half[:m])
+        dm.vel[:m] = (dm.vel_half[:m] + half * dm.acc[:m]) / a1
 
     def step_statistics(self):
         """(caustic-flagged particles, work imbalance) of this step in one collective: the work of a
@@ -307,18 +410,27 @@ class Simulation:
         p = self.p
         n = p.n_local
         tot = totals(p.mass[:n], p.vel[:n], p.u[:n])
+        if self.dm is not None:
+            m = self.dm.n_local
+            cold = totals(self.dm.mass[:m], self.dm.vel[:m], np.zeros(m))
+            tot = {k: tot[k] + cold[k] for k in tot}
         return {k: self.comm.sum(v) for k, v in tot.items()}
 
     def output_time(self, k):
-        return self.cfg.time.t_end * k / (self.cfg.output.snapshots - 1)
+        """Snapshots evenly spaced in t (comoving runs: in a)."""
+        last = self.cfg.output.snapshots - 1
+        if self.cosmology.comoving:
+            c = self.cfg.cosmology
+            return self.cosmology.t_of_a(c.a_start + (c.a_end - c.a_start) * k / last)
+        return self.cfg.time.t_end * k / last
 
     def snapshot_path(self, out_dir, k):
         return os.path.join(out_dir, f"snapshot_{k:04d}.h5")
 
-    def gathered(self, names):
+    def gathered(self, names, particles=None):
         """{name: array over all particles} on rank 0 (rank order), None elsewhere: only for the
         scene's end-of-run diagnostics."""
-        p = self.p
+        p = self.p if particles is None else particles
         local = {name: p.arrays[name][: p.n_local] for name in names}
         parts = self.comm.gather(local)
         if not self.comm.is_root:
@@ -334,6 +446,13 @@ class Simulation:
         n = p.n_local
         self.smoothing.sync_tensor(p)
         gas = {ds: p.arrays[name][:n] for ds, name in SNAPSHOT_FIELDS.items()}
+        temperature = self.scene.temperature(self.cfg, p.u[:n])
+        if temperature is not None:
+            gas["Temperatures"] = temperature
+        species = {"PartType0": gas}
+        if self.dm is not None:
+            species["PartType1"] = {ds: self.dm.arrays[name][: self.dm.n_local]
+                                    for ds, name in DARK_MATTER_FIELDS.items()}
         tot0 = dict(self.initial_totals)
         tot0["momentum"] = np.asarray(tot0["momentum"]).tolist()
         meta = {"pasph_version": __version__, "scene": self.scene.name, "config": self.cfg.to_dict(),
@@ -341,29 +460,32 @@ class Simulation:
                 "initial_totals": tot0, "ranks": self.comm.size}
         path = self.snapshot_path(out_dir, self.next_output)
         common = dict(dimension=self.dim, box_size=self.boundaries.box, time=self.t, units=self.units,
-                      metadata=meta,
+                      metadata=meta, scale_factor=self.cosmology.a(self.t),
                       hydro_scheme={"Adiabatic index": self.cfg.hydro.gamma,
                                     "Scheme": f"pasph {self.cfg.smoothing.method}",
                                     "Kernel function": self.cfg.kernel.name,
                                     "Viscosity switch": self.cfg.viscosity.switch})
         if self.comm.size == 1:
-            write_snapshot(path, species={"PartType0": gas}, **common)
+            write_snapshot(path, species=species, **common)
         elif self.collective_hdf5:
-            counts = self.comm.allgather(n)
-            offset = sum(counts[: self.comm.rank])
-            write_snapshot(path, species={"PartType0": gas}, **common,
-                           collective=(self.comm.mpi_communicator(), {"PartType0": (sum(counts), offset)}))
+            layout = {}
+            for name, fields in species.items():
+                counts = self.comm.allgather(len(fields["ParticleIDs"]))
+                layout[name] = (sum(counts), sum(counts[: self.comm.rank]))
+            write_snapshot(path, species=species, **common, collective=(self.comm.mpi_communicator(), layout))
         else:
             rank_path = f"{path[:-3]}.rank{self.comm.rank:04d}.h5"
-            write_snapshot(rank_path, species={"PartType0": gas}, **common)
-            counts = self.comm.allgather(n)
+            write_snapshot(rank_path, species=species, **common)
+            counts = {name: self.comm.allgather(len(fields["ParticleIDs"])) for name, fields in species.items()}
             self.comm.barrier()
             if self.comm.is_root:
-                total = sum(counts)
-                shapes = {ds: np.zeros((total,) + a.shape[1:], dtype=a.dtype) for ds, a in gas.items()}
-                sources = [(os.path.basename(f"{path[:-3]}.rank{r:04d}.h5"), c) for r, c in enumerate(counts)]
-                write_snapshot(path, species={"PartType0": shapes}, virtual_sources={"PartType0": sources},
-                               **common)
+                shapes, sources = {}, {}
+                for name, fields in species.items():
+                    total = sum(counts[name])
+                    shapes[name] = {ds: np.zeros((total,) + a.shape[1:], dtype=a.dtype) for ds, a in fields.items()}
+                    sources[name] = [(os.path.basename(f"{path[:-3]}.rank{r:04d}.h5"), c)
+                                     for r, c in enumerate(counts[name])]
+                write_snapshot(path, species=shapes, virtual_sources=sources, **common)
         self.snapshots_written.append(path)
         self.next_output += 1
         self.nlist.force_rebuild = True   # a restart from this file rebuilds too: identical lists
@@ -376,7 +498,7 @@ class Simulation:
             self.write_snapshot(out_dir)
         start_step = self.step
         t0 = wallclock.perf_counter()
-        bar = progress_bar(self.comm, self.cfg.output.progress, tc.t_end, self.t, self.scene.name)
+        bar = progress_bar(self.comm, self.cfg.output.progress, self.t_end, self.t, self.scene.name)
         while self.next_output < self.cfg.output.snapshots:
             if self.step >= tc.max_steps:
                 raise SimulationError("time.max_steps", f"reached {tc.max_steps} steps at t = {self.t:.6g}")
@@ -410,12 +532,18 @@ class Simulation:
     def final_diagnostics(self):
         """The scene's end-of-run numbers, computed on rank 0 over all particles."""
         fields = self.gathered(list(self.p.arrays))
+        cold = self.gathered(list(self.dm.arrays), self.dm) if self.dm is not None else None
         if fields is None:
             return {}
         everyone = Particles(self.dim, len(fields["ids"]))
         for name, values in fields.items():
             everyone.arrays[name][: everyone.n_local] = values
-        return self.scene.diagnostics(self.cfg, self.t, everyone)
+        if cold is None:
+            return self.scene.diagnostics(self.cfg, self.t, everyone)
+        dark = Particles(self.dim, len(cold["ids"]), fields=COLLISIONLESS_FIELDS)
+        for name, values in cold.items():
+            dark.arrays[name][: dark.n_local] = values
+        return self.scene.diagnostics(self.cfg, self.t, everyone, dark_matter=dark)
 
     def summary(self, n_global, steps, wall):
         p = self.p
@@ -433,6 +561,7 @@ class Simulation:
             "n_ranks": self.comm.size,
             "n_steps": int(steps),
             "final_time": self.t,
+            "final_scale_factor": self.cosmology.a(self.t),
             "wall_s": wall,
             "particle_updates_per_s": n_global * steps / wall if wall > 0 else 0.0,
             "errors": errors,
@@ -512,13 +641,15 @@ def make_decomposition(comm, boundaries, x_range):
                              x_range[0], x_range[1])
 
 
-def owned(scene, cfg, comm, pos):
-    """Mask of the particles this rank owns at the start: by slab, as the decomposition will."""
+def owned(scene, cfg, comm, pos, gas_pos=None):
+    """Mask of the particles at `pos` this rank owns at the start: by slab, as the decomposition will
+    (whose x range on open boundaries is the gas's: `gas_pos` when `pos` is another species)."""
     if comm.size == 1:
         return np.ones(len(pos), dtype=bool)
     lo, hi = scene.box(cfg)
     boundaries = Boundaries(scene.boundaries(cfg), lo, hi)
-    decomposition = make_decomposition(comm, boundaries, (pos[:, 0].min(), pos[:, 0].max()))
+    ref = pos if gas_pos is None else gas_pos
+    decomposition = make_decomposition(comm, boundaries, (ref[:, 0].min(), ref[:, 0].max()))
     inside = pos.copy()
     boundaries.apply(inside, np.zeros_like(inside))      # the positions the run will start from
     return decomposition.owner(inside[:, 0]) == comm.rank

@@ -165,7 +165,7 @@ def aniso_gradient(kid, dim, norm, g, det_g, dx, out, eta):
 @njit(cache=True)
 def hydro_forces(pos, vel, mass, u, h, hten, gten, det_g, rho, pressure, cs, alpha, balsara, heat,
                  n_local, offsets, neighbours, dim, box, periodic, kid, aniso, tensor_average,
-                 alpha_beta_ratio, eps2, symmetric_energy, alpha_u, want_gradient,
+                 alpha_beta_ratio, eps2, symmetric_energy, alpha_u, want_gradient, hubble,
                  acc, dudt, divv, curlv, vsig, vgrad, vcorr):
     """Momentum and energy equations with Monaghan artificial viscosity, SPH or ASPH.
 
@@ -190,6 +190,9 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, det_g, rho, pressure, cs, alp
     estimate; L C^-1 is the linearly corrected gradient) when `want_gradient` (ASPH and the switches
     that read L; otherwise `vgrad` and `vcorr` are left alone), div v = tr L, |curl v|, and the
     largest signal velocity c_i + c_j - 3 min(v_ij . r_hat, 0) for the Courant condition.
+    Comoving runs pass peculiar velocities and `hubble` = a H: the viscosity, its heating and the
+    signal speed then see the physical velocity difference v_ij + a H r_ij (Hubble flow included);
+    the pdV term and the velocity gradient stay peculiar (the driver adds the expansion terms).
     """
     kappa = KAPPA[kid]
     norm = NORM[kid, dim - 1]
@@ -270,7 +273,8 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, det_g, rho, pressure, cs, alp
                     gi[a] = fi * dx[a]
                     gbar[a] = fbar * dx[a]
             visc = 0.0
-            if vr < 0.0:
+            vr_h = vr + hubble * r2        # physical approach speed x r
+            if vr_h < 0.0:
                 if aniso:
                     # eta_ij = Hbar^-1 r in support-2h units; mu = v . eta / (|eta|^2 + eps^2)
                     for a in range(dim):
@@ -283,16 +287,16 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, det_g, rho, pressure, cs, alp
                         e = 0.0
                         for b in range(dim):
                             e += hinv[a, b] * dx[b]
-                        ve += e * dv[a]
+                        ve += e * (dv[a] + hubble * dx[a])
                         e2 += e * e
                     mu = ve / (e2 + eps2)
                 else:
                     hij = 0.25 * kappa * (hi + h[j])   # mean h in support-2h units
-                    mu = hij * vr / (r2 + eps2 * hij * hij)
+                    mu = hij * vr_h / (r2 + eps2 * hij * hij)
                 aij = 0.5 * (alpha[i] + alpha[j]) * 0.5 * (balsara[i] + balsara[j])
                 cij = 0.5 * (cs[i] + cs[j])
                 visc = (-aij * cij * mu + alpha_beta_ratio * aij * mu * mu) / (0.5 * (rho[i] + rho[j]))
-                v_sig = cs[i] + cs[j] - 3.0 * vr / r
+                v_sig = cs[i] + cs[j] - 3.0 * vr_h / r
             else:
                 v_sig = cs[i] + cs[j]
             if v_sig > vs:
@@ -312,7 +316,13 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, det_g, rho, pressure, cs, alp
                 du_p += 0.5 * mj * q_press * gv
             else:
                 du_p += mj * pi_term * gv
-            du_v += 0.5 * mj * visc * gv
+            if hubble != 0.0:
+                gr = 0.0
+                for a in range(dim):
+                    gr += gbar[a] * dx[a]
+                du_v += 0.5 * mj * visc * (gv + hubble * gr)
+            else:
+                du_v += 0.5 * mj * visc * gv
             if alpha_u > 0.0:
                 rho_ij = 0.5 * (rho[i] + rho[j])
                 v_u = math.sqrt(abs(pressure[i] - pressure[j]) / rho_ij)

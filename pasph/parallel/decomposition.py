@@ -43,8 +43,9 @@ class SlabDecomposition:
         return np.clip(np.searchsorted(self.edges, x, side="right") - 1, 0, self.comm.size - 1)
 
     # ---- migration ---------------------------------------------------------------
-    def migrate(self, p):
-        """Send every local particle outside this slab to its owner; returns how many left."""
+    def migrate(self, p, count_empty=True):
+        """Send every local particle outside this slab to its owner; returns how many left.
+        `count_empty`: count this build in `empty_builds` when some rank is left with none."""
         n = p.n_local
         dest = self.owner(p.pos[:n, 0])
         leaving = dest != self.comm.rank
@@ -71,7 +72,7 @@ class SlabDecomposition:
                 arr[pos:pos + m] = block[name]
             pos += m
         p.n_local = n_new
-        if self.comm.min(n_new) == 0:
+        if count_empty and self.comm.min(n_new) == 0:
             self.empty_builds += 1
         return int(leaving.sum())
 

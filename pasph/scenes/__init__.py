@@ -1,6 +1,9 @@
 """Built-in scenes by name; each lives in its own module."""
 from .gresho2d import Gresho2D
 from .noh2d import Noh2D
+from .pancake1d import Pancake1D
+from .pancake2d_tilted import Pancake2DTilted
+from .pancake3d import Pancake3D
 from .plane_wave1d import PlaneWave1D
 from .plane_wave2d import PlaneWave2D
 from .plane_wave3d import PlaneWave3D
@@ -12,7 +15,8 @@ from .vacuum1d import Vacuum1D
 from .vacuum2d import Vacuum2D
 
 SCENES = {cls.name: cls for cls in (Sod1D, Sod2D, Sedov2D, Noh2D, Gresho2D, PlaneWave1D, PlaneWave2D,
-                                    PlaneWave3D, RotationalFlow2D, Vacuum1D, Vacuum2D)}
+                                    PlaneWave3D, RotationalFlow2D, Vacuum1D, Vacuum2D,
+                                    Pancake1D, Pancake2DTilted, Pancake3D)}
 
 
 def get_scene(name):

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.config import ConfigError
+from ..core.units import UnitSystem
 
 
 @dataclass
@@ -21,6 +22,16 @@ class InitialState:
     u: np.ndarray
     ids: np.ndarray
     spacing: np.ndarray             # local particle spacing: the first guess of h (density iteration fixes h)
+    dark_matter: "CollisionlessState | None" = None     # scenes that declare dark_matter
+
+
+@dataclass
+class CollisionlessState:
+    """Dark-matter particles (gravity only): arrays over all of them, ids global and distinct from the gas's."""
+    pos: np.ndarray
+    vel: np.ndarray
+    mass: np.ndarray
+    ids: np.ndarray
 
 
 class Scene:
@@ -67,6 +78,18 @@ class Scene:
     def step_counts(self, cfg, p):
         """Per-step integer diagnostics of the local particles (summed over ranks; summary keeps the max)."""
         return {}
+
+    def unit_system(self, cfg):
+        """The code units of this run (snapshots record them)."""
+        return UnitSystem.from_name(cfg.units.system)
+
+    def gravitational_constant(self, cfg):
+        """G in code units (scenes that declare gravity)."""
+        return 1.0
+
+    def temperature(self, cfg, u):
+        """Gas temperature in K from the specific internal energy, or None when the units are not physical."""
+        return None
 
     def diagnostics(self, cfg, t, p):
         """Scene-specific numbers at the end of a run, from the local particles (single-rank scenes)."""

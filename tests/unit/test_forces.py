@@ -29,7 +29,7 @@ def evaluate(p, n_local, kid, eta_k, symmetric=False, alpha_u=0.0, gamma=5.0 / 3
     equation_of_state(gamma, p.rho[:n_local], p.u[:n_local], p.pressure[:n_local], p.cs[:n_local])
     hydro_forces(p.pos, p.vel, p.mass, p.u, p.h, p.H, p.G, p.det_g, p.rho, p.pressure, p.cs,
                  p.alpha, p.balsara, p.heat, n_local, offsets, neighbours, dim, np.ones(3), per, kid,
-                 aniso, tensor_average, 2.0, 0.01, symmetric, alpha_u, want_gradient,
+                 aniso, tensor_average, 2.0, 0.01, symmetric, alpha_u, want_gradient, 0.0,
                  p.acc, p.dudt, p.divv, p.curlv, p.vsig, p.vgrad, p.vcorr)
 
 
@@ -171,7 +171,7 @@ def test_corrected_velocity_gradient_is_exact_for_a_linear_flow():
     equation_of_state(5.0 / 3.0, p.rho[:n], p.u[:n], p.pressure[:n], p.cs[:n])
     hydro_forces(p.pos, p.vel, p.mass, p.u, p.h, p.H, p.G, p.det_g, p.rho, p.pressure, p.cs,
                  p.alpha, p.balsara, p.heat, n, offsets, neighbours, 2, np.ones(3), per, kid,
-                 True, False, 2.0, 0.01, False, 0.0, True,
+                 True, False, 2.0, 0.01, False, 0.0, True, 0.0,
                  p.acc, p.dudt, p.divv, p.curlv, p.vsig, p.vgrad, p.vcorr)
     smoothing = ASPHSmoothing.__new__(ASPHSmoothing)
     smoothing.corrected_gradient = True

@@ -1,0 +1,78 @@
+"""The [cosmology] section: the expansion of an Einstein-de Sitter universe, and a static one.
+
+Comoving runs integrate in cosmic time t (code units, H0 given in them), with
+a(t) = (3 H0 t / 2)^(2/3), H = H0 a^-3/2.  The state is comoving x, peculiar
+v = a dx/dt and physical u.  With the canonical momentum p = a v,
+  dp/dt = f_hydro + g / a,   dx/dt = p / a^2,
+f_hydro the SPH acceleration from comoving density and pressure and g = -grad
+phi~ with lap phi~ = 4 pi G (rho_c - mean), so a kick adds F dt to p and a
+drift moves x by p * int dt / a^2 (exact for EdS).  Rates of comoving shape
+change (the velocity gradient over a) enter the smoothing and the switches
+through int dt / a.  The energy equation gains -3 H (gamma - 1) u, the
+expansion of all three physical dimensions.  `Static` is the same interface
+for scenes without cosmology: a = 1, and every factor is exactly dt.
+"""
+import math
+
+
+class Static:
+    """No expansion: a = 1, H = 0 (the factors return dt itself, so non-cosmological runs are untouched)."""
+    comoving = False
+
+    def a(self, t):
+        return 1.0
+
+    def hubble(self, t):
+        return 0.0
+
+    def drift(self, t, dt):
+        return dt
+
+    def rate_dt(self, t, dt):
+        return dt
+
+    def dt_limit(self, t):
+        return math.inf
+
+
+class EinsteinDeSitter:
+    """Omega_m = 1: a(t) = (1.5 H0 t)^(2/3)."""
+    comoving = True
+
+    def __init__(self, H0, a_start, a_end, max_dlna):
+        if not (H0 > 0 and 0 < a_start < a_end and max_dlna > 0):
+            raise ValueError("need H0 > 0, 0 < a_start < a_end and max_dlna > 0")
+        self.H0 = float(H0)
+        self.a_start = float(a_start)
+        self.a_end = float(a_end)
+        self.max_dlna = float(max_dlna)
+
+    def t_of_a(self, a):
+        return 2.0 / (3.0 * self.H0) * a ** 1.5
+
+    def a(self, t):
+        return (1.5 * self.H0 * t) ** (2.0 / 3.0)
+
+    def hubble(self, t):
+        return 2.0 / (3.0 * t)
+
+    def drift(self, t, dt):
+        """int_t^{t+dt} dt' / a^2 = 3 (1.5 H0)^(-4/3) (t^(-1/3) - (t+dt)^(-1/3))."""
+        x = math.log1p(dt / t)          # expm1 / log1p: no cancellation when dt << t
+        return -3.0 * (1.5 * self.H0) ** (-4.0 / 3.0) * t ** (-1.0 / 3.0) * math.expm1(-x / 3.0)
+
+    def rate_dt(self, t, dt):
+        """int_t^{t+dt} dt' / a = 3 (1.5 H0)^(-2/3) ((t+dt)^(1/3) - t^(1/3))."""
+        return 3.0 * (1.5 * self.H0) ** (-2.0 / 3.0) * t ** (1.0 / 3.0) * math.expm1(math.log1p(dt / t) / 3.0)
+
+    def dt_limit(self, t):
+        """The expansion limit: d ln a <= max_dlna per step."""
+        return self.max_dlna / self.hubble(t)
+
+
+def make_cosmology(cfg, scene):
+    """EdS when the scene declares cosmology, else Static."""
+    if "cosmology" not in scene.physics:
+        return Static()
+    c = cfg.cosmology
+    return EinsteinDeSitter(c.H0, c.a_start, c.a_end, c.max_dlna)

@@ -1,0 +1,164 @@
+"""Periodic particle-mesh (PM) gravity: lap(phi) = 4 pi G (rho - rho_mean), a = -grad(phi).
+
+Scheme.  CIC assignment onto an n^dim mesh of cell centres (convention in pasph/kernels/pm.py),
+a distributed r2c FFT (pasph/parallel/slab_fft.py), phi_k = G(k) rho_k with the k = 0 mode
+dropped (that is the subtraction of rho_mean = total mass / box volume, which CIC conserves
+exactly), the spectral gradient a_k = -i D(k) phi_k with D = k except D_d = 0 on a Nyquist
+plane of an even mesh (so the operator stays real and odd), and CIC interpolation of the dim
+force components.  Assignment and interpolation use the same weights and the force operator is
+an odd convolution, so a particle feels no force of its own and sum m a = 0 to round-off.
+
+Particle Green's function.  The plain -4 pi G / k^2 with the ik gradient rings at the mesh
+scale: a particle near a mesh node sees errors that grow along the mesh axes (over 100% at 8
+cells on a 32^3 mesh), and dividing by the CIC window W^2 makes that worse.  So the target is
+the force between two S2 spheres (Hockney & Eastwood 1988, sec. 8-3) of diameter
+a = 3 max(dx), which is exactly Newtonian beyond a:
+    S(k) = 12 (2 - 2 cos u - u sin u) / u^4,  u = k a / 2.
+Without deconvolution G(k) = -4 pi G S^2(k) / k^2.  With deconvolution (default) G is Hockney &
+Eastwood's optimal influence function for CIC, which undoes both CIC passes including their
+aliases:
+    G(k) = -4 pi G  sum_j U^2(k_j) (D . k_j) S^2(k_j) / k_j^2  /  (|D|^2 [sum_j U^2(k_j)]^2),
+with k_j = k + 2 pi j / dx, U(k) = prod_d sinc^2(k_d dx_d / 2) the CIC window, j in {-1, 0, 1}^dim
+in the numerator (the next shell changes G by < 1e-9) and the exact sum
+sum_j U^2(k_j) = prod_d (1 - 2/3 sin^2(k_d dx_d / 2)) in the denominator.
+`potential_from_density` works on a mesh density, which nothing smoothed, so it uses the plain
+-4 pi G / k^2 (exact for a single mesh mode).
+"""
+import itertools
+import math
+
+import numpy as np
+
+from pasph.kernels.pm import cic_deposit, cic_interpolate, cic_plane_range
+from pasph.parallel.slab_fft import PLANNERS, PlaneExchange, SlabFFT
+
+
+S2_CELLS = 3.0     # diameter of the S2 reference shape, in (largest) mesh cells
+
+
+def _inverse(x):
+    """1 / x, and 0 where x = 0."""
+    out = np.zeros(np.shape(x))
+    np.divide(1.0, x, out=out, where=x != 0)
+    return out
+
+
+def _s2(k2, a):
+    """S^2(k) of the S2 sphere of diameter a (its Taylor series below u = 1/2, where the closed form cancels)."""
+    u = 0.5 * a * np.sqrt(k2)
+    v = u * u
+    series = 1.0 - v / 15.0 + v * v / 560.0 - v ** 3 / 37800.0 + v ** 4 / 3991680.0 - v ** 5 / 605404800.0
+    safe = np.maximum(u, 0.5)
+    s = np.where(u < 0.5, series, 12.0 * (2.0 - 2.0 * np.cos(safe) - safe * np.sin(safe)) / safe ** 4)
+    return s * s
+
+
+def _vector(value, dim, name, positive=False):
+    arr = np.asarray(value, dtype=np.float64).ravel()
+    if arr.shape != (dim,) or not np.all(np.isfinite(arr)) or (positive and np.any(arr <= 0)):
+        need = "positive finite" if positive else "finite"
+        raise ValueError(f"{name} must be {dim} {need} numbers, got {value!r}")
+    return arr
+
+
+class PMGravity:
+    """Periodic PM solver: CIC both ways, FFT Poisson solve, ik gradient, optional CIC deconvolution."""
+
+    def __init__(self, comm, dim, n_mesh, box_lo, box_size, G, deconvolve=True, fft_threads=1,
+                 planner="FFTW_ESTIMATE"):
+        if dim not in (1, 2, 3):
+            raise ValueError(f"dim must be 1, 2 or 3, got {dim!r}")
+        if isinstance(n_mesh, bool) or not isinstance(n_mesh, (int, np.integer)) or n_mesh < 2:
+            raise ValueError(f"n_mesh must be an integer >= 2, got {n_mesh!r}")
+        if not (np.isscalar(G) and np.isfinite(G) and G > 0):
+            raise ValueError(f"G must be a positive finite number, got {G!r}")
+        if isinstance(fft_threads, bool) or not isinstance(fft_threads, (int, np.integer)) or fft_threads < 1:
+            raise ValueError(f"fft_threads must be an integer >= 1, got {fft_threads!r}")
+        if planner not in PLANNERS:
+            raise ValueError(f"planner must be one of {', '.join(PLANNERS)}, got {planner!r}")
+        self.comm, self.dim, self.n = comm, dim, int(n_mesh)
+        self.box_lo = _vector(box_lo, dim, "box_lo")
+        self.box_size = _vector(box_size, dim, "box_size", positive=True)
+        self.dx = self.box_size / self.n
+        self._fft = SlabFFT(comm, dim, self.n, int(fft_threads), planner)
+        self.local_planes = self._fft.local_planes
+        self._pad = (self.n,) * (dim - 1) + (1,) * (3 - dim)     # plane shape of the 3-deep kernel arrays
+
+        modes = self._fft.modes
+        k = [2.0 * math.pi * m / L for m, L in zip(modes, self.box_size)]
+        norm = -4.0 * math.pi * G / float(self.n) ** dim            # 1/n^D: the unnormalised FFT pair
+        self._green_mesh = norm * _inverse(sum(kd * kd for kd in k))
+        d = [np.where(2 * np.abs(m) == self.n, 0.0, kd) for m, kd in zip(modes, k)]
+        a = S2_CELLS * self.dx.max()
+        if deconvolve:
+            numerator = 0.0
+            for j in itertools.product((-1, 0, 1), repeat=dim):
+                kj = [kd + 2.0 * math.pi * jd / h for kd, jd, h in zip(k, j, self.dx)]
+                u2 = math.prod(np.sinc(m / self.n + jd) ** 4 for m, jd in zip(modes, j))
+                kj2 = sum(x * x for x in kj)
+                numerator = numerator + u2 * sum(dd * x for dd, x in zip(d, kj)) * _s2(kj2, a) * _inverse(kj2)
+            aliased = math.prod(1.0 - np.sin(math.pi * m / self.n) ** 2 * (2.0 / 3.0) for m in modes)
+            self._green_particles = norm * numerator * _inverse(sum(dd * dd for dd in d)) / aliased ** 2
+        else:
+            k2 = sum(kd * kd for kd in k)
+            self._green_particles = norm * _s2(k2, a) * _inverse(k2)
+        self._grad = [-1j * dd for dd in d]
+
+    def potential_from_density(self, rho_local):
+        """phi on this rank's x-planes from a mesh density on them (shape (i1 - i0,) + (n,) * (dim - 1))."""
+        i0, i1 = self.local_planes
+        shape = (i1 - i0,) + (self.n,) * (self.dim - 1)
+        rho = np.asarray(rho_local, dtype=np.float64)
+        if rho.shape != shape or not np.all(np.isfinite(rho)):
+            raise ValueError(f"rho_local must be a finite array of shape {shape}, got shape {rho.shape}")
+        return self._fft.backward(self._fft.forward(rho) * self._green_mesh)
+
+    def accelerations(self, species):
+        """-grad phi at this rank's particles: species = [(pos (N, dim), mass (N,)), ...] -> [acc (N, dim)].
+
+        Collective: every rank calls it, with its own particles (anywhere in the box; positions
+        outside it are wrapped periodically)."""
+        parts = self._checked(species)
+        lo, dx = self.box_lo, self.dx
+        first, last = 0, -1
+        for pos, _ in parts:
+            if len(pos):
+                f, l = cic_plane_range(pos, lo, dx)
+                first, last = (f, l) if last < first else (min(first, f), max(last, l))
+        nw = last - first + 2 if last >= first else 0          # the highest lower plane spills into the next
+        window = np.zeros((nw,) + self._pad)
+        for pos, mass in parts:
+            cic_deposit(pos, mass, lo, dx, first, window)
+        exchange = PlaneExchange(self.comm, self._fft.planes, first, nw)
+        i0, i1 = self.local_planes
+        rho = exchange.to_owners(window).reshape((i1 - i0,) + (self.n,) * (self.dim - 1)) / np.prod(dx)
+        phi_k = self._fft.forward(rho) * self._green_particles
+        acc = np.stack([self._fft.backward(phi_k * g) for g in self._grad]).reshape((self.dim, i1 - i0) + self._pad)
+        field = exchange.from_owners(acc)
+        return [cic_interpolate(pos, lo, dx, first, field) for pos, _ in parts]
+
+    def _checked(self, species):
+        """Species as contiguous float64 (wrapped positions, masses); bad input on any rank raises on all."""
+        try:
+            if not isinstance(species, (list, tuple)):
+                raise ValueError(f"species must be a list of (pos, mass) pairs, got {type(species).__name__}")
+            parts, problem = [self._one_species(s, item) for s, item in enumerate(species)], None
+        except ValueError as err:
+            parts, problem = [], str(err)
+        if not self.comm.all(problem is None):
+            raise ValueError(problem or "species: invalid particles on another rank")
+        return parts
+
+    def _one_species(self, s, item):
+        if not (isinstance(item, (list, tuple)) and len(item) == 2):
+            raise ValueError(f"species[{s}] must be a (pos, mass) pair")
+        pos = np.asarray(item[0], dtype=np.float64)
+        mass = np.asarray(item[1], dtype=np.float64)
+        if pos.ndim != 2 or pos.shape[1] != self.dim:
+            raise ValueError(f"species[{s}] positions must have shape (N, {self.dim}), got {pos.shape}")
+        if not np.all(np.isfinite(pos)):
+            raise ValueError(f"species[{s}] positions must be finite")
+        if mass.shape != (len(pos),) or not np.all(np.isfinite(mass)) or np.any(mass < 0):
+            raise ValueError(f"species[{s}] masses must be {len(pos)} finite non-negative numbers, got shape {mass.shape}")
+        wrapped = self.box_lo + np.mod(pos - self.box_lo, self.box_size)
+        return np.ascontiguousarray(wrapped), np.ascontiguousarray(mass)

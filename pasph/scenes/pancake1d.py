@@ -1,0 +1,199 @@
+"""The cosmological pancake (Zel'dovich plane wave) of gas and dark matter, 1D: the base of the three.
+
+Einstein-de Sitter, comoving, PM gravity.  Code units are dimensionless with a physical scale:
+comoving length = the wavelength lambda (`initial.wavelength_mpc`), time = 1/H0 (so H0 = 1), mass
+such that the mean comoving total density is 1 (hence G = 3 / (8 pi)); velocity unit lambda H0.
+Gas and dark matter sit on the same lattice of Lagrangian points q, equal in number, masses in the
+ratio Omega_b : 1 - Omega_b.  With A = a / a_c, s = k_hat . q - s0 (s0 the pancake plane), the exact
+solution until the caustic at a = a_c is
+    x = q - A k_hat sin(2 pi s) / (2 pi),  v = -a^(1/2) / a_c k_hat sin(2 pi s) / (2 pi),
+    rho = mean / (1 - A cos(2 pi s)),  u = u_i (a_i / a)^2 (rho / mean)^(2/3),
+u_i set by T_i (K) at mean density at a_i.  The 2D tilted and 3D scenes subclass this one.
+"""
+import math
+
+import numpy as np
+
+from ..core.config import Param, pos_float, pos_int
+from ..core.units import CM_PER_KM, CM_PER_MPC, G_NEWTON_CGS, UnitSystem
+from .base import CollisionlessState, InitialState, Scene, lattice, require
+
+K_BOLTZMANN = 1.380649e-16       # erg / K
+M_PROTON = 1.67262192e-24        # g
+
+
+class Pancake1D(Scene):
+    name = "pancake1d"
+    summary = "1D cosmological pancake: gas + dark matter, PM gravity, EdS, exact Zel'dovich solution until the caustic"
+    dimension = 1
+    physics = ("hydro", "gravity", "cosmology", "dark_matter")
+    profile_label = "distance from the pancake plane"
+    figure = "pancake"
+    defaults = {"hydro": {"gamma": 5.0 / 3.0}, "gravity": {"mesh": 1024, "deconvolve": False}, "kernel": {"eta": 1.0},
+                "viscosity": {"switch": "caustic", "caustic_steps": 3.0}, "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
+    initial = {
+        "n_side": pos_int(64, "gas (and dark-matter) particles per box side"),
+        "wavelength_mpc": pos_float(128.0, "comoving wavelength of the perturbation, Mpc"),
+        "hubble_h": pos_float(0.5, "H0 / (100 km/s/Mpc)"),
+        "omega_b": Param(float, 0.5, "baryon fraction of the matter (Omega_b, EdS: Omega_m = 1)",
+                         check=lambda v: 0 < v < 1, requirement="in (0, 1)"),
+        "T_i": pos_float(100.0, "initial gas temperature at mean density, K"),
+        "mu": pos_float(0.6, "mean molecular weight"),
+        "a_caustic": pos_float(4.0 / 28.0, "scale factor of the caustic (a_c)"),
+        "plane_offset": Param(float, 0.0, "pancake plane from the box centre along k_hat, in wavelengths"),
+    }
+
+    # ---- geometry -------------------------------------------------------------------
+    def direction(self, cfg):
+        """Unit wave vector k_hat."""
+        return np.array([1.0])
+
+    def box_side(self, cfg):
+        return 1.0
+
+    def n_lattice(self, cfg):
+        return (cfg.initial.n_side,) * self.dimension
+
+    def box(self, cfg):
+        return np.zeros(self.dimension), np.full(self.dimension, self.box_side(cfg))
+
+    def plane(self, cfg):
+        """s0: the pancake plane's k_hat . x (the box centre's, shifted by plane_offset)."""
+        centre = np.full(self.dimension, 0.5 * self.box_side(cfg))
+        return float(self.direction(cfg) @ centre) + cfg.initial.plane_offset
+
+    def validate(self, cfg):
+        i, c = cfg.initial, cfg.cosmology
+        require(i.n_side >= 8, "initial.n_side", f"needs at least 8 particles per side (got {i.n_side})")
+        require(c.a_start < i.a_caustic, "initial.a_caustic",
+                f"the caustic must come after the start (cosmology.a_start = {c.a_start:.4g})")
+        require(c.H0 == 1.0, "cosmology.H0", "the pancake's code units have H0 = 1 (time unit 1/H0); "
+                "set the physical H0 with initial.hubble_h")
+
+    # ---- units ------------------------------------------------------------------------
+    def unit_system(self, cfg):
+        i = cfg.initial
+        h0_cgs = 100.0 * i.hubble_h * CM_PER_KM / CM_PER_MPC         # 1/s
+        length = i.wavelength_mpc * CM_PER_MPC
+        rho_crit = 3.0 * h0_cgs ** 2 / (8.0 * math.pi * G_NEWTON_CGS)
+        return UnitSystem(length_cgs=length, mass_cgs=rho_crit * length ** 3, time_cgs=1.0 / h0_cgs)
+
+    def gravitational_constant(self, cfg):
+        return 3.0 / (8.0 * math.pi)          # 4 pi G rho_mean = 3/2 H0^2 with rho_mean = H0 = 1
+
+    def u_per_kelvin(self, cfg):
+        """Specific internal energy (code units) of one kelvin."""
+        units = self.unit_system(cfg)
+        v2 = (units.length_cgs / units.time_cgs) ** 2
+        return K_BOLTZMANN / ((cfg.hydro.gamma - 1.0) * cfg.initial.mu * M_PROTON) / v2
+
+    def temperature(self, cfg, u):
+        return np.asarray(u) / self.u_per_kelvin(cfg)
+
+    # ---- the exact solution -------------------------------------------------------------
+    def phase(self, cfg, q):
+        """2 pi (k_hat . q - s0) of Lagrangian points q."""
+        return 2.0 * math.pi * (q @ self.direction(cfg) - self.plane(cfg))
+
+    def zeldovich(self, cfg, q, a):
+        """Exact (x, v, rho / mean) at Lagrangian q and scale factor a < a_c."""
+        a_c = cfg.initial.a_caustic
+        ph = self.phase(cfg, q)
+        k_hat = self.direction(cfg)
+        shift = -np.sin(ph) / (2.0 * math.pi)
+        x = q + (a / a_c) * shift[:, None] * k_hat
+        v = (math.sqrt(a) / a_c) * shift[:, None] * k_hat
+        return x, v, 1.0 / (1.0 - (a / a_c) * np.cos(ph))
+
+    def lagrangian(self, cfg):
+        side = self.box_side(cfg)
+        return lattice(self.n_lattice(cfg), np.zeros(self.dimension), np.full(self.dimension, side))
+
+    def lagrangian_of_ids(self, cfg, ids):
+        """q of particles from their ids (gas 0..N-1, dark matter N..2N-1, the same lattice)."""
+        q = self.lagrangian(cfg)
+        return q[np.asarray(ids) % len(q)]
+
+    def initial_conditions(self, cfg):
+        i, a0 = cfg.initial, cfg.cosmology.a_start
+        q = self.lagrangian(cfg)
+        n = len(q)
+        volume = self.box_side(cfg) ** self.dimension
+        x, v, over = self.zeldovich(cfg, q, a0)
+        u = i.T_i * self.u_per_kelvin(cfg) * over ** (2.0 / 3.0)
+        spacing = self.box_side(cfg) / i.n_side * over ** (-1.0 / self.dimension)
+        dark = CollisionlessState(pos=x.copy(), vel=v.copy(), mass=np.full(n, (1.0 - i.omega_b) * volume / n),
+                                  ids=np.arange(n, 2 * n, dtype=np.int64))
+        return InitialState(pos=x, vel=v, mass=np.full(n, i.omega_b * volume / n), u=u,
+                            ids=np.arange(n, dtype=np.int64), spacing=spacing, dark_matter=dark)
+
+    def distance(self, cfg, pos):
+        """Signed distance from the nearest pancake plane along k_hat (periodic: plane spacing lambda = 1)."""
+        s = pos @ self.direction(cfg) - self.plane(cfg)
+        return s - np.round(s)
+
+    def invert(self, cfg, s, a):
+        """Lagrangian phase offset sq with s = sq - A sin(2 pi sq) / (2 pi) (Newton; monotonic for A < 1)."""
+        A = a / cfg.initial.a_caustic
+        sq = np.array(s, dtype=float)
+        for _ in range(60):
+            f = sq - A * np.sin(2 * math.pi * sq) / (2 * math.pi) - s
+            sq -= f / (1.0 - A * np.cos(2 * math.pi * sq))
+        return sq
+
+    def exact_at(self, cfg, a, s):
+        """(rho / mean, v along k_hat, u) of the exact solution at signed distances s from the plane."""
+        A = a / cfg.initial.a_caustic
+        sq = self.invert(cfg, s, a)
+        over = 1.0 / (1.0 - A * np.cos(2 * math.pi * sq))
+        v = -(math.sqrt(a) / cfg.initial.a_caustic) * np.sin(2 * math.pi * sq) / (2 * math.pi)
+        u = cfg.initial.T_i * self.u_per_kelvin(cfg) * (cfg.cosmology.a_start / a) ** 2 * over ** (2.0 / 3.0)
+        return over, v, u
+
+    def scale_factor(self, cfg, t):
+        return (1.5 * t) ** (2.0 / 3.0)
+
+    def reference(self, cfg, t, pos):
+        """Zel'dovich until the caustic (None after it)."""
+        a = self.scale_factor(cfg, t)
+        if a >= cfg.initial.a_caustic:
+            return None
+        over, v, u = self.exact_at(cfg, a, self.distance(cfg, pos))
+        rho = cfg.initial.omega_b * over
+        return {"rho": rho, "vel": v[:, None] * self.direction(cfg), "P": (cfg.hydro.gamma - 1.0) * rho * u}
+
+    def profile_coordinate(self, cfg, pos):
+        return self.distance(cfg, pos)
+
+    def profile_velocity(self, cfg, pos, vel):
+        return vel @ self.direction(cfg)
+
+    def diagnostics(self, cfg, t, p, dark_matter=None):
+        """Before the caustic: relative L1 of the gas density and the largest position and velocity errors
+        of gas and dark matter against Zel'dovich (in units of the displacement and velocity amplitudes);
+        always: the extreme temperatures."""
+        n = p.n_local
+        a = self.scale_factor(cfg, t)
+        out = {"scale_factor": a, "T_min": float(self.temperature(cfg, p.u[:n]).min()),
+               "T_max": float(self.temperature(cfg, p.u[:n]).max())}
+        if a < cfg.initial.a_caustic:
+            _, _, over = self.zeldovich(cfg, self.lagrangian_of_ids(cfg, p.ids[:n]), a)
+            z = {"density_l1_relative": float(np.mean(np.abs(p.rho[:n] / cfg.initial.omega_b - over) / over))}
+            z.update(self.map_errors(cfg, a, p.pos[:n], p.vel[:n], p.ids[:n], "gas"))
+            if dark_matter is not None:
+                m = dark_matter.n_local
+                z.update(self.map_errors(cfg, a, dark_matter.pos[:m], dark_matter.vel[:m], dark_matter.ids[:m],
+                                         "dark_matter"))
+            out["zeldovich"] = z
+        return out
+
+    def map_errors(self, cfg, a, pos, vel, ids, label):
+        """Largest position and velocity errors against the exact map, relative to its amplitudes."""
+        x, v, _ = self.zeldovich(cfg, self.lagrangian_of_ids(cfg, ids), a)
+        side = self.box_side(cfg)
+        dx = pos - x
+        dx -= side * np.round(dx / side)
+        amp_x = (a / cfg.initial.a_caustic) / (2 * math.pi)
+        amp_v = math.sqrt(a) / cfg.initial.a_caustic / (2 * math.pi)
+        return {f"{label}_position_error_max": float(np.abs(dx).max() / amp_x),
+                f"{label}_velocity_error_max": float(np.abs(vel - v).max() / amp_v)}

@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
-OUT    ?= out/sod2d
+OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
 .PHONY: setup setup-parallel-hdf5 run test test-mpiio bench bench-switches clean
@@ -40,11 +40,14 @@ $(PSTAMP): pyproject.toml
 test-mpiio: setup-parallel-hdf5
 	PASPH_REQUIRE_MPIIO=1 $(PVENV)/bin/python -m pytest tests/mpi/test_collective_hdf5.py $(PYTEST_ARGS)
 
-# The flagship scene (until gravity exists: the 2D Sod tube) on $(RANKS) MPI ranks: snapshots,
-# summary.json and a plot.
+# The flagship scene: the paper's 2D tilted, shifted pancake (gas + dark matter, PM gravity, comoving)
+# on $(RANKS) MPI ranks, with ASPH and its caustic switch, then with standard SPH (always-on
+# viscosity), and the paper's Fig. 3 against the 1D reference solution.
 run: setup
-	$(BIN)/mpiexec -n $(RANKS) $(BIN)/pasph run sod2d --out $(OUT)
-	$(BIN)/pasph plot $(OUT)
+	$(BIN)/mpiexec -n $(RANKS) $(BIN)/pasph run pancake2d_tilted --out $(OUT)/asph
+	$(BIN)/mpiexec -n $(RANKS) $(BIN)/pasph run pancake2d_tilted --out $(OUT)/sph \
+		--set smoothing.method=sph --set viscosity.switch=monaghan
+	$(BIN)/pasph plot $(OUT)/asph --compare $(OUT)/sph --output $(OUT)/fig3.png
 
 test: setup
 	$(BIN)/python -m pytest tests $(PYTEST_ARGS)

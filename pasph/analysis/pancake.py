@@ -17,8 +17,10 @@ def adiabatic_temperature(T_i, a_start, a, rho_over_mean):
     return T_i * (a_start / a) ** 2 * rho_over_mean ** (2.0 / 3.0)
 
 
-def shock_profile(d, T, rho_over_mean, T_i, a_start, a):
-    """Dict of the diagnostics above, per side ('left': d < 0, 'right': d > 0) and summed."""
+def shock_profile(d, T, rho_over_mean, T_i, a_start, a, per_row=1):
+    """Dict of the diagnostics above, per side ('left': d < 0, 'right': d > 0) and summed;
+    `per_row`: gas particles per lattice sheet parallel to the plane, so that `*_per_row` counts are
+    per row of particles along the normal (the paper's "particles per shock")."""
     d, T = np.asarray(d), np.asarray(T)
     T_ad = adiabatic_temperature(T_i, a_start, a, np.asarray(rho_over_mean))
     heated = T > 10.0 * T_ad
@@ -42,5 +44,7 @@ def shock_profile(d, T, rho_over_mean, T_i, a_start, a):
             "width": float(dist[hot].max() - x_s),
         }
     out["intermediate_max"] = max(out["left"]["intermediate"], out["right"]["intermediate"])
+    out["intermediate_per_row"] = out["intermediate_max"] / per_row
     out["preshock_heated"] = out["left"]["preshock_heated"] + out["right"]["preshock_heated"]
+    out["width_max"] = max(out["left"]["width"], out["right"]["width"])
     return out

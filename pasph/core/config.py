@@ -149,6 +149,8 @@ BASE_SCHEMA = {
                            "(Cullen-Dehnen: h / (2 decay v_sig))"),
         "caustic_steps": pos_float(100.0, "caustic switch: flag a particle whose H axis would collapse "
                                    "within this many timesteps"),
+        "caustic_persist": P(bool, False, "caustic switch: a flagged particle stays heated while div v < 0 "
+                             "(it is still being compressed), not only while its H is about to invert"),
     },
     "time": {
         "t_end": pos_float(1.0, "end time (code units)"),
@@ -190,7 +192,9 @@ BASE_SCHEMA = {
 PHYSICS_SCHEMA = {
     "gravity": {
         "mesh": Param(int, 128, "PM mesh cells per side (periodic)", check=lambda v: v >= 4, requirement=">= 4"),
-        "deconvolve": P(bool, True, "divide by the CIC window twice (assignment and interpolation)"),
+        "deconvolve": P(bool, True, "Hockney-Eastwood optimal influence function for CIC (aliasing and the "
+                                    "CIC window corrected towards the force of S2 spheres 3 cells across); "
+                                    "false: the S2-softened -4 pi G S^2 / k^2 alone"),
         "fft_threads": pos_int(1, "threads of each pyFFTW plan"),
         "fft_planner": P(str, "estimate", "pyFFTW planner effort (plans are built once per run)",
                          choices=("estimate", "measure", "patient")),

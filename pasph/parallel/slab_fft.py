@@ -50,7 +50,7 @@ class SlabFFT:
         if dim == 1:
             self._fwd = _plan((n,), "float64", (half,), "complex128", (0,), "FFTW_FORWARD", *args)
             self._bwd = _plan((half,), "complex128", (n,), "float64", (0,), "FFTW_BACKWARD", *args)
-            self.modes = [np.arange(half)]
+            self.modes = [np.arange(half)]          # integer mode numbers of the (whole) spectrum
             return
         real = (n,) * (dim - 1)
         spec = (n,) * (dim - 2) + (half,)           # local axes 1.. after the r2c transform
@@ -68,6 +68,7 @@ class SlabFFT:
         full = np.fft.fftfreq(n, 1.0 / n).round().astype(np.int64)
         axis1 = full if dim == 3 else np.arange(half)
         modes = [full, axis1[c0:c1]] + ([np.arange(half)] if dim == 3 else [])
+        # integer mode numbers of the local spectrum, one array per axis, shaped to broadcast
         self.modes = [m.reshape([-1 if a == d else 1 for a in range(dim)]) for d, m in enumerate(modes)]
 
     def forward(self, local):
@@ -116,7 +117,7 @@ class PlaneExchange:
             g = (first + np.arange(count)) % n
             return g, np.searchsorted(ends, g, side="right")
 
-        g, own = owners(w0, nw)
+        _, own = owners(w0, nw)
         self._mine = [np.nonzero(own == r)[0] for r in range(comm.size)]   # my window slots, per owner
         self._theirs = []                                                   # my local planes, per sender
         for first, count in comm.allgather((w0, nw)):

@@ -6,13 +6,14 @@ dropped (that is the subtraction of rho_mean = total mass / box volume, which CI
 exactly), the spectral gradient a_k = -i D(k) phi_k with D = k except D_d = 0 on a Nyquist
 plane of an even mesh (so the operator stays real and odd), and CIC interpolation of the dim
 force components.  Assignment and interpolation use the same weights and the force operator is
-an odd convolution, so a particle feels no force of its own and sum m a = 0 to round-off.
+an odd convolution, so a particle feels no force of its own and sum m a = 0 to round-off.  (On
+a mesh of 2 cells every mode is 0 or Nyquist, so the force vanishes.)
 
 Particle Green's function.  The plain -4 pi G / k^2 with the ik gradient rings at the mesh
 scale: a particle near a mesh node sees errors that grow along the mesh axes (over 100% at 8
 cells on a 32^3 mesh), and dividing by the CIC window W^2 makes that worse.  So the target is
 the force between two S2 spheres (Hockney & Eastwood 1988, sec. 8-3) of diameter
-a = 3 max(dx), which is exactly Newtonian beyond a:
+a = 3 max(dx), which is exactly Newtonian beyond a (and softened inside it, by design):
     S(k) = 12 (2 - 2 cos u - u sin u) / u^4,  u = k a / 2.
 Without deconvolution G(k) = -4 pi G S^2(k) / k^2.  With deconvolution (default) G is Hockney &
 Eastwood's optimal influence function for CIC, which undoes both CIC passes including their
@@ -46,10 +47,12 @@ def _inverse(x):
 def _s2(k2, a):
     """S^2(k) of the S2 sphere of diameter a (its Taylor series below u = 1/2, where the closed form cancels)."""
     u = 0.5 * a * np.sqrt(k2)
-    v = u * u
-    series = 1.0 - v / 15.0 + v * v / 560.0 - v ** 3 / 37800.0 + v ** 4 / 3991680.0 - v ** 5 / 605404800.0
-    safe = np.maximum(u, 0.5)
-    s = np.where(u < 0.5, series, 12.0 * (2.0 - 2.0 * np.cos(safe) - safe * np.sin(safe)) / safe ** 4)
+    s = np.empty_like(u)
+    small = u < 0.5
+    v = u[small] ** 2
+    s[small] = 1.0 - v / 15.0 + v * v / 560.0 - v ** 3 / 37800.0 + v ** 4 / 3991680.0 - v ** 5 / 605404800.0
+    w = u[~small]
+    s[~small] = 12.0 * (2.0 - 2.0 * np.cos(w) - w * np.sin(w)) / w ** 4
     return s * s
 
 
@@ -88,7 +91,7 @@ class PMGravity:
         k = [2.0 * math.pi * m / L for m, L in zip(modes, self.box_size)]
         norm = -4.0 * math.pi * G / float(self.n) ** dim            # 1/n^D: the unnormalised FFT pair
         self._green_mesh = norm * _inverse(sum(kd * kd for kd in k))
-        d = [np.where(2 * np.abs(m) == self.n, 0.0, kd) for m, kd in zip(modes, k)]
+        dk = [np.where(2 * np.abs(m) == self.n, 0.0, kd) for m, kd in zip(modes, k)]   # the gradient's k
         a = S2_CELLS * self.dx.max()
         if deconvolve:
             numerator = 0.0
@@ -96,13 +99,13 @@ class PMGravity:
                 kj = [kd + 2.0 * math.pi * jd / h for kd, jd, h in zip(k, j, self.dx)]
                 u2 = math.prod(np.sinc(m / self.n + jd) ** 4 for m, jd in zip(modes, j))
                 kj2 = sum(x * x for x in kj)
-                numerator = numerator + u2 * sum(dd * x for dd, x in zip(d, kj)) * _s2(kj2, a) * _inverse(kj2)
+                numerator = numerator + u2 * sum(g * x for g, x in zip(dk, kj)) * _s2(kj2, a) * _inverse(kj2)
             aliased = math.prod(1.0 - np.sin(math.pi * m / self.n) ** 2 * (2.0 / 3.0) for m in modes)
-            self._green_particles = norm * numerator * _inverse(sum(dd * dd for dd in d)) / aliased ** 2
+            self._green_particles = norm * numerator * _inverse(sum(g * g for g in dk)) / aliased ** 2
         else:
             k2 = sum(kd * kd for kd in k)
             self._green_particles = norm * _s2(k2, a) * _inverse(k2)
-        self._grad = [-1j * dd for dd in d]
+        self._grad = [-1j * g for g in dk]
 
     def potential_from_density(self, rho_local):
         """phi on this rank's x-planes from a mesh density on them (shape (i1 - i0,) + (n,) * (dim - 1))."""
@@ -120,12 +123,9 @@ class PMGravity:
         outside it are wrapped periodically)."""
         parts = self._checked(species)
         lo, dx = self.box_lo, self.dx
-        first, last = 0, -1
-        for pos, _ in parts:
-            if len(pos):
-                f, l = cic_plane_range(pos, lo, dx)
-                first, last = (f, l) if last < first else (min(first, f), max(last, l))
-        nw = last - first + 2 if last >= first else 0          # the highest lower plane spills into the next
+        ranges = [cic_plane_range(pos, lo, dx) for pos, _ in parts if len(pos)]
+        first = min((f for f, _ in ranges), default=0)
+        nw = max(l for _, l in ranges) - first + 2 if ranges else 0   # the highest lower plane spills into the next
         window = np.zeros((nw,) + self._pad)
         for pos, mass in parts:
             cic_deposit(pos, mass, lo, dx, first, window)
@@ -159,6 +159,7 @@ class PMGravity:
         if not np.all(np.isfinite(pos)):
             raise ValueError(f"species[{s}] positions must be finite")
         if mass.shape != (len(pos),) or not np.all(np.isfinite(mass)) or np.any(mass < 0):
-            raise ValueError(f"species[{s}] masses must be {len(pos)} finite non-negative numbers, got shape {mass.shape}")
+            raise ValueError(f"species[{s}] masses must be {len(pos)} finite non-negative numbers, "
+                             f"got shape {mass.shape}")
         wrapped = self.box_lo + np.mod(pos - self.box_lo, self.box_size)
         return np.ascontiguousarray(wrapped), np.ascontiguousarray(mass)

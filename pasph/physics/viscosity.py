@@ -15,7 +15,10 @@ enters the energy equation).  The momentum equation always keeps the viscosity.
 - `caustic`: the ASPH shock tracking of Shapiro et al. (1996).  With S the symmetric part of
   the velocity gradient, the axis k of H shrinks at the rate r_k = e_k . S . e_k (SPH: the
   smallest eigenvalue of S); it would reach zero after tau = -1/r_k.  A particle with
-  min_k tau_k < caustic_steps * dt is flagged and only flagged particles are heated.
+  min_k tau_k < caustic_steps * dt is flagged and only flagged particles are heated; with
+  `caustic_persist` a flagged particle stays heated while div v < 0 (the deceleration through a
+  shock outlasts the few steps in which H is about to invert: without it the pancake's accretion
+  shock loses the energy of the unheated deceleration and sits at half the reference radius).
 
 The caustic flag is computed wherever the velocity gradient is (ASPH, `caustic`, `cullen_dehnen`;
 written as CausticFlag, zero elsewhere) so runs can be compared; only `caustic` uses it to gate the heating, which is why that switch does not conserve energy
@@ -38,6 +41,7 @@ class Viscosity:
         self.decay = v.decay
         self.caustic_steps = v.caustic_steps
         self.conductivity = v.conductivity
+        self.caustic_persist = v.caustic_persist
         self.beta_over_alpha = v.beta / v.alpha if v.alpha > 0 else 0.0
         self.needs_gradient = self.switch in ("caustic", "cullen_dehnen")
 
@@ -55,7 +59,12 @@ class Viscosity:
         if self.needs_gradient or smoothing.method == "asph":
             p.caustic[:n] = self.caustic_flags(p, smoothing, dt)
         if self.switch == "caustic":
-            p.heat[:n] = p.caustic[:n]
+            if self.caustic_persist:
+                # a flagged particle stays heated while it is still being compressed
+                still = (p.heat[:n] > 0) & (p.divv[:n] < 0)
+                p.heat[:n] = np.maximum(p.caustic[:n], still)
+            else:
+                p.heat[:n] = p.caustic[:n]
         elif self.switch == "balsara":
             div = np.abs(p.divv[:n])
             h_eff = smoothing.smallest_h(p, n)

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from ..analysis.pancake import shock_profile
 from ..core.config import Param, pos_float, pos_int
 from ..core.units import CM_PER_KM, CM_PER_MPC, G_NEWTON_CGS, UnitSystem
 from .base import CollisionlessState, InitialState, Scene, lattice, require
@@ -29,8 +30,8 @@ class Pancake1D(Scene):
     physics = ("hydro", "gravity", "cosmology", "dark_matter")
     profile_label = "distance from the pancake plane"
     figure = "pancake"
-    defaults = {"hydro": {"gamma": 5.0 / 3.0}, "gravity": {"mesh": 1024, "deconvolve": False}, "kernel": {"eta": 1.0},
-                "viscosity": {"switch": "caustic", "caustic_steps": 3.0}, "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
+    defaults = {"hydro": {"gamma": 5.0 / 3.0}, "gravity": {"mesh": 1024}, "kernel": {"eta": 1.0},
+                "viscosity": {"switch": "caustic", "caustic_persist": True}, "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
     initial = {
         "n_side": pos_int(64, "gas (and dark-matter) particles per box side"),
         "wavelength_mpc": pos_float(128.0, "comoving wavelength of the perturbation, Mpc"),
@@ -171,7 +172,7 @@ class Pancake1D(Scene):
     def diagnostics(self, cfg, t, p, dark_matter=None):
         """Before the caustic: relative L1 of the gas density and the largest position and velocity errors
         of gas and dark matter against Zel'dovich (in units of the displacement and velocity amplitudes);
-        always: the extreme temperatures."""
+        after it: the accretion shocks (analysis/pancake.py); always: the extreme temperatures."""
         n = p.n_local
         a = self.scale_factor(cfg, t)
         out = {"scale_factor": a, "T_min": float(self.temperature(cfg, p.u[:n]).min()),
@@ -185,6 +186,11 @@ class Pancake1D(Scene):
                 z.update(self.map_errors(cfg, a, dark_matter.pos[:m], dark_matter.vel[:m], dark_matter.ids[:m],
                                          "dark_matter"))
             out["zeldovich"] = z
+        else:
+            T = self.temperature(cfg, p.u[:n])
+            out["shock"] = shock_profile(self.distance(cfg, p.pos[:n]), T, p.rho[:n] / cfg.initial.omega_b,
+                                         cfg.initial.T_i, cfg.cosmology.a_start, a,
+                                         per_row=n / cfg.initial.n_side)
         return out
 
     def map_errors(self, cfg, a, pos, vel, ids, label):

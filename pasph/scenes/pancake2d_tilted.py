@@ -17,8 +17,8 @@ class Pancake2DTilted(Pancake1D):
     name = "pancake2d_tilted"
     summary = "2D pancake tilted at 45 degrees and shifted off the box centre (paper sec. 5), gas + dark matter"
     dimension = 2
-    defaults = {"hydro": {"gamma": 5.0 / 3.0}, "gravity": {"mesh": 128, "deconvolve": False}, "kernel": {"eta": 1.2348},
-                "viscosity": {"switch": "caustic", "caustic_steps": 3.0}, "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
+    defaults = {"hydro": {"gamma": 5.0 / 3.0}, "gravity": {"mesh": 128}, "kernel": {"eta": 1.2348},
+                "viscosity": {"switch": "caustic", "caustic_persist": True}, "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
     initial = dict(Pancake1D.initial)
     initial["plane_offset"] = Param(float, 0.1037, "pancake plane from the box centre along k_hat, in wavelengths")
 

@@ -9,8 +9,8 @@ class Pancake3D(Pancake1D):
     name = "pancake3d"
     summary = "3D cosmological pancake along x: gas + dark matter, PM gravity, EdS"
     dimension = 3
-    defaults = {"hydro": {"gamma": 5.0 / 3.0}, "gravity": {"mesh": 64, "deconvolve": False}, "kernel": {"eta": 1.2348},
-                "viscosity": {"switch": "caustic", "caustic_steps": 3.0}, "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
+    defaults = {"hydro": {"gamma": 5.0 / 3.0}, "gravity": {"mesh": 128}, "kernel": {"eta": 1.2348},
+                "viscosity": {"switch": "caustic", "caustic_persist": True}, "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
     initial = dict(Pancake1D.initial)
     initial["n_side"] = pos_int(32, "gas (and dark-matter) particles per box side")
 

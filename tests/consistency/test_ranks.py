@@ -123,3 +123,33 @@ def test_ranks_with_no_particles_run_correctly(tmp_path, method):
         for name in FIELDS:
             scale = np.max(np.abs(one[name]))
             assert np.max(np.abs(one[name] - many[name])) <= 1e-12 * scale, f"{ranks} ranks: {name}"
+
+
+def run_species(out, scene, sets, ranks):
+    """Like `run`, for both species: {PartType0: fields, PartType1: fields} sorted by ParticleIDs."""
+    run(out, scene, sets, ranks)
+    snap = read_snapshot(out / "snapshot_0001.h5")
+    result = {}
+    for name in ("PartType0", "PartType1"):
+        fields = snap.species[name]
+        order = np.argsort(fields["ParticleIDs"])
+        result[name] = {k: v[order] for k, v in fields.items()}
+    return result, snap
+
+
+@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+def test_pancake_gas_and_dark_matter_agree_on_one_two_three_ranks(tmp_path):
+    """The tilted pancake (PM gravity on the distributed slab FFT, comoving), 51 steps: 1e-10."""
+    sets = ["cosmology.a_end=0.0589"]
+    one, one_snap = run_species(tmp_path / "n1", "pancake2d_tilted", sets, 1)
+    assert one_snap.metadata["step"] >= 50
+    for ranks in (2, 3):
+        many, many_snap = run_species(tmp_path / f"n{ranks}", "pancake2d_tilted", sets, ranks)
+        assert many_snap.metadata["step"] == one_snap.metadata["step"]
+        for species in one:
+            assert np.array_equal(one[species]["ParticleIDs"], many[species]["ParticleIDs"])
+            for name in FIELDS:
+                if name in one[species]:
+                    scale = np.max(np.abs(one[species][name]))
+                    diff = np.max(np.abs(one[species][name] - many[species][name]))
+                    assert diff <= 1e-10 * scale, f"{ranks} ranks: {species}/{name}"

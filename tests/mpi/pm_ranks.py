@@ -43,16 +43,14 @@ def main():
             reference = serial.accelerations(parts)
             scale = max(np.abs(a).max() for a in reference)
             for name, rank_of in splits(comm, np.concatenate([p[:, 0] for p, _ in parts]), lo[0], size[0]):
-                owner, start = [], 0
-                for p, _ in parts:
-                    owner.append(rank_of[start:start + len(p)] == comm.rank)
-                    start += len(p)
+                owner = [r == comm.rank for r in np.split(rank_of, np.cumsum([len(p) for p, _ in parts])[:-1])]
                 mine = [(p[o], m[o]) for (p, m), o in zip(parts, owner)]
                 got = solver.accelerations(mine)
                 err = comm.max(max((np.abs(a - r[o]).max(initial=0.0) for a, r, o in zip(got, reference, owner))))
                 ok &= err <= TOL * scale
                 if comm.is_root:
-                    print(f"dim {dim} n {n:2d} {name:9s}: max |a - a_serial| / max |a| = {err / scale if scale else err:.1e}")
+                    rel = err / scale if scale else err
+                    print(f"dim {dim} n {n:2d} {name:9s}: max |a - a_serial| / max |a| = {rel:.1e}")
             rho = 1.0 + np.random.default_rng(n).random((n,) * dim)
             i0, i1 = solver.local_planes
             phi_serial = serial.potential_from_density(rho)
@@ -60,7 +58,8 @@ def main():
             ok &= err <= TOL * np.abs(phi_serial).max()
             planes = comm.gather(i1 - i0)
             if comm.is_root:
-                print(f"dim {dim} n {n:2d} potential: error {err / np.abs(phi_serial).max():.1e}, planes per rank {planes}")
+                rel = err / np.abs(phi_serial).max()
+                print(f"dim {dim} n {n:2d} potential: error {rel:.1e}, planes per rank {planes}")
     ok = comm.all(ok)
     if comm.is_root:
         print(f"ranks {comm.size}: {'PASS' if ok else 'FAIL'}")

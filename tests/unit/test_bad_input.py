@@ -76,3 +76,23 @@ def test_corrupt_snapshot_restart(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and str(bad) in err[0]
     assert sorted(os.listdir(tmp_path)) == ["snapshot_0003.h5"]
+
+
+@pytest.mark.parametrize("scene, sets, field", [
+    ("sod1d", ["gravity.mesh=64"], "gravity"),                 # no gravity in a scene that does not declare it
+    ("sod1d", ["cosmology.a_end=1"], "cosmology"),
+    ("pancake1d", ["gravity.mesh=2"], "gravity.mesh"),
+    ("pancake1d", ["cosmology.a_end=0.01"], "cosmology.a_end"),
+    ("pancake1d", ["initial.a_caustic=0.01"], "initial.a_caustic"),
+    ("pancake1d", ["initial.omega_b=1.5"], "initial.omega_b"),
+    ("pancake1d", ["cosmology.H0=70"], "cosmology.H0"),
+    ("pancake2d_tilted", ["gravity.fft_planner=fast"], "gravity.fft_planner"),
+])
+def test_bad_physics_parameters_name_the_field(scene, sets, field, tmp_path, capsys):
+    args = [scene]
+    for s in sets:
+        args += ["--set", s]
+    code, err, out = run_cli(args, tmp_path, capsys)
+    assert code == 2
+    assert len(err) == 1 and err[0].startswith(f"pasph: error: {field}"), err
+    assert not out.exists()

@@ -93,7 +93,8 @@ def _relative_errors(g, reference, seps, dirs, sources):
 
 
 def _directions(dim, n_random, rng):
-    fixed = {2: [[1, 0], [0, 1], [1, 1], [2, -1]], 3: [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [1, 1, 1], [1, -2, 0.5]]}
+    fixed = {2: [[1, 0], [0, 1], [1, 1], [2, -1]],
+             3: [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [1, 1, 1], [1, -2, 0.5]]}
     dirs = np.vstack([fixed[dim], rng.normal(size=(n_random, dim))])
     return dirs / np.linalg.norm(dirs, axis=1)[:, None]
 
@@ -185,7 +186,8 @@ def test_cic_deposit_conserves_mass_across_the_seam():
 
 
 def test_one_rank_never_imports_mpi4py():
-    code = ("import sys, numpy as np; from pasph.parallel.comm import Comm; from pasph.physics.gravity import PMGravity;"
+    code = ("import sys, numpy as np; from pasph.parallel.comm import Comm;"
+            "from pasph.physics.gravity import PMGravity;"
             "g = PMGravity(Comm.world(), 3, 8, np.zeros(3), np.ones(3), 1.0);"
             "g.accelerations([(np.random.rand(20, 3), np.ones(20))]); assert 'mpi4py' not in sys.modules; print('ok')")
     env = {k: v for k, v in os.environ.items() if k not in ("PMI_SIZE", "PMI_RANK", "OMPI_COMM_WORLD_SIZE",

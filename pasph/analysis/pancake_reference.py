@@ -33,7 +33,7 @@ Choices.
   heating is >= 0, so u > 0 however cold; adiabatic gas keeps to its adiabat to O(dV^3) per
   update.  With a = 1 and one time-step level (uniform=True) it is the compatible update: energy
   is conserved up to the O(dt^2) leapfrog term (1e-10 relative in a cold collision).  Block steps
-  (below) break that at level boundaries: 1e-5 (Sod) to 2e-4 (cold collision) relative.
+  (below) break that at level boundaries: 1e-5 (Sod), 1e-4 to 3e-4 (cold collision, 1024 to 256 cells).
 * Time: kick-drift-kick leapfrog in (x, p), the EdS factors integral dt/a (gravity), integral dt
   (pressure) and integral dt/a^2 (drift) done analytically.  Coarse steps (r-RESPA): a gravity half
   kick, the hydro sub-cycled, the dark-matter drift, gravity, a gravity half kick; a coarse step
@@ -428,7 +428,7 @@ def shock_positions(x, u, u_adiabatic, factor=10.0, behind=10):
     foot = x[i] + w * (x[i + 1] - x[i])
     half = 0.5 * u[max(i - behind, 0):i + 1].max()
     k = np.nonzero(u[:i + 1] >= half)[0][-1]
-    w = (u[k] - half) / (u[k] - u[k + 1])
+    w = min(max((u[k] - half) / (u[k] - u[k + 1]), 0.0), 1.0) if u[k] > u[k + 1] else 0.0
     return float(foot), float(x[k] + w * (x[k + 1] - x[k]))
 
 

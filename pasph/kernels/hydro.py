@@ -170,8 +170,10 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, det_g, rho, pressure, cs, alp
     """Momentum and energy equations with Monaghan artificial viscosity, SPH or ASPH.
 
     dv_i/dt = -sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2 + Pi_ij) grad W_ij
-    du_i/dt = sum_j m_j (P_i/rho_i^2 + heat_i Pi_ij / 2) v_ij . grad W_ij        (compatible form)
-         or   1/2 sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2 + heat_i Pi_ij) v_ij . grad W_ij  (symmetric)
+    du_i/dt = sum_j m_j (P_i/rho_i^2 + s_ij Pi_ij / 2) v_ij . grad W_ij        (compatible form)
+         or   1/2 sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2 + s_ij Pi_ij) v_ij . grad W_ij  (symmetric)
+    with s_ij = 2 heat_i / (heat_i + heat_j) (0 when both are 0): 1 when every particle is heated; a
+    pair's dissipation goes to whichever members are heated (the caustic switch's gate).
     Both conserve total energy exactly with the antisymmetric momentum equation;
     the compatible form makes du_i proportional to P_i, so pdV work can never
     drive a cold particle's u negative next to a hot one (the symmetric form can).
@@ -316,13 +318,17 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, det_g, rho, pressure, cs, alp
                 du_p += 0.5 * mj * q_press * gv
             else:
                 du_p += mj * pi_term * gv
+            # the pair's viscous dissipation goes to its heated members: halves when both are, all to
+            # one when only it is (energy is lost only between two unheated particles)
+            heat_sum = heat[i] + heat[j]
+            share = 2.0 * heat[i] / heat_sum if heat_sum > 0.0 else 0.0
             if hubble != 0.0:
                 gr = 0.0
                 for a in range(dim):
                     gr += gbar[a] * dx[a]
-                du_v += 0.5 * mj * visc * (gv + hubble * gr)
+                du_v += share * 0.5 * mj * visc * (gv + hubble * gr)
             else:
-                du_v += 0.5 * mj * visc * gv
+                du_v += share * 0.5 * mj * visc * gv
             if alpha_u > 0.0:
                 rho_ij = 0.5 * (rho[i] + rho[j])
                 v_u = math.sqrt(abs(pressure[i] - pressure[j]) / rho_ij)
@@ -351,7 +357,7 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, det_g, rho, pressure, cs, alp
             acc[i, 1] = ay
         if dim > 2:
             acc[i, 2] = az
-        dudt[i] = du_p + heat[i] * du_v
+        dudt[i] = du_p + du_v
         inv_rho = 1.0 / rho[i]
         if want_gradient:
             for a in range(dim):

@@ -6,10 +6,14 @@ position has an owner.
 
 Ghosts (the pair rule).  A pair (p, q) interacts when |r_pq| < max(s_p, s_q),
 s the search radius (kappa x the largest H axis, times 1 + skin).  Rank r
-therefore needs p as a ghost when p is within max(s_p, S_r) of r's slab along
-x, S_r the largest search radius on r (exchanged every build): this covers
-both p's support reaching r's particles and their supports reaching p, for any
-shape of H, since s_p bounds the ellipsoid's extent in every direction.
+therefore needs q as a ghost when q lies a gap g outside a face of r's slab
+with g < max(s_q, R_r), R_r = max over r's particles p of s_p - (distance of p
+to that face): since |r_pq| >= |x_p - x_q| = g + (distance of p to the face),
+R_r bounds how far past the face any support on r reaches (exchanged every
+build, per face).  This covers both q's support reaching r's particles and
+their supports reaching q, for any shape of H (s bounds the ellipsoid's extent
+in every direction), and is far tighter than the largest radius on r when the
+big supports sit away from the faces (the voids of a pancake).
 Every rank within that reach gets a copy, not only the neighbours, so slabs
 thinner than a support are handled (no multi-hop forwarding is needed).  On a
 periodic x axis the copy is shifted by +-L when the short way round crosses
@@ -81,23 +85,28 @@ class SlabDecomposition:
         """Append remote ghosts after the local particles (radius: search radius of each local one)."""
         comm = self.comm
         n = p.n_local
-        reach_here = float(radius.max()) if n else 0.0
-        largest = comm.allgather(reach_here)
         x = p.pos[:n, 0]
+        a, b = self.edges[comm.rank], self.edges[comm.rank + 1]
+        # how far past each face of this slab some local support reaches (0 when none does)
+        inward = (max(0.0, float(np.max(radius - (x - a)))) if n else 0.0,
+                  max(0.0, float(np.max(radius - (b - x)))) if n else 0.0)
+        reaches = comm.allgather(inward)
         shifts = (0.0, -self.length, self.length) if self.periodic else (0.0,)
         self.sends = []
         outgoing = [[] for _ in range(comm.size)]
         for r in range(comm.size):
             if r == comm.rank and not (self.periodic and comm.size == 1):
                 continue
-            a, b = self.edges[r], self.edges[r + 1]
-            reach = np.maximum(radius, largest[r])
+            lo_r, hi_r = self.edges[r], self.edges[r + 1]
             for shift in shifts:
                 if r == comm.rank and shift == 0.0:
                     continue
                 xs = x + shift
-                gap = np.maximum(np.maximum(a - xs, xs - b), 0.0)
-                idx = np.nonzero(gap < reach)[0]
+                below, above = lo_r - xs, xs - hi_r
+                need = (((below > 0) & (below < np.maximum(radius, reaches[r][0])))
+                        | ((above > 0) & (above < np.maximum(radius, reaches[r][1])))
+                        | ((below <= 0) & (above <= 0)))
+                idx = np.nonzero(need)[0]
                 if len(idx):
                     self.sends.append((r, idx, shift))
                     outgoing[r].append((idx, shift))

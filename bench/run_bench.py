@@ -55,7 +55,7 @@ def run_case(scene_name, sets):
     }
 
 
-def strong_scaling(ranks=(1, 2), n_side=128, repeats=3):
+def strong_scaling(ranks=(1, 2), n_side=128, repeats=5):
     """2D Sedov on 1 and 2 ranks (mpiexec on the real command line): wall time per step, efficiency.
 
     The rank counts are run interleaved, `repeats` times each, and the fastest run of each counts:
@@ -83,16 +83,48 @@ def strong_scaling(ranks=(1, 2), n_side=128, repeats=3):
     return rows
 
 
+PANCAKE_METHODS = {"asph": ["smoothing.method=asph", "viscosity.switch=caustic"],
+                   "sph": ["smoothing.method=sph", "viscosity.switch=monaghan"]}
+
+
+def pancake_trade(ranks=(1, 2)):
+    """The tilted pancake to a / a_c = 1.5 with ASPH (caustic switch) and SPH (always-on viscosity) on
+    1 and 2 ranks: cost (wall, steps) against accuracy (shock position and width, particles at
+    intermediate temperature per row, preshock gas heated)."""
+    mpiexec = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
+    rows = []
+    for method, sets in PANCAKE_METHODS.items():
+        for n in ranks:
+            with tempfile.TemporaryDirectory() as out:
+                cmd = [mpiexec, "-n", str(n), sys.executable, "-m", "pasph", "run", "pancake2d_tilted", "--out", out,
+                       "--quiet", "--set", "output.snapshots=2"]
+                for x in sets:
+                    cmd += ["--set", x]
+                subprocess.run(cmd, check=True, capture_output=True, timeout=1200)
+                with open(os.path.join(out, "summary.json")) as fh:
+                    s = json.load(fh)
+            shock = s["diagnostics"]["shock"]
+            rows.append({"method": method, "ranks": n, "n_steps": s["n_steps"], "wall_s": s["wall_s"],
+                         "x_shock": [shock["left"]["x_shock"], shock["right"]["x_shock"]],
+                         "width_max": shock["width_max"], "intermediate_per_row": shock["intermediate_per_row"],
+                         "preshock_heated": shock["preshock_heated"]})
+    for r in rows:
+        base = next(b for b in rows if b["method"] == r["method"] and b["ranks"] == 1)
+        r["efficiency"] = base["wall_s"] / r["wall_s"] / r["ranks"]
+    return rows
+
+
 def main():
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     run_case("sod2d", ["initial.n_dense=64", "time.t_end=0.01"])     # warm-up: compile / load the cache
     results = [run_case(name, sets) for name, sets in CASES]
     scaling = strong_scaling()
+    pancake = pancake_trade()
     meta = {"python": sys.version.split()[0], "machine": platform.machine(),
             "processor": platform.processor(), "date": time.strftime("%Y-%m-%d %H:%M:%S"),
             "ranks": 1, "threads": 1}
     with open(os.path.join(HERE, "results.json"), "w") as fh:
-        json.dump({"meta": meta, "results": results, "strong_scaling": scaling}, fh, indent=2)
+        json.dump({"meta": meta, "results": results, "strong_scaling": scaling, "pancake": pancake}, fh, indent=2)
     lines = ["| scene | settings | particles | neighbours (in support / in list) | steps | list rebuilds | wall [s] | updates/s |",
              "|---|---|---|---|---|---|---|---|"]
     for r in results:
@@ -105,6 +137,12 @@ def main():
     for r in scaling:
         lines.append(f"| {r['ranks']} rank(s) | {r['n_particles']} | {r['n_steps']} | {r['wall_per_step_s']:.4f} | "
                      f"{r['speedup']:.2f} | {r['efficiency']:.2f} | {r['imbalance_max']:.3f} |")
+    lines += ["", "| pancake2d_tilted to a/a_c = 1.5 | ranks | steps | wall [s] | efficiency | shock x (left, right) | "
+              "transition width | intermediate per row | preshock heated |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in pancake:
+        lines.append(f"| {r['method']} | {r['ranks']} | {r['n_steps']} | {r['wall_s']:.1f} | {r['efficiency']:.2f} | "
+                     f"{r['x_shock'][0]:.4f}, {r['x_shock'][1]:.4f} | {r['width_max']:.4f} | "
+                     f"{r['intermediate_per_row']:.0f} | {r['preshock_heated']} |")
     table = "\n".join(lines)
     with open(os.path.join(HERE, "results.md"), "w") as fh:
         fh.write(table + "\n")

@@ -30,6 +30,34 @@ def test_restart_from_a_middle_snapshot_is_bit_identical(run_scene, tmp_path, sc
     assert resumed["errors"] == full["errors"]
 
 
+def test_comoving_restart_with_dark_matter_is_bit_identical(run_scene, tmp_path):
+    """The tilted pancake (gas + dark matter, PM gravity, EdS) restarted from a middle snapshot."""
+    _, out = run_scene("pancake2d_tilted", "initial.n_side=16", "gravity.mesh=32", "cosmology.a_end=0.06",
+                       "output.snapshots=4")
+    restart_dir = tmp_path / "restart"
+    assert main(["run", str(out / "snapshot_0001.h5"), "--out", str(restart_dir), "--quiet"]) == 0
+    for k in (2, 3):
+        a = read_snapshot(out / f"snapshot_{k:04d}.h5")
+        b = read_snapshot(restart_dir / f"snapshot_{k:04d}.h5")
+        assert a.time == b.time and a.scale_factor == b.scale_factor
+        for species in ("PartType0", "PartType1"):
+            for name, arr in a.species[species].items():
+                assert np.array_equal(arr, b.species[species][name]), f"{species}/{name} differs in snapshot {k}"
+
+
+def test_swiftsimio_reads_dark_matter_and_temperatures(run_scene):
+    swiftsimio = pytest.importorskip("swiftsimio")
+    _, out = run_scene("pancake2d_tilted", "initial.n_side=16", "gravity.mesh=32", "cosmology.a_end=0.04",
+                       "output.snapshots=2")
+    path = out / "snapshot_0001.h5"
+    ours = read_snapshot(path)
+    data = swiftsimio.load(str(path))
+    assert np.array_equal(np.asarray(data.dark_matter.particle_ids.value), ours.species["PartType1"]["ParticleIDs"])
+    assert np.array_equal(np.asarray(data.gas.temperatures.value), ours.gas["Temperatures"])
+    assert str(data.gas.temperatures.units) == "K"
+    assert float(data.metadata.scale_factor) == pytest.approx(0.04)
+
+
 def test_restart_can_extend_the_end_time(run_scene, tmp_path):
     _, out = run_scene("sod1d", "initial.n_dense=200", "time.t_end=0.05", "output.snapshots=2")
     longer = tmp_path / "longer"

@@ -1,5 +1,6 @@
 """`pasph plot DIR`: the last snapshot of a run against the scene's reference solution."""
 import glob
+import json
 import os
 
 import matplotlib
@@ -13,7 +14,16 @@ from ..io.snapshot import read_snapshot  # noqa: E402
 
 
 def snapshots(run_dir):
-    paths = sorted(glob.glob(os.path.join(run_dir, "snapshot_[0-9][0-9][0-9][0-9].h5")))
+    """The run's snapshots in order: those its summary.json lists (so files left in the directory by
+    an earlier, longer run are not taken for this one's), else every snapshot_NNNN.h5 there."""
+    summary = os.path.join(run_dir, "summary.json")
+    paths = []
+    if os.path.exists(summary):
+        with open(summary) as fh:
+            listed = json.load(fh).get("snapshots", [])
+        paths = [os.path.join(run_dir, name) for name in listed if os.path.exists(os.path.join(run_dir, name))]
+    if not paths:
+        paths = sorted(glob.glob(os.path.join(run_dir, "snapshot_[0-9][0-9][0-9][0-9].h5")))
     if not paths:
         raise ConfigError("", f"{run_dir}: no snapshot_NNNN.h5 files to plot")
     return paths

@@ -30,8 +30,11 @@ class Pancake1D(Scene):
     physics = ("hydro", "gravity", "cosmology", "dark_matter")
     profile_label = "distance from the pancake plane"
     figure = "pancake"
+    # caustic_steps 300: in 1D the global step is ~5x shorter against the shock's collapse time than in
+    # 2D (the dense core sets it), and at 100 the switch misses the shock (docs/validation.md)
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "gravity": {"mesh": 1024}, "kernel": {"eta": 1.0},
-                "viscosity": {"switch": "caustic", "caustic_persist": True}, "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
+                "viscosity": {"switch": "caustic", "caustic_persist": True, "caustic_steps": 300.0},
+                "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
     initial = {
         "n_side": pos_int(64, "gas (and dark-matter) particles per box side"),
         "wavelength_mpc": pos_float(128.0, "comoving wavelength of the perturbation, Mpc"),

@@ -70,3 +70,21 @@ def test_tilted_pancake_after_the_caustic_asph_against_sph_and_the_reference(run
     assert a_shock["preshock_heated"] < s_shock["preshock_heated"]
     t_misfit, rho_misfit = postshock_misfit(scene, cfg, last_snapshot(out_a), ref)
     assert t_misfit < 0.35 and rho_misfit < 0.3                         # dex; docs/validation.md
+
+
+def test_pancake1d_after_the_caustic_matches_the_reference(run_scene):
+    """1D, 64 particles, a / a_c = 1.5: the shock within a particle spacing of the reference, one
+    particle in the transition, the postshock gas within 0.15 dex (measured 0.06 in T, 0.05 in rho)."""
+    from pasph.analysis.pancake_reference import run_pancake_reference
+
+    summary, out = run_scene("pancake1d", "output.snapshots=2")
+    scene = get_scene("pancake1d")
+    cfg = resolve(build_schema(scene), summary["parameters"])
+    ref = run_pancake_reference(1.5 * A_C, n_cells=1024, n_sheets=4096, u_i=cfg.initial.T_i * scene.u_per_kelvin(cfg))
+    shock = summary["diagnostics"]["shock"]
+    for side in ("left", "right"):
+        assert abs(shock[side]["x_shock"] - ref["x_shock"]) < 1.0 / 64
+        assert shock[side]["T_post"] / shock[side]["T_pre"] > 10 ** 7.5
+    assert shock["intermediate_per_row"] <= 1.0
+    t_misfit, rho_misfit = postshock_misfit(scene, cfg, last_snapshot(out), ref)
+    assert t_misfit < 0.15 and rho_misfit < 0.15

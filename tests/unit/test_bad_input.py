@@ -96,3 +96,19 @@ def test_bad_physics_parameters_name_the_field(scene, sets, field, tmp_path, cap
     assert code == 2
     assert len(err) == 1 and err[0].startswith(f"pasph: error: {field}"), err
     assert not out.exists()
+
+
+def test_restart_of_a_pancake_snapshot_without_dark_matter_names_it(tmp_path, capsys):
+    import h5py
+
+    out = tmp_path / "run"
+    assert main(["run", "pancake1d", "--out", str(out), "--quiet", "--set", "initial.n_side=16",
+                 "--set", "gravity.mesh=64", "--set", "cosmology.a_end=0.04", "--set", "output.snapshots=2"]) == 0
+    snap = out / "snapshot_0001.h5"
+    with h5py.File(snap, "a") as f:
+        del f["PartType1"]
+    capsys.readouterr()
+    code = main(["run", str(snap), "--out", str(tmp_path / "again"), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "PartType1" in err[0], err
+    assert not (tmp_path / "again").exists()

@@ -195,6 +195,12 @@ PHYSICS_SCHEMA = {
         "deconvolve": P(bool, True, "Hockney-Eastwood optimal influence function for CIC (aliasing and the "
                                     "CIC window corrected towards the force of S2 spheres 3 cells across); "
                                     "false: the S2-softened -4 pi G S^2 / k^2 alone"),
+        "assignment": P(str, "cic", "mass assignment and force interpolation (the same both ways): "
+                        "cloud-in-cell or triangular-shaped cloud", choices=("cic", "tsc")),
+        "interlace": P(bool, False, "average with a second solve on the mesh shifted by half a cell "
+                       "(cancels the odd aliases; twice the cost)"),
+        "softening_cells": pos_float(3.0, "diameter of the S2 target shape of the force, in mesh cells "
+                                     "(Newtonian beyond it)"),
         "fft_threads": pos_int(1, "threads of each pyFFTW plan"),
         "fft_planner": P(str, "estimate", "pyFFTW planner effort (plans are built once per run)",
                          choices=("estimate", "measure", "patient")),

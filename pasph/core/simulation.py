@@ -138,7 +138,9 @@ class Simulation:
             g = cfg.gravity
             self.gravity = PMGravity(comm, self.dim, g.mesh, self.boundaries.lo, self.boundaries.box,
                                      scene.gravitational_constant(cfg), deconvolve=g.deconvolve,
-                                     fft_threads=g.fft_threads, planner=FFT_PLANNERS[g.fft_planner])
+                                     fft_threads=g.fft_threads, planner=FFT_PLANNERS[g.fft_planner],
+                                     assignment=g.assignment, interlace=g.interlace,
+                                     softening_cells=g.softening_cells)
         self.initial_totals = initial_totals
         self.snapshots_written = []
         self.collective_hdf5 = comm.size > 1 and use_collective_hdf5(cfg.output.parallel_hdf5)

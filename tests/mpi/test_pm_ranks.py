@@ -1,4 +1,5 @@
-"""PM gravity under mpiexec: 1, 2 and 3 ranks give the serial accelerations and potential to 1e-12."""
+"""PM gravity under mpiexec: 1, 2 and 3 ranks give the serial accelerations and potential to 1e-12
+(CIC, and TSC with interlacing)."""
 import os
 import shutil
 import subprocess
@@ -16,6 +17,6 @@ def test_pm_accelerations_agree_across_rank_counts(ranks):
     done = subprocess.run([MPIEXEC, "-n", str(ranks), sys.executable, os.path.join(HERE, "pm_ranks.py")],
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0 and f"ranks {ranks}: PASS" in done.stdout, done.stdout + done.stderr[-2000:]
-    assert done.stdout.count("max |a - a_serial|") == 36 and done.stdout.count("potential: error") == 12
+    assert done.stdout.count("max |a - a_serial|") == 72 and done.stdout.count("potential: error") == 24
     if ranks == 3:
         assert "planes per rank [1, 1, 0]" in done.stdout       # a mesh of 2 planes leaves a rank with none

@@ -1,5 +1,6 @@
 """PM gravity on one rank: single Fourier modes, two-body forces against exact periodic ones
-(Ewald sums in 2D and 3D, the sheet formula in 1D), momentum, no self-force, bad input."""
+(Ewald sums in 2D and 3D, the sheet formula in 1D) for CIC and for TSC with interlacing,
+momentum, no self-force, bad input."""
 import itertools
 import math
 import os
@@ -10,7 +11,7 @@ import numpy as np
 import pytest
 from scipy.special import erfc
 
-from pasph.kernels.pm import cic_deposit
+from pasph.kernels.pm import deposit, plane_range
 from pasph.parallel.comm import Comm
 from pasph.physics.gravity import PMGravity
 
@@ -148,12 +149,45 @@ def test_two_sheets_1d_match_the_exact_force():
     assert err[0].max() <= 0.025 and err[1:].max() <= 0.01
 
 
+# TSC with interlacing on a 3.5-cell S2 target: the most accurate option beyond 3 cells (measured on 32^3
+# in 3D: max 0.37 / 0.22 / 0.10 / 0.07 / 0.08% at 3 / 4 / 6 / 8 / 10.7 cells; 18% at 2 cells, inside the target)
+BEST = dict(assignment="tsc", interlace=True, softening_cells=3.5)
+
+
+@pytest.mark.parametrize("dim, reference, seed, bounds", [
+    (3, ewald_3d, 11, (0.2, 0.005, 0.003, 0.0015)), (2, ewald_2d, 12, (0.1, 0.0025, 0.001, 0.0005))])
+def test_two_body_force_tsc_interlaced_matches_ewald_and_beats_cic(dim, reference, seed, bounds):
+    rng = np.random.default_rng(seed)
+    dirs, sources = _directions(dim, 12, rng), _sources(dim, N_MESH, rng)
+    best = PMGravity(SERIAL, dim, N_MESH, np.zeros(dim), np.ones(dim), G=1.0, **BEST)
+    err = _relative_errors(best, reference, SEPS, dirs, sources)
+    _report(f"{dim}D, {N_MESH}^{dim}, {BEST}", SEPS, err)
+    cic = _relative_errors(PMGravity(SERIAL, dim, N_MESH, np.zeros(dim), np.ones(dim), G=1.0),
+                           reference, SEPS, dirs, sources)
+    at_two, beyond_three, beyond_four, far = bounds
+    assert err[0].max() <= at_two and err[SEPS >= 3].max() <= beyond_three
+    assert err[SEPS >= 4].max() <= beyond_four and err[SEPS >= 6].max() <= far
+    assert np.all(cic[SEPS >= 3].max(axis=1) > 5 * err[SEPS >= 3].max(axis=1))
+
+
+def test_two_sheets_1d_tsc_interlaced():
+    g = PMGravity(SERIAL, 1, N_MESH, np.zeros(1), np.ones(1), G=1.0, **BEST)
+    sources = _sources(1, N_MESH, np.random.default_rng(13))
+    err = _relative_errors(g, sheets_1d, SEPS, np.array([[1.0], [-1.0]]), sources)
+    _report(f"1D, {N_MESH} cells, {BEST}", SEPS, err)
+    assert err[0].max() <= 0.03 and err[1:].max() <= 0.001
+
+
 # ---- 3. momentum, self-force, periodicity, mass ---------------------------------------------------------------
+OPTIONS = [dict(), dict(assignment="tsc"), dict(interlace=True), BEST]
+
+
+@pytest.mark.parametrize("options", OPTIONS)
 @pytest.mark.parametrize("dim, n", [(1, 33), (2, 32), (3, 17)])
-def test_total_momentum_and_self_force_vanish(dim, n):
+def test_total_momentum_and_self_force_vanish(dim, n, options):
     rng = np.random.default_rng(dim)
     size = np.array([1.0, 1.3, 0.8])[:dim]
-    g = PMGravity(SERIAL, dim, n, np.zeros(dim), size, G=1.0)
+    g = PMGravity(SERIAL, dim, n, np.zeros(dim), size, G=1.0, **options)
     species = [(rng.random((300, dim)) * size, rng.uniform(0.5, 1.5, 300)),
                (rng.random((100, dim)) * size, rng.uniform(0.1, 0.2, 100))]
     accs = g.accelerations(species)
@@ -165,9 +199,10 @@ def test_total_momentum_and_self_force_vanish(dim, n):
         assert np.abs(alone).max() <= 1e-12 / g.dx.min() ** (dim - 1)
 
 
-def test_positions_outside_the_box_are_periodic_images():
+@pytest.mark.parametrize("options", OPTIONS)
+def test_positions_outside_the_box_are_periodic_images(options):
     rng = np.random.default_rng(5)
-    g = PMGravity(SERIAL, 2, 16, np.array([0.5, -1.0]), np.array([2.0, 1.0]), G=1.0)
+    g = PMGravity(SERIAL, 2, 16, np.array([0.5, -1.0]), np.array([2.0, 1.0]), G=1.0, **options)
     pos, mass = 0.5 + rng.random((50, 2)) * [2.0, 1.0] - [0.0, 1.0], rng.random(50)
     shifted = pos + np.array([2.0, 1.0]) * rng.integers(-2, 3, (50, 2))
     a, = g.accelerations([(pos, mass)])
@@ -175,14 +210,27 @@ def test_positions_outside_the_box_are_periodic_images():
     assert np.abs(a - b).max() <= 1e-12 * np.abs(a).max()
 
 
-def test_cic_deposit_conserves_mass_across_the_seam():
+@pytest.mark.parametrize("order", [2, 3])
+def test_deposit_conserves_mass_across_the_seam(order):
     rng = np.random.default_rng(6)
     pos = rng.random((200, 3)) * [1.0, 1.0, 1.0]
     mass = rng.random(200)
     dx = np.full(3, 1.0 / 8)
-    window = np.zeros((10, 8, 8))
-    cic_deposit(pos, mass, np.zeros(3), dx, -1, window)
+    first, last = plane_range(pos, np.zeros(3), dx, order)
+    assert (first, last) == (-1, 8)          # CIC and TSC both spill one plane past each end of the mesh
+    window = np.zeros((last - first + 1, 8, 8))
+    deposit(pos, mass, np.zeros(3), dx, order, first, window)
     assert window.sum() == pytest.approx(mass.sum(), rel=1e-14)
+
+
+def test_tsc_stencil_spans_three_planes_with_quadratic_weights():
+    dx, lo = np.ones(1), np.zeros(1)
+    for x, planes, weights in [(2.5, (1, 3), [0.125, 0.75, 0.125]), (2.9, (1, 3), [0.005, 0.59, 0.405]),
+                               (3.1, (2, 4), [0.405, 0.59, 0.005])]:
+        assert plane_range(np.array([[x]]), lo, dx, 3) == planes
+        window = np.zeros((5, 1, 1))
+        deposit(np.array([[x]]), np.ones(1), lo, dx, 3, 0, window)
+        assert np.allclose(window[planes[0]:planes[1] + 1, 0, 0], weights, rtol=0, atol=1e-14)
 
 
 def test_one_rank_never_imports_mpi4py():
@@ -204,6 +252,8 @@ GOOD = dict(comm=SERIAL, dim=2, n_mesh=8, box_lo=[0.0, 0.0], box_size=[1.0, 1.0]
     ({"n_mesh": 1}, "n_mesh"), ({"n_mesh": 8.0}, "n_mesh"), ({"dim": 4}, "dim"),
     ({"box_size": [1.0, -1.0]}, "box_size"), ({"box_size": [1.0]}, "box_size"), ({"box_lo": [0.0, np.nan]}, "box_lo"),
     ({"G": np.inf}, "G"), ({"G": 0.0}, "G"), ({"fft_threads": 0}, "fft_threads"), ({"planner": "FFTW_FAST"}, "planner"),
+    ({"assignment": "ngp"}, "assignment"), ({"interlace": 1}, "interlace"), ({"softening_cells": 0.0}, "softening_cells"),
+    ({"softening_cells": np.nan}, "softening_cells"), ({"softening_cells": True}, "softening_cells"),
 ])
 def test_bad_parameters_name_themselves(change, name):
     with pytest.raises(ValueError, match=f"^{name} "):

@@ -249,6 +249,8 @@ def build_schema(scene):
     for physics in scene.physics:
         if physics in PHYSICS_SCHEMA:
             schema[physics] = copy.deepcopy(PHYSICS_SCHEMA[physics])
+    if "cosmology" in scene.physics:
+        del schema["time"]["t_end"]        # a comoving run spans cosmology.a_start .. a_end
     for section, entries in scene.defaults.items():
         for key, value in entries.items():
             if isinstance(value, Param):

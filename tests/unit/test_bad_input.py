@@ -87,6 +87,8 @@ def test_corrupt_snapshot_restart(tmp_path, capsys):
     ("pancake1d", ["initial.omega_b=1.5"], "initial.omega_b"),
     ("pancake1d", ["cosmology.H0=70"], "cosmology.H0"),
     ("pancake2d_tilted", ["gravity.fft_planner=fast"], "gravity.fft_planner"),
+    ("pancake2d_tilted", ["time.t_end=1"], "time.t_end"),        # comoving runs end at cosmology.a_end
+    ("pancake2d_tilted", ["gravity.assignment=ngp"], "gravity.assignment"),
 ])
 def test_bad_physics_parameters_name_the_field(scene, sets, field, tmp_path, capsys):
     args = [scene]

@@ -183,7 +183,7 @@ class Simulation:
             sim.boundaries.apply(dm.pos[: dm.n_local], dm.vel[: dm.n_local])
         sim.viscosity.initialise(p)
         if sim.smoothing.method == "asph":
-            sim.start_isotropic()
+            sim.start_asph()
         sim.compute_forces()
         sim.initial_totals = sim.global_totals()
         return sim
@@ -228,13 +228,14 @@ class Simulation:
         return h_max
 
     # ---- physics ------------------------------------------------------------------------
-    def start_isotropic(self):
-        """ASPH starts from H = h I with h from one SPH density iteration."""
+    def start_asph(self):
+        """ASPH starts from H = h S: h from one SPH density iteration, S the scene's initial shape of
+        the local particles (after the first build's migration), or I."""
         sph = SPHSmoothing(self.cfg, self.dim, self.kid, self.smoothing.h_max)
         self.nlist.support = sph.support
         self.nlist.build(self.p, self.geometry, self.boundaries, self.comm)
         sph.density(self)
-        self.smoothing.initialise(self.p)
+        self.smoothing.initialise(self.p, self.scene.initial_shape(self.cfg, self.p.ids[: self.p.n_local]))
         self.nlist.support = self.smoothing.support
         self.nlist.force_rebuild = True
 

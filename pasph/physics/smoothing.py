@@ -110,10 +110,16 @@ class ASPHSmoothing(SPHSmoothing):
         self.corrected_gradient = sm.velocity_gradient == "corrected"
         self.limiter = Limiter(sm.h_min, h_max, sm.min_axis_ratio)
 
-    def initialise(self, p):
-        """Start isotropic: H = h I from the SPH density iteration."""
+    def initialise(self, p, shape=None):
+        """Start from H = h S, h from the SPH density iteration and S the scene's initial shape
+        (symmetric positive definite, scaled here to det S = 1), or S = I (isotropic)."""
         n = p.n_local
-        metric = (p.h[:n] ** -2.0)[:, None, None] * np.eye(self.dim)
+        if shape is None:
+            metric = (p.h[:n] ** -2.0)[:, None, None] * np.eye(self.dim)
+        else:
+            unit = shape / np.linalg.det(shape)[:, None, None] ** (1.0 / self.dim)
+            inverse = np.linalg.inv(unit)
+            metric = (p.h[:n] ** -2.0)[:, None, None] * (inverse @ inverse)
         self.set_metric(p, metric, limit=False)
 
     def sync_tensor(self, p):

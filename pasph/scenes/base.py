@@ -79,6 +79,11 @@ class Scene:
         """Per-step integer diagnostics of the local particles (summed over ranks; summary keeps the max)."""
         return {}
 
+    def initial_shape(self, cfg, ids):
+        """ASPH: the shape of each particle's initial H (any scale; None: isotropic), from global ids:
+        scenes whose initial conditions are a known deformation of a lattice give its Jacobian."""
+        return None
+
     def unit_system(self, cfg):
         """The code units of this run (snapshots record them)."""
         return UnitSystem.from_name(cfg.units.system)

@@ -118,6 +118,16 @@ class Pancake1D(Scene):
         q = self.lagrangian(cfg)
         return q[np.asarray(ids) % len(q)]
 
+    def initial_shape(self, cfg, ids):
+        """The Zel'dovich map's Jacobian dx/dq = I - A cos(phase) k_hat k_hat^T at a_start: the lattice's
+        kernel deformed as the particles were (an isotropic start would be 1 / (1 - A) too wide along k)."""
+        if self.dimension == 1:
+            return None
+        A = cfg.cosmology.a_start / cfg.initial.a_caustic
+        k_hat = self.direction(cfg)
+        squeeze = A * np.cos(self.phase(cfg, self.lagrangian_of_ids(cfg, ids)))
+        return np.eye(self.dimension) - squeeze[:, None, None] * np.outer(k_hat, k_hat)
+
     def initial_conditions(self, cfg):
         i, a0 = cfg.initial, cfg.cosmology.a_start
         q = self.lagrangian(cfg)

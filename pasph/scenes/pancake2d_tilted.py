@@ -17,7 +17,10 @@ class Pancake2DTilted(Pancake1D):
     name = "pancake2d_tilted"
     summary = "2D pancake tilted at 45 degrees and shifted off the box centre (paper sec. 5), gas + dark matter"
     dimension = 2
-    defaults = {"hydro": {"gamma": 5.0 / 3.0}, "gravity": {"mesh": 128}, "kernel": {"eta": 1.2348},
+    # eta = 1 (~13 neighbours in the ellipse): with the Zel'dovich Jacobian as the initial H shape it
+    # resolves the cusp at a = 0.9 a_c to 1.8% (2.5% at eta 1.2348), and sharpens the shocks
+    # (docs/validation.md)
+    defaults = {"hydro": {"gamma": 5.0 / 3.0}, "gravity": {"mesh": 128}, "kernel": {"eta": 1.0},
                 "viscosity": {"switch": "caustic", "caustic_persist": True}, "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
     initial = dict(Pancake1D.initial)
     initial["plane_offset"] = Param(float, 0.1037, "pancake plane from the box centre along k_hat, in wavelengths")

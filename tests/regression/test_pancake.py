@@ -21,8 +21,7 @@ def test_pancake_matches_zeldovich_before_the_caustic(run_scene, scene):
     summary, out = run_scene(scene, f"cosmology.a_end={0.9 * A_C}", "output.snapshots=2")
     z = summary["diagnostics"]["zeldovich"]
     assert summary["final_scale_factor"] == pytest.approx(0.9 * A_C, rel=1e-12)
-    bound = {"pancake1d": 0.02, "pancake2d_tilted": 0.04}[scene]     # 2D: the cusp (docs/validation.md)
-    assert z["density_l1_relative"] <= bound
+    assert z["density_l1_relative"] <= 0.02
     for species in ("gas", "dark_matter"):
         assert z[f"{species}_position_error_max"] < 0.01          # of the displacement amplitude
         assert z[f"{species}_velocity_error_max"] < 0.05
@@ -66,7 +65,7 @@ def test_tilted_pancake_after_the_caustic_asph_against_sph_and_the_reference(run
         assert abs(a_side["x_shock"] - ref["x_shock"]) < sheet
     assert a_shock["intermediate_per_row"] <= 2.0
     assert s_shock["intermediate_per_row"] >= 2.0
-    assert s_shock["width_max"] >= 2.0 * max(a_shock["width_max"], sheet)
+    assert s_shock["width_max"] >= max(2.0 * a_shock["width_max"], 1.5 * sheet)
     assert a_shock["preshock_heated"] < s_shock["preshock_heated"]
     t_misfit, rho_misfit = postshock_misfit(scene, cfg, last_snapshot(out_a), ref)
     assert t_misfit < 0.35 and rho_misfit < 0.3                         # dex; docs/validation.md

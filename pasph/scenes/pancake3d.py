@@ -9,10 +9,12 @@ class Pancake3D(Pancake1D):
     name = "pancake3d"
     summary = "3D cosmological pancake along x: gas + dark matter, PM gravity, EdS"
     dimension = 3
-    defaults = {"hydro": {"gamma": 5.0 / 3.0}, "gravity": {"mesh": 128}, "kernel": {"eta": 1.2348},
+    # eta = 1 (~33 neighbours in the ellipsoid), as in 2D, and 40^3: density L1 at 0.9 a_c 1.7%
+    # (32^3: 2.1%, and 2.3% at eta 0.9, 2.7% at 1.1; 4.2% at 1.2348 with an isotropic start)
+    defaults = {"hydro": {"gamma": 5.0 / 3.0}, "gravity": {"mesh": 128}, "kernel": {"eta": 1.0},
                 "viscosity": {"switch": "caustic", "caustic_persist": True}, "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
     initial = dict(Pancake1D.initial)
-    initial["n_side"] = pos_int(32, "gas (and dark-matter) particles per box side")
+    initial["n_side"] = pos_int(40, "gas (and dark-matter) particles per box side")
 
     def direction(self, cfg):
         return np.array([1.0, 0.0, 0.0])

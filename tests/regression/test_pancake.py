@@ -1,5 +1,10 @@
 """Cosmological pancakes: Zel'dovich before the caustic, the accretion shocks after it (docs/validation.md)."""
 import glob
+import json
+import os
+import shutil
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -87,3 +92,24 @@ def test_pancake1d_after_the_caustic_matches_the_reference(run_scene):
     assert shock["intermediate_per_row"] <= 1.0
     t_misfit, rho_misfit = postshock_misfit(scene, cfg, last_snapshot(out), ref)
     assert t_misfit < 0.15 and rho_misfit < 0.15
+
+
+MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
+
+
+@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+def test_pancake3d_matches_zeldovich_before_the_caustic_on_two_ranks(tmp_path):
+    """The 3D pancake at its default 40^3 (about two minutes on 2 ranks): density L1 <= 2%."""
+    out = tmp_path / "p3"
+    cmd = [MPIEXEC, "-n", "2", sys.executable, "-m", "pasph", "run", "pancake3d", "--out", str(out), "--quiet",
+           "--set", f"cosmology.a_end={0.9 * A_C}", "--set", "output.snapshots=2"]
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
+    assert done.returncode == 0, done.stderr[-2000:]
+    summary = json.loads((out / "summary.json").read_text())
+    z = summary["diagnostics"]["zeldovich"]
+    assert summary["n_particles"] == 40 ** 3 and summary["n_ranks"] == 2
+    assert z["density_l1_relative"] <= 0.02
+    for species in ("gas", "dark_matter"):
+        assert z[f"{species}_position_error_max"] < 0.01
+        assert z[f"{species}_velocity_error_max"] < 0.05

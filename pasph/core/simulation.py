@@ -97,6 +97,8 @@ class Simulation:
         unknown = set(scene.physics) - IMPLEMENTED_PHYSICS
         if unknown:
             raise ConfigError("scene.name", f"{scene.name} needs physics this release lacks: {sorted(unknown)}")
+        if "dark_matter" in scene.physics and "gravity" not in scene.physics:
+            raise ConfigError("scene.name", f"{scene.name} has dark matter but no gravity to move it")
         self.scene = scene
         self.cfg = cfg
         self.comm = comm

@@ -153,3 +153,27 @@ def test_pancake_gas_and_dark_matter_agree_on_one_two_three_ranks(tmp_path):
                     scale = np.max(np.abs(one[species][name]))
                     diff = np.max(np.abs(one[species][name] - many[species][name]))
                     assert diff <= 1e-10 * scale, f"{ranks} ranks: {species}/{name}"
+
+
+@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+def test_pancake_written_on_two_ranks_restarts_on_one(tmp_path):
+    """Gas and dark matter through the per-rank files + virtual-dataset master, continued on 1 rank."""
+    sets = ["initial.n_side=16", "gravity.mesh=32", "cosmology.a_end=0.06", "output.snapshots=3"]
+    cmd = [MPIEXEC, "-n", "2", sys.executable, "-m", "pasph", "run", "pancake2d_tilted", "--out", str(tmp_path / "two"),
+           "--quiet"]
+    for s in sets:
+        cmd += ["--set", s]
+    assert subprocess.run(cmd, capture_output=True, timeout=240).returncode == 0
+    cont = [sys.executable, "-m", "pasph", "run", str(tmp_path / "two" / "snapshot_0001.h5"), "--out",
+            str(tmp_path / "one"), "--quiet"]
+    assert subprocess.run(cont, capture_output=True, timeout=240).returncode == 0
+    a = read_snapshot(tmp_path / "two" / "snapshot_0002.h5")
+    b = read_snapshot(tmp_path / "one" / "snapshot_0002.h5")
+    assert a.scale_factor == b.scale_factor
+    for species in ("PartType0", "PartType1"):
+        fa, fb = a.species[species], b.species[species]
+        oa, ob = np.argsort(fa["ParticleIDs"]), np.argsort(fb["ParticleIDs"])
+        assert np.array_equal(fa["ParticleIDs"][oa], fb["ParticleIDs"][ob])
+        for name in ("Coordinates", "Velocities"):
+            scale = np.max(np.abs(fa[name]))
+            assert np.max(np.abs(fa[name][oa] - fb[name][ob])) <= 1e-12 * scale, f"{species}/{name}"

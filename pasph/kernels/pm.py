@@ -49,6 +49,20 @@ def plane_range(pos, lo, dx, order):
 
 
 @njit(cache=True)
+def _stencil(pos, lo, dx, order, w0, wx, wy, wz):
+    """First window cell (x relative to plane w0, y, z) of one particle's stencil; weights into wx, wy, wz
+    (wy, wz stay 1 beyond the problem's dimension)."""
+    dim = pos.shape[0]
+    ix = _axis(pos[0], lo[0], dx[0], order, wx) - w0
+    iy, iz = 0, 0
+    if dim > 1:
+        iy = _axis(pos[1], lo[1], dx[1], order, wy)
+    if dim > 2:
+        iz = _axis(pos[2], lo[2], dx[2], order, wz)
+    return ix, iy, iz
+
+
+@njit(cache=True)
 def deposit(pos, mass, lo, dx, order, w0, window):
     """Add each particle's mass to the order^dim cells around it in `window` (x-plane w0 at index 0)."""
     dim = pos.shape[1]
@@ -60,12 +74,7 @@ def deposit(pos, mass, lo, dx, order, w0, window):
     ny = order if dim > 1 else 1
     nz = order if dim > 2 else 1
     for p in range(pos.shape[0]):
-        ix = _axis(pos[p, 0], lo[0], dx[0], order, wx) - w0
-        iy, iz = 0, 0
-        if dim > 1:
-            iy = _axis(pos[p, 1], lo[1], dx[1], order, wy)
-        if dim > 2:
-            iz = _axis(pos[p, 2], lo[2], dx[2], order, wz)
+        ix, iy, iz = _stencil(pos[p], lo, dx, order, w0, wx, wy, wz)
         for a in range(order):
             wa = mass[p] * wx[a]
             for b in range(ny):
@@ -89,12 +98,7 @@ def interpolate(pos, lo, dx, order, w0, field):
     ny = order if dim > 1 else 1
     nz = order if dim > 2 else 1
     for p in range(pos.shape[0]):
-        ix = _axis(pos[p, 0], lo[0], dx[0], order, wx) - w0
-        iy, iz = 0, 0
-        if dim > 1:
-            iy = _axis(pos[p, 1], lo[1], dx[1], order, wy)
-        if dim > 2:
-            iz = _axis(pos[p, 2], lo[2], dx[2], order, wz)
+        ix, iy, iz = _stencil(pos[p], lo, dx, order, w0, wx, wy, wz)
         for a in range(order):
             for b in range(ny):
                 wb = wx[a] * wy[b]

@@ -120,6 +120,23 @@ class Scene:
         return {}
 
 
+class PlanarScene(Scene):
+    """A scene whose exact solution is a 1D profile along x (`tube_profile`: rho, v_x, P at x)."""
+
+    def tube_profile(self, cfg, t, x):
+        raise NotImplementedError
+
+    def reference_profile(self, cfg, t, coord):
+        rho, v, p = self.tube_profile(cfg, t, coord)
+        return {"rho": rho, "v": v, "P": p}
+
+    def reference(self, cfg, t, pos):
+        rho, v, p = self.tube_profile(cfg, t, pos[:, 0])
+        vel = np.zeros_like(pos)
+        vel[:, 0] = v
+        return {"rho": rho, "vel": vel, "P": p}
+
+
 def lattice(n_per_dim, lo, hi):
     """Cell-centred lattice of n_per_dim[d] points over [lo, hi) in each dimension, x fastest-varying last."""
     axes = [lo[d] + (np.arange(n_per_dim[d]) + 0.5) * (hi[d] - lo[d]) / n_per_dim[d]

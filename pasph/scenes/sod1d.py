@@ -13,10 +13,10 @@ import numpy as np
 
 from ..analysis.riemann import riemann_profile, sod_periodic_profile
 from ..core.config import Param, pos_float, pos_int
-from .base import InitialState, Scene, require
+from .base import InitialState, PlanarScene, require
 
 
-class Sod1D(Scene):
+class Sod1D(PlanarScene):
     name = "sod1d"
     summary = "1D Sod shock tube, periodic box with two interfaces, exact Riemann reference"
     dimension = 1
@@ -73,13 +73,3 @@ class Sod1D(Scene):
         spacing = np.where(dense, 1.0 / n_l, 1.0 / n_r)
         return InitialState(pos=x[:, None], vel=vel, mass=mass, u=u,
                             ids=np.arange(x.size, dtype=np.int64), spacing=spacing)
-
-    def reference_profile(self, cfg, t, coord):
-        rho, v, p = self.tube_profile(cfg, t, coord)
-        return {"rho": rho, "v": v, "P": p}
-
-    def reference(self, cfg, t, pos):
-        rho, v, p = self.tube_profile(cfg, t, pos[:, 0])
-        vel = np.zeros_like(pos)
-        vel[:, 0] = v
-        return {"rho": rho, "vel": vel, "P": p}

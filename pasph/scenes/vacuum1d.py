@@ -13,10 +13,10 @@ import numpy as np
 
 from ..analysis.riemann import vacuum_profile
 from ..core.config import pos_float, pos_int
-from .base import InitialState, Scene, require
+from .base import InitialState, PlanarScene, require
 
 
-class Vacuum1D(Scene):
+class Vacuum1D(PlanarScene):
     name = "vacuum1d"
     summary = "1D expansion into vacuum (half the periodic box empty), exact rarefaction reference"
     dimension = 1
@@ -46,7 +46,7 @@ class Vacuum1D(Scene):
     def width(self, cfg):
         return 1.0
 
-    def profile(self, cfg, t, x):
+    def tube_profile(self, cfg, t, x):
         """(rho, v_x, P) of the exact solution: each point takes its nearer interface (x = 1 or 0 = 2)."""
         gas = (cfg.initial.rho0, 0.0, cfg.initial.P0)
         xw = np.mod(np.asarray(x, dtype=float) - 0.5, 2.0) + 0.5        # in [0.5, 2.5): gas [0.5, 1) U [2, 2.5)
@@ -63,13 +63,3 @@ class Vacuum1D(Scene):
         u = np.full(x.size, i.P0 / (i.rho0 * (cfg.hydro.gamma - 1.0)))
         return InitialState(pos=x[:, None], vel=np.zeros((x.size, 1)), mass=mass, u=u,
                             ids=np.arange(x.size, dtype=np.int64), spacing=np.full(x.size, 1.0 / i.n_gas))
-
-    def reference_profile(self, cfg, t, coord):
-        rho, v, p = self.profile(cfg, t, coord)
-        return {"rho": rho, "v": v, "P": p}
-
-    def reference(self, cfg, t, pos):
-        rho, v, p = self.profile(cfg, t, pos[:, 0])
-        vel = np.zeros_like(pos)
-        vel[:, 0] = v
-        return {"rho": rho, "vel": vel, "P": p}

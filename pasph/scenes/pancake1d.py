@@ -15,12 +15,20 @@ import math
 import numpy as np
 
 from ..analysis.pancake import shock_profile
-from ..core.config import Param, pos_float, pos_int
+from ..core.config import Param, merge, pos_float, pos_int
 from ..core.units import CM_PER_KM, CM_PER_MPC, G_NEWTON_CGS, UnitSystem
+from ..physics.cosmology import make_cosmology
 from .base import CollisionlessState, InitialState, Scene, lattice, require
 
 K_BOLTZMANN = 1.380649e-16       # erg / K
 M_PROTON = 1.67262192e-24        # g
+
+
+# What every pancake changes: ASPH with the persistent caustic switch, eta = 1 (docs/validation.md),
+# snapshots every 0.2 a_i from a_i to 6 a_i.  Each dimension adds its mesh.
+PANCAKE_DEFAULTS = {"hydro": {"gamma": 5.0 / 3.0}, "kernel": {"eta": 1.0},
+                    "viscosity": {"switch": "caustic", "caustic_persist": True},
+                    "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
 
 
 class Pancake1D(Scene):
@@ -32,9 +40,7 @@ class Pancake1D(Scene):
     figure = "pancake"
     # caustic_steps 300: in 1D the global step is ~5x shorter against the shock's collapse time than in
     # 2D (the dense core sets it), and at 100 the switch misses the shock (docs/validation.md)
-    defaults = {"hydro": {"gamma": 5.0 / 3.0}, "gravity": {"mesh": 1024}, "kernel": {"eta": 1.0},
-                "viscosity": {"switch": "caustic", "caustic_persist": True, "caustic_steps": 300.0},
-                "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
+    defaults = merge(PANCAKE_DEFAULTS, {"gravity": {"mesh": 1024}, "viscosity": {"caustic_steps": 300.0}})
     initial = {
         "n_side": pos_int(64, "gas (and dark-matter) particles per box side"),
         "wavelength_mpc": pos_float(128.0, "comoving wavelength of the perturbation, Mpc"),
@@ -165,7 +171,7 @@ class Pancake1D(Scene):
         return over, v, u
 
     def scale_factor(self, cfg, t):
-        return (1.5 * t) ** (2.0 / 3.0)
+        return make_cosmology(cfg, self).a(t)
 
     def reference(self, cfg, t, pos):
         """Zel'dovich until the caustic (None after it)."""
@@ -188,8 +194,8 @@ class Pancake1D(Scene):
         after it: the accretion shocks (analysis/pancake.py); always: the extreme temperatures."""
         n = p.n_local
         a = self.scale_factor(cfg, t)
-        out = {"scale_factor": a, "T_min": float(self.temperature(cfg, p.u[:n]).min()),
-               "T_max": float(self.temperature(cfg, p.u[:n]).max())}
+        T = self.temperature(cfg, p.u[:n])
+        out = {"scale_factor": a, "T_min": float(T.min()), "T_max": float(T.max())}
         if a < cfg.initial.a_caustic:
             _, _, over = self.zeldovich(cfg, self.lagrangian_of_ids(cfg, p.ids[:n]), a)
             z = {"density_l1_relative": float(np.mean(np.abs(p.rho[:n] / cfg.initial.omega_b - over) / over))}
@@ -200,7 +206,6 @@ class Pancake1D(Scene):
                                          "dark_matter"))
             out["zeldovich"] = z
         else:
-            T = self.temperature(cfg, p.u[:n])
             out["shock"] = shock_profile(self.distance(cfg, p.pos[:n]), T, p.rho[:n] / cfg.initial.omega_b,
                                          cfg.initial.T_i, cfg.cosmology.a_start, a,
                                          per_row=n / cfg.initial.n_side)

@@ -9,8 +9,8 @@ import math
 
 import numpy as np
 
-from ..core.config import Param
-from .pancake1d import Pancake1D
+from ..core.config import Param, merge
+from .pancake1d import PANCAKE_DEFAULTS, Pancake1D
 
 
 class Pancake2DTilted(Pancake1D):
@@ -20,8 +20,7 @@ class Pancake2DTilted(Pancake1D):
     # eta = 1 (~13 neighbours in the ellipse): with the Zel'dovich Jacobian as the initial H shape it
     # resolves the cusp at a = 0.9 a_c to 1.8% (2.5% at eta 1.2348), and sharpens the shocks
     # (docs/validation.md)
-    defaults = {"hydro": {"gamma": 5.0 / 3.0}, "gravity": {"mesh": 128}, "kernel": {"eta": 1.0},
-                "viscosity": {"switch": "caustic", "caustic_persist": True}, "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
+    defaults = merge(PANCAKE_DEFAULTS, {"gravity": {"mesh": 128}})
     initial = dict(Pancake1D.initial)
     initial["plane_offset"] = Param(float, 0.1037, "pancake plane from the box centre along k_hat, in wavelengths")
 

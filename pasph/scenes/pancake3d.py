@@ -1,8 +1,8 @@
 """The pancake in 3D (for comparison with other codes): the wave along x in a cube of side lambda."""
 import numpy as np
 
-from ..core.config import pos_int
-from .pancake1d import Pancake1D
+from ..core.config import merge, pos_int
+from .pancake1d import PANCAKE_DEFAULTS, Pancake1D
 
 
 class Pancake3D(Pancake1D):
@@ -11,8 +11,7 @@ class Pancake3D(Pancake1D):
     dimension = 3
     # eta = 1 (~33 neighbours in the ellipsoid), as in 2D, and 40^3: density L1 at 0.9 a_c 1.7%
     # (32^3: 2.1%, and 2.3% at eta 0.9, 2.7% at 1.1; 4.2% at 1.2348 with an isotropic start)
-    defaults = {"hydro": {"gamma": 5.0 / 3.0}, "gravity": {"mesh": 128}, "kernel": {"eta": 1.0},
-                "viscosity": {"switch": "caustic", "caustic_persist": True}, "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
+    defaults = merge(PANCAKE_DEFAULTS, {"gravity": {"mesh": 128}})
     initial = dict(Pancake1D.initial)
     initial["n_side"] = pos_int(40, "gas (and dark-matter) particles per box side")
 

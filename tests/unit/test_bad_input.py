@@ -13,26 +13,36 @@ def run_cli(args, tmp_path, capsys):
     return code, err, out
 
 
-@pytest.mark.parametrize("sets, field", [
-    (["hydro.gama=1.4"], "hydro.gama"),
-    (["hydrox.gamma=1.4"], "hydrox"),
-    (["hydro.gamma='fast'"], "hydro.gamma"),
-    (["hydro.gamma=1.0"], "hydro.gamma"),
-    (["hydro.gamma=0.5"], "hydro.gamma"),
-    (["initial.rho_left=-1"], "initial.rho_left"),
-    (["initial.rho_left=nan"], "initial.rho_left"),
-    (["initial.n_dense=0"], "initial.n_dense"),
-    (["initial.n_dense=2.5"], "initial.n_dense"),
-    (["initial.rho_right=1e-6"], "initial.rho_right"),
-    (["kernel.name=quintic"], "kernel.name"),
-    (["output.snapshots=1"], "output.snapshots"),
-    (["time.courant=true"], "time.courant"),
-    (["viscosity.alpha=0"], "viscosity.beta"),
-    (["time.dt_min=0.5"], "time.dt_min"),
-    (["hydro"], "hydro"),
+@pytest.mark.parametrize("scene, sets, field", [
+    ("sod1d", ["hydro.gama=1.4"], "hydro.gama"),
+    ("sod1d", ["hydrox.gamma=1.4"], "hydrox"),
+    ("sod1d", ["hydro.gamma='fast'"], "hydro.gamma"),
+    ("sod1d", ["hydro.gamma=1.0"], "hydro.gamma"),
+    ("sod1d", ["hydro.gamma=0.5"], "hydro.gamma"),
+    ("sod1d", ["initial.rho_left=-1"], "initial.rho_left"),
+    ("sod1d", ["initial.rho_left=nan"], "initial.rho_left"),
+    ("sod1d", ["initial.n_dense=0"], "initial.n_dense"),
+    ("sod1d", ["initial.n_dense=2.5"], "initial.n_dense"),
+    ("sod1d", ["initial.rho_right=1e-6"], "initial.rho_right"),
+    ("sod1d", ["kernel.name=quintic"], "kernel.name"),
+    ("sod1d", ["output.snapshots=1"], "output.snapshots"),
+    ("sod1d", ["time.courant=true"], "time.courant"),
+    ("sod1d", ["viscosity.alpha=0"], "viscosity.beta"),
+    ("sod1d", ["time.dt_min=0.5"], "time.dt_min"),
+    ("sod1d", ["hydro"], "hydro"),
+    ("sod1d", ["gravity.mesh=64"], "gravity"),                 # no gravity in a scene that does not declare it
+    ("sod1d", ["cosmology.a_end=1"], "cosmology"),
+    ("pancake1d", ["gravity.mesh=2"], "gravity.mesh"),
+    ("pancake1d", ["cosmology.a_end=0.01"], "cosmology.a_end"),
+    ("pancake1d", ["initial.a_caustic=0.01"], "initial.a_caustic"),
+    ("pancake1d", ["initial.omega_b=1.5"], "initial.omega_b"),
+    ("pancake1d", ["cosmology.H0=70"], "cosmology.H0"),
+    ("pancake2d_tilted", ["gravity.fft_planner=fast"], "gravity.fft_planner"),
+    ("pancake2d_tilted", ["time.t_end=1"], "time.t_end"),        # comoving runs end at cosmology.a_end
+    ("pancake2d_tilted", ["gravity.assignment=ngp"], "gravity.assignment"),
 ])
-def test_bad_parameters_name_the_field(sets, field, tmp_path, capsys):
-    args = ["sod1d"]
+def test_bad_parameters_name_the_field(scene, sets, field, tmp_path, capsys):
+    args = [scene]
     for s in sets:
         args += ["--set", s]
     code, err, out = run_cli(args, tmp_path, capsys)
@@ -76,28 +86,6 @@ def test_corrupt_snapshot_restart(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and str(bad) in err[0]
     assert sorted(os.listdir(tmp_path)) == ["snapshot_0003.h5"]
-
-
-@pytest.mark.parametrize("scene, sets, field", [
-    ("sod1d", ["gravity.mesh=64"], "gravity"),                 # no gravity in a scene that does not declare it
-    ("sod1d", ["cosmology.a_end=1"], "cosmology"),
-    ("pancake1d", ["gravity.mesh=2"], "gravity.mesh"),
-    ("pancake1d", ["cosmology.a_end=0.01"], "cosmology.a_end"),
-    ("pancake1d", ["initial.a_caustic=0.01"], "initial.a_caustic"),
-    ("pancake1d", ["initial.omega_b=1.5"], "initial.omega_b"),
-    ("pancake1d", ["cosmology.H0=70"], "cosmology.H0"),
-    ("pancake2d_tilted", ["gravity.fft_planner=fast"], "gravity.fft_planner"),
-    ("pancake2d_tilted", ["time.t_end=1"], "time.t_end"),        # comoving runs end at cosmology.a_end
-    ("pancake2d_tilted", ["gravity.assignment=ngp"], "gravity.assignment"),
-])
-def test_bad_physics_parameters_name_the_field(scene, sets, field, tmp_path, capsys):
-    args = [scene]
-    for s in sets:
-        args += ["--set", s]
-    code, err, out = run_cli(args, tmp_path, capsys)
-    assert code == 2
-    assert len(err) == 1 and err[0].startswith(f"pasph: error: {field}"), err
-    assert not out.exists()
 
 
 def test_restart_of_a_pancake_snapshot_without_dark_matter_names_it(tmp_path, capsys):

@@ -255,14 +255,14 @@ class Simulation:
         self.viscosity.update(p, self.smoothing, self.last_dt)
         self.refresh_ghosts(["vel"] + list(GHOST_SCALARS + GHOST_TENSORS))
         box3, per3 = self.geometry3
-        cosmo, a = self.cosmology, self.cosmology.a(self.t)
-        hubble = a * cosmo.hubble(self.t)
+        cosmo, a, H = self.cosmology, self.cosmology.a(self.t), self.cosmology.hubble(self.t)
+        hubble = a * H
         compute_forces(p, nlist, box3, per3, self.kid, self.smoothing.method == "asph",
                        self.cfg.smoothing.pair_average == "tensor", self.viscosity,
                        self.cfg.hydro.energy_equation == "symmetric", self.needs_gradient, hubble)
         if cosmo.comoving:
             # du/dt = (SPH pdV and heating, per comoving length) / a - 3 H (gamma - 1) u
-            p.dudt[:n] = p.dudt[:n] / a - 3.0 * cosmo.hubble(self.t) * (self.cfg.hydro.gamma - 1.0) * p.u[:n]
+            p.dudt[:n] = p.dudt[:n] / a - 3.0 * H * (self.cfg.hydro.gamma - 1.0) * p.u[:n]
         if self.gravity is not None:
             self.add_gravity(a)
         self.viscosity.after_forces(p, self.smoothing, self.last_dt)
@@ -347,7 +347,7 @@ class Simulation:
             vel /= a1
         u += half * p.dudt[:n]
         if self.dm is not None:
-            self.kick_drift_dark_matter(a0, a1, half, drift)
+            self.kick_drift_dark_matter(a0, half, drift)
         self.smoothing.predict(p, rate_dt)
         self.last_dt = rate_dt
         self.t += dt
@@ -370,14 +370,14 @@ class Simulation:
         for key, value in self.scene.step_counts(self.cfg, p).items():
             self.step_max[key] = max(self.step_max.get(key, 0), self.comm.sum(value))
 
-    def kick_drift_dark_matter(self, a0, a1, half, drift):
-        """The first half kick and the drift of the collisionless particles (p = a v, as the gas)."""
+    def kick_drift_dark_matter(self, a0, half, drift):
+        """The first half kick and the drift of the collisionless particles (p = a v, as the gas); nothing
+        reads their velocity before the closing kick, so none is predicted."""
         dm = self.dm
         m = dm.n_local
         dm.vel_half[:m] = a0 * dm.vel[:m] + half * dm.acc[:m]
         dm.pos[:m] += drift * dm.vel_half[:m]
         self.boundaries.apply(dm.pos[:m], dm.vel_half[:m])
-        dm.vel[:m] = (dm.vel_half[:m] + half * dm.acc[:m]) / a1
 
     def step_statistics(self):
         """(caustic-flagged particles, work imbalance) of this step in one collective: the work of a

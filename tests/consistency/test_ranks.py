@@ -127,8 +127,7 @@ def test_ranks_with_no_particles_run_correctly(tmp_path, method):
 
 def run_species(out, scene, sets, ranks):
     """Like `run`, for both species: {PartType0: fields, PartType1: fields} sorted by ParticleIDs."""
-    run(out, scene, sets, ranks)
-    snap = read_snapshot(out / "snapshot_0001.h5")
+    _, snap = run(out, scene, sets, ranks)
     result = {}
     for name in ("PartType0", "PartType1"):
         fields = snap.species[name]

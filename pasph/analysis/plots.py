@@ -162,6 +162,9 @@ def plot_rotational_flow(scene, cfg, paths, snap, output):
     plt.close(fig)
 
 
+REFERENCE_CELLS = 4096      # cells of the 1D reference drawn in Fig. 3 (about 13 s, cached per run)
+
+
 def pancake_reference(scene, cfg, a, run_dir):
     """The 1D Lagrangian reference (analysis.pancake_reference) at scale factor a, cached in run_dir."""
     from .pancake_reference import run_pancake_reference
@@ -181,9 +184,6 @@ def pancake_reference(scene, cfg, a, run_dir):
     np.savez(tmp, key=key, **out)
     os.replace(tmp, cache)
     return out
-
-
-REFERENCE_CELLS = 4096
 
 
 def plot_pancake(scene, cfg, paths, snap, output, others=()):

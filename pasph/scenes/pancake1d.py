@@ -105,15 +105,17 @@ class Pancake1D(Scene):
         """2 pi (k_hat . q - s0) of Lagrangian points q."""
         return 2.0 * math.pi * (q @ self.direction(cfg) - self.plane(cfg))
 
+    def wave(self, cfg, a, ph):
+        """(displacement, velocity) along k_hat and rho / mean of the exact solution at Lagrangian phase ph."""
+        a_c = cfg.initial.a_caustic
+        shift = -np.sin(ph) / (2.0 * math.pi)
+        return (a / a_c) * shift, (math.sqrt(a) / a_c) * shift, 1.0 / (1.0 - (a / a_c) * np.cos(ph))
+
     def zeldovich(self, cfg, q, a):
         """Exact (x, v, rho / mean) at Lagrangian q and scale factor a < a_c."""
-        a_c = cfg.initial.a_caustic
-        ph = self.phase(cfg, q)
         k_hat = self.direction(cfg)
-        shift = -np.sin(ph) / (2.0 * math.pi)
-        x = q + (a / a_c) * shift[:, None] * k_hat
-        v = (math.sqrt(a) / a_c) * shift[:, None] * k_hat
-        return x, v, 1.0 / (1.0 - (a / a_c) * np.cos(ph))
+        shift, v, over = self.wave(cfg, a, self.phase(cfg, q))
+        return q + shift[:, None] * k_hat, v[:, None] * k_hat, over
 
     def lagrangian(self, cfg):
         side = self.box_side(cfg)
@@ -163,10 +165,7 @@ class Pancake1D(Scene):
 
     def exact_at(self, cfg, a, s):
         """(rho / mean, v along k_hat, u) of the exact solution at signed distances s from the plane."""
-        A = a / cfg.initial.a_caustic
-        sq = self.invert(cfg, s, a)
-        over = 1.0 / (1.0 - A * np.cos(2 * math.pi * sq))
-        v = -(math.sqrt(a) / cfg.initial.a_caustic) * np.sin(2 * math.pi * sq) / (2 * math.pi)
+        _, v, over = self.wave(cfg, a, 2 * math.pi * self.invert(cfg, s, a))
         u = cfg.initial.T_i * self.u_per_kelvin(cfg) * (cfg.cosmology.a_start / a) ** 2 * over ** (2.0 / 3.0)
         return over, v, u
 

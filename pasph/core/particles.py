@@ -45,6 +45,11 @@ GAS_FIELDS = {
     "vcorr": (lambda D: (D, D), np.float64),
     "moment": (lambda D: (D, D), np.float64),
     "caustic": (lambda D: (), np.int8),
+    # shock tracking (physics/shock_heating.py): initial density and energy, the flag, the scale factor of shocking
+    "rho0": (lambda D: (), np.float64),
+    "u0": (lambda D: (), np.float64),
+    "shocked": (lambda D: (), np.int8),
+    "shock_a": (lambda D: (), np.float64),
     # step state that must travel with a particle if it migrates mid-step: the half-step
     # velocity and energy of the kick, and the ASPH metric and velocity gradient at the step's start
     "vel_half": (lambda D: (D,), np.float64),

@@ -11,6 +11,7 @@ communication goes through `comm` (a no-op on one rank).
 import json
 import math
 import os
+import resource
 import time as wallclock
 from dataclasses import dataclass
 
@@ -25,6 +26,8 @@ from ..parallel.decomposition import SlabDecomposition
 from ..physics.cosmology import make_cosmology
 from ..physics.gravity import PMGravity
 from ..physics.hydro import compute_forces, equation_of_state
+from ..physics.shock_heating import SNAPSHOT_FIELDS as SHOCK_FIELDS
+from ..physics.shock_heating import ShockTracker
 from ..physics.smoothing import SPHSmoothing, make_smoothing
 from ..physics.viscosity import Viscosity
 from .boundaries import Boundaries
@@ -59,6 +62,12 @@ register_field("VelocityGradients", time=-1, shape="tensor", description="SPH ve
 register_field("PreviousVelocityDivergences", time=-1, description="div v of the step before (Cullen-Dehnen)")
 register_field("ViscousHeatLossRates", length=2, time=-3, a_scale=-2,
                description="Viscous heating per unit mass and time that the caustic switch's gate drops")
+register_field("ShockedFlags", kind="int8", description="1 once T > threshold x T_ad (paper eq. 10), else 0")
+register_field("ShockScaleFactors", description="Scale factor at which the particle was first shocked (0: never)")
+register_field("InitialDensities", mass=1, length_per_dim=-1, a_scale_per_dim=-1,
+               description="Density at the start (shock tracking's rho_i; restart state)")
+register_field("InitialInternalEnergies", length=2, time=-2, a_scale=-2,
+               description="Thermal energy per unit mass at the start (shock tracking's T_i; restart state)")
 register_field("SmallestHAxes", length=1, a_scale=1, description="Smallest axis of H (ASPH; restart state)")
 register_field("LargestHAxes", length=1, a_scale=1, description="Largest axis of H (ASPH; restart state)")
 
@@ -67,7 +76,7 @@ DARK_MATTER_FIELDS = {"Coordinates": "pos", "Velocities": "vel", "Masses": "mass
                       "Accelerations": "acc"}
 
 # What a scene may declare in `Scene.physics`; the driver builds only what is declared.
-IMPLEMENTED_PHYSICS = {"hydro", "gravity", "cosmology", "dark_matter"}
+IMPLEMENTED_PHYSICS = {"hydro", "gravity", "cosmology", "dark_matter", "shock_tracking"}
 FFT_PLANNERS = {"estimate": "FFTW_ESTIMATE", "measure": "FFTW_MEASURE", "patient": "FFTW_PATIENT"}
 
 
@@ -160,6 +169,10 @@ class Simulation:
         self.step_max = {}        # the scene's per-step counts, their maximum over the run
         self.id_sums = None
         self.viscous_loss = 0.0   # this rank's share of the viscous heat the caustic gate dropped so far
+        self.shocks = None
+        if "shock_tracking" in scene.physics:
+            self.shocks = ShockTracker(cfg, cfg.cosmology.a_start if self.cosmology.comoving else 1.0)
+        self.snapshot_fields = dict(SNAPSHOT_FIELDS, **(SHOCK_FIELDS if self.shocks else {}))
 
     # ---- set-up -------------------------------------------------------------------------
     @classmethod
@@ -197,6 +210,8 @@ class Simulation:
         if sim.smoothing.method == "asph":
             sim.start_asph()
         sim.compute_forces()
+        if sim.shocks is not None:
+            sim.shocks.start(p)
         sim.initial_totals = sim.global_totals()
         return sim
 
@@ -210,7 +225,8 @@ class Simulation:
         gas = snap.species["PartType0"]
         mine = owned(scene, cfg, comm, gas["Coordinates"])
         p = Particles(scene.dimension, int(mine.sum()))
-        for dataset, name in SNAPSHOT_FIELDS.items():
+        fields = dict(SNAPSHOT_FIELDS, **(SHOCK_FIELDS if "shock_tracking" in scene.physics else {}))
+        for dataset, name in fields.items():
             if dataset in gas:
                 p.arrays[name][: p.n_local] = gas[dataset][mine]
             elif dataset not in OPTIONAL_RESTART_FIELDS:
@@ -379,6 +395,8 @@ class Simulation:
             m = self.dm.n_local
             self.dm.vel[:m] = (self.dm.vel_half[:m] + half * self.dm.acc[:m]) / a1
         self.smoothing.finish(p, rate_dt)
+        if self.shocks is not None:
+            self.shocks.update(p, a1)
         self.step += 1
         self.check_state()
         if self.cfg.output.check_ids:
@@ -474,7 +492,7 @@ class Simulation:
         p = self.p
         n = p.n_local
         self.smoothing.sync_tensor(p)
-        gas = {ds: p.arrays[name][:n] for ds, name in SNAPSHOT_FIELDS.items()}
+        gas = {ds: p.arrays[name][:n] for ds, name in self.snapshot_fields.items()}
         temperature = self.scene.temperature(self.cfg, p.u[:n])
         if temperature is not None:
             gas["Temperatures"] = temperature
@@ -593,6 +611,7 @@ class Simulation:
             "final_time": self.t,
             "final_scale_factor": self.cosmology.a(self.t),
             "wall_s": wall,
+            "peak_memory_mb_per_rank": self.comm.allgather(peak_memory_mb()),
             "particle_updates_per_s": n_global * steps / wall if wall > 0 else 0.0,
             "errors": errors,
             "conservation": dict(relative_change(self.initial_totals, final),
@@ -607,9 +626,15 @@ class Simulation:
                           "rebalances": self.decomposition.rebalances if self.decomposition else 0,
                           "empty_rank_builds": self.decomposition.empty_builds if self.decomposition else 0},
             "viscosity_switch": self.viscosity.switch,
+            "shock_heating": self.shocks.summary(p, self.comm) if self.shocks is not None else None,
             "diagnostics": dict(self.final_diagnostics(), **self.step_max),
             "snapshots": [os.path.basename(s) for s in self.snapshots_written],
         }
+
+
+def peak_memory_mb():
+    """This process's peak resident memory so far, MiB (Linux reports ru_maxrss in KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 def _check_initial_state(p):

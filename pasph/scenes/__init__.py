@@ -1,5 +1,6 @@
 """Built-in scenes by name; each lives in its own module."""
 from .gresho2d import Gresho2D
+from .hdm2d import Hdm2D, Hdm2DSmall
 from .kelvin_helmholtz2d import KelvinHelmholtz2D
 from .noh2d import Noh2D
 from .pancake1d import Pancake1D
@@ -17,7 +18,7 @@ from .vacuum2d import Vacuum2D
 
 SCENES = {cls.name: cls for cls in (Sod1D, Sod2D, Sedov2D, Noh2D, Gresho2D, PlaneWave1D, PlaneWave2D,
                                     PlaneWave3D, RotationalFlow2D, Vacuum1D, Vacuum2D,
-                                    Pancake1D, Pancake2DTilted, Pancake3D, KelvinHelmholtz2D)}
+                                    Pancake1D, Pancake2DTilted, Pancake3D, KelvinHelmholtz2D, Hdm2D, Hdm2DSmall)}
 
 
 def get_scene(name):

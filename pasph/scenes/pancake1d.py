@@ -1,8 +1,7 @@
 """The cosmological pancake (Zel'dovich plane wave) of gas and dark matter, 1D: the base of the three.
 
-Einstein-de Sitter, comoving, PM gravity.  Code units are dimensionless with a physical scale:
-comoving length = the wavelength lambda (`initial.wavelength_mpc`), time = 1/H0 (so H0 = 1), mass
-such that the mean comoving total density is 1 (hence G = 3 / (8 pi)); velocity unit lambda H0.
+Einstein-de Sitter, comoving, PM gravity; code units (scenes/comoving.py) on the comoving
+wavelength lambda (`initial.wavelength_mpc`).
 Gas and dark matter sit on the same lattice of Lagrangian points q, equal in number, masses in the
 ratio Omega_b : 1 - Omega_b.  With A = a / a_c, s = k_hat . q - s0 (s0 the pancake plane), the exact
 solution until the caustic at a = a_c is
@@ -16,12 +15,8 @@ import numpy as np
 
 from ..analysis.pancake import shock_profile
 from ..core.config import Param, merge, pos_float, pos_int
-from ..core.units import CM_PER_KM, CM_PER_MPC, G_NEWTON_CGS, UnitSystem
-from ..physics.cosmology import make_cosmology
 from .base import CollisionlessState, InitialState, Scene, lattice, require
-
-K_BOLTZMANN = 1.380649e-16       # erg / K
-M_PROTON = 1.67262192e-24        # g
+from .comoving import ComovingScene
 
 
 # What every pancake changes: ASPH with the persistent caustic switch, eta = 1 (docs/validation.md),
@@ -31,7 +26,7 @@ PANCAKE_DEFAULTS = {"hydro": {"gamma": 5.0 / 3.0}, "kernel": {"eta": 1.0},
                     "smoothing": {"method": "asph"}, "output": {"snapshots": 26}}
 
 
-class Pancake1D(Scene):
+class Pancake1D(ComovingScene, Scene):
     name = "pancake1d"
     summary = "1D cosmological pancake: gas + dark matter, PM gravity, EdS, exact Zel'dovich solution until the caustic"
     dimension = 1
@@ -77,28 +72,10 @@ class Pancake1D(Scene):
         require(i.n_side >= 8, "initial.n_side", f"needs at least 8 particles per side (got {i.n_side})")
         require(c.a_start < i.a_caustic, "initial.a_caustic",
                 f"the caustic must come after the start (cosmology.a_start = {c.a_start:.4g})")
-        require(c.H0 == 1.0, "cosmology.H0", "the pancake's code units have H0 = 1 (time unit 1/H0); "
-                "set the physical H0 with initial.hubble_h")
+        self.validate_units(cfg)
 
-    # ---- units ------------------------------------------------------------------------
-    def unit_system(self, cfg):
-        i = cfg.initial
-        h0_cgs = 100.0 * i.hubble_h * CM_PER_KM / CM_PER_MPC         # 1/s
-        length = i.wavelength_mpc * CM_PER_MPC
-        rho_crit = 3.0 * h0_cgs ** 2 / (8.0 * math.pi * G_NEWTON_CGS)
-        return UnitSystem(length_cgs=length, mass_cgs=rho_crit * length ** 3, time_cgs=1.0 / h0_cgs)
-
-    def gravitational_constant(self, cfg):
-        return 3.0 / (8.0 * math.pi)          # 4 pi G rho_mean = 3/2 H0^2 with rho_mean = H0 = 1
-
-    def u_per_kelvin(self, cfg):
-        """Specific internal energy (code units) of one kelvin."""
-        units = self.unit_system(cfg)
-        v2 = (units.length_cgs / units.time_cgs) ** 2
-        return K_BOLTZMANN / ((cfg.hydro.gamma - 1.0) * cfg.initial.mu * M_PROTON) / v2
-
-    def temperature(self, cfg, u):
-        return np.asarray(u) / self.u_per_kelvin(cfg)
+    def comoving_length_mpc(self, cfg):
+        return cfg.initial.wavelength_mpc
 
     # ---- the exact solution -------------------------------------------------------------
     def phase(self, cfg, q):
@@ -168,9 +145,6 @@ class Pancake1D(Scene):
         _, v, over = self.wave(cfg, a, 2 * math.pi * self.invert(cfg, s, a))
         u = cfg.initial.T_i * self.u_per_kelvin(cfg) * (cfg.cosmology.a_start / a) ** 2 * over ** (2.0 / 3.0)
         return over, v, u
-
-    def scale_factor(self, cfg, t):
-        return make_cosmology(cfg, self).a(t)
 
     def reference(self, cfg, t, pos):
         """Zel'dovich until the caustic (None after it)."""

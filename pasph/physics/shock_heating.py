@@ -1,0 +1,57 @@
+"""Shock-heated gas, tracked per particle (paper eq. 10): a particle is shocked once T > threshold x T_ad,
+T_ad = T_i (rho / rho_i)^(gamma - 1) with its own initial density and temperature.
+
+The physical density of a comoving run is rho / a^3 (the third dimension expands with the others, as the
+energy equation's -3 H (gamma - 1) u assumes), and T is proportional to u, so
+  T / T_ad = (u / u_i) ((rho_i / a_i^3) / (rho / a^3))^(gamma - 1).
+Each step compares it with the threshold; the flag and the scale factor of the first crossing stay for the
+rest of the run (fields `shocked`, `shock_a`; the start's `rho0`, `u0`).
+"""
+import numpy as np
+
+# snapshot dataset <- particle field (restart state of the scenes that track shocks)
+SNAPSHOT_FIELDS = {"ShockedFlags": "shocked", "ShockScaleFactors": "shock_a", "InitialDensities": "rho0",
+                   "InitialInternalEnergies": "u0"}
+
+
+class ShockTracker:
+    def __init__(self, cfg, a_start):
+        self.gamma = cfg.hydro.gamma
+        self.threshold = cfg.shock_tracking.threshold
+        self.a_start = a_start
+
+    def start(self, p):
+        """Record every particle's initial density and energy (after the first density estimate)."""
+        n = p.n_local
+        p.rho0[:n] = p.rho[:n]
+        p.u0[:n] = p.u[:n]
+        p.shocked[:n] = 0
+        p.shock_a[:n] = 0.0
+
+    def heating(self, p, a):
+        """T / T_ad of the local particles."""
+        n = p.n_local
+        expansion = (a / self.a_start) ** 3
+        return p.u[:n] / p.u0[:n] * (p.rho0[:n] * expansion / p.rho[:n]) ** (self.gamma - 1.0)
+
+    def update(self, p, a):
+        """Flag the particles whose temperature exceeds threshold x T_ad for the first time."""
+        n = p.n_local
+        new = (p.shocked[:n] == 0) & (self.heating(p, a) > self.threshold)
+        p.shocked[:n][new] = 1
+        p.shock_a[:n][new] = a
+
+    def summary(self, p, comm):
+        """Fraction of the gas (by number) shocked so far, and the median scale factor of first shocking."""
+        n = p.n_local
+        counts = comm.allgather((int(p.shocked[:n].sum()), n))
+        first = comm.gather(p.shock_a[:n][p.shocked[:n] == 1])
+        shocked = sum(c for c, _ in counts)
+        total = sum(m for _, m in counts)
+        out = {"threshold": self.threshold, "shocked": shocked, "gas": total,
+               "shocked_fraction": shocked / total if total else 0.0, "median_shock_scale_factor": None}
+        if comm.is_root:
+            first = np.concatenate(first)
+            if len(first):
+                out["median_shock_scale_factor"] = float(np.median(first))
+        return out

@@ -40,7 +40,7 @@ def plot_run(run_dir, output=None, compare=()):
     scene = get_scene(snap.metadata["scene"])
     cfg = scene_config_from_values(scene, snap.metadata["config"], {})
     output = output or os.path.join(run_dir, f"{scene.name}.png")
-    if scene.figure == "pancake":
+    if scene.figure in ("pancake", "hdm"):
         others = []
         for other_dir in compare:
             other = read_snapshot(snapshots(other_dir)[-1])
@@ -49,7 +49,8 @@ def plot_run(run_dir, output=None, compare=()):
             other_cfg = scene_config_from_values(scene, other.metadata["config"], {})
             label = f"{other_cfg.smoothing.method.upper()} ({other_cfg.viscosity.switch})"
             others.append((label, other_cfg, other))
-        plot_pancake(scene, cfg, paths, snap, output, others)
+        draw = plot_pancake if scene.figure == "pancake" else plot_hdm
+        draw(scene, cfg, paths, snap, output, others)
         return output
     if compare:
         raise ConfigError("--compare", f"the {scene.figure} figure of {scene.name} draws one run")
@@ -221,3 +222,82 @@ def plot_pancake(scene, cfg, paths, snap, output, others=()):
     fig.tight_layout()
     fig.savefig(output, dpi=110)
     plt.close(fig)
+
+
+def plot_hdm(scene, cfg, paths, snap, output, others=()):
+    """The paper's Fig. 5 (every gas particle at the last snapshot, the shocked ones marked: filled for ASPH,
+    open for SPH, one panel per run) to `output`, and Fig. 4 (the zoom of analysis/hdm.py: dark matter, and
+    the gas H ellipses, the axes of H scaled by 0.15) of the first ASPH run to `output` with `_zoom`."""
+    from matplotlib.collections import EllipseCollection
+
+    from ..analysis.hdm import ZOOM_MPC, choose_zoom, in_square
+
+    runs = [(cfg, snap)] + [(c, s) for _, c, s in others]
+    box = cfg.initial.box_mpc
+    fig, axes = plt.subplots(1, len(runs), figsize=(6.2 * len(runs), 6.4), squeeze=False)
+    for ax, (run_cfg, run_snap) in zip(axes[0], runs):
+        gas = run_snap.gas
+        xy = gas["Coordinates"] * box
+        hot = gas["ShockedFlags"] == 1
+        method = run_cfg.smoothing.method.upper()
+        filled = run_cfg.smoothing.method == "asph"
+        ax.plot(xy[~hot, 0], xy[~hot, 1], ".", ms=1.5, color="0.6", label="not shocked")
+        ax.plot(xy[hot, 0], xy[hot, 1], "o", ms=3, mfc="C3" if filled else "none", mec="C3", mew=0.6,
+                label=f"shocked, T > {run_cfg.shock_tracking.threshold:g} T_ad ({hot.mean():.1%})")
+        ax.set_title(f"{method} ({run_cfg.viscosity.switch}), z = {1 / run_snap.scale_factor - 1:.2f}")
+        ax.set_aspect("equal")
+        ax.set_xlim(0, box)
+        ax.set_ylim(0, box)
+        ax.set_xlabel("x [Mpc]")
+        ax.set_ylabel("y [Mpc]")
+        ax.legend(loc="upper right", fontsize=8, markerscale=2)
+    fig.suptitle(f"{scene.name}: gas particles, shock-heated ones marked (paper Fig. 5)")
+    fig.tight_layout()
+    fig.savefig(output, dpi=110)
+    plt.close(fig)
+
+    asph = [(c, s) for c, s in runs if c.smoothing.method == "asph"]
+    if not asph:
+        return
+    run_cfg, run_snap = asph[0]
+    gas, dark = run_snap.gas, run_snap.species["PartType1"]
+    a = run_snap.scale_factor
+    centre = choose_zoom(scene, run_cfg, a, gas["Coordinates"], gas["ParticleIDs"])
+    side = ZOOM_MPC / box
+    fig, axes = plt.subplots(1, 2, figsize=(12, 6.2))
+    for ax, pos in zip(axes, (dark["Coordinates"], gas["Coordinates"])):
+        d = pos - centre
+        d -= np.round(d)
+        inside = in_square(pos, centre, side)
+        local = d[inside] * box
+        if ax is axes[0]:
+            ax.plot(local[:, 0], local[:, 1], ".", ms=1.5, color="k")
+            ax.set_title("dark matter")
+        else:
+            H = gas["HTensor"][inside] * box
+            w, v = np.linalg.eigh(0.5 * (H + np.swapaxes(H, 1, 2)))
+            support = 0.15
+            angles = np.degrees(np.arctan2(v[:, 1, 1], v[:, 0, 1]))
+            hot = gas["ShockedFlags"][inside] == 1
+            ellipses = EllipseCollection(2 * support * w[:, 1], 2 * support * w[:, 0], angles, units="xy",
+                                         offsets=local, offset_transform=ax.transData,
+                                         facecolors=np.where(hot[:, None], [[0.8, 0.2, 0.2, 0.6]],
+                                                             [[0.2, 0.3, 0.8, 0.4]]), edgecolors="none")
+            ax.add_collection(ellipses)
+            ax.set_title("gas H ellipses (axes of H x 0.15; red: shocked)")
+        ax.set_xlim(-0.5 * ZOOM_MPC, 0.5 * ZOOM_MPC)
+        ax.set_ylim(-0.5 * ZOOM_MPC, 0.5 * ZOOM_MPC)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x - x_c [Mpc]")
+        ax.set_ylabel("y - y_c [Mpc]")
+    fig.suptitle(f"{scene.name}: {ZOOM_MPC:g} Mpc zoom at ({centre[0] * box:.1f}, {centre[1] * box:.1f}) Mpc, "
+                 f"z = {1 / a - 1:.2f} (paper Fig. 4)")
+    fig.tight_layout()
+    fig.savefig(zoom_path(output), dpi=110)
+    plt.close(fig)
+
+
+def zoom_path(output):
+    """Where Fig. 4 goes beside the Fig. 5 of `output`."""
+    stem, ext = os.path.splitext(output)
+    return f"{stem}_zoom{ext}"

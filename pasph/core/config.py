@@ -228,6 +228,9 @@ PHYSICS_SCHEMA = {
         "a_start": pos_float(1.0 / 28.0, "scale factor at the start"),
         "a_end": pos_float(6.0 / 28.0, "scale factor at the end (snapshots are evenly spaced in a)"),
         "max_dlna": pos_float(0.01, "timestep limit on the expansion: d ln a per step"),
+        "viscous_hubble_flow": P(bool, True, "the viscosity (and the signal speed) see the physical velocity "
+                                 "difference, Hubble flow included; false: the peculiar one alone, as comoving "
+                                 "SPH codes of the paper's era did (heats every converging region)"),
     },
 }
 

@@ -288,7 +288,7 @@ class Simulation:
         self.refresh_ghosts(["vel"] + list(GHOST_SCALARS + GHOST_TENSORS))
         box3, per3 = self.geometry3
         cosmo, a, H = self.cosmology, self.cosmology.a(self.t), self.cosmology.hubble(self.t)
-        hubble = a * H
+        hubble = a * H if cosmo.comoving and self.cfg.cosmology.viscous_hubble_flow else 0.0
         compute_forces(p, nlist, box3, per3, self.kid, self.smoothing.method == "asph",
                        self.cfg.smoothing.pair_average == "tensor", self.viscosity,
                        self.cfg.hydro.energy_equation == "symmetric", self.needs_gradient, hubble)

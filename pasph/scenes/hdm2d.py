@@ -19,8 +19,12 @@ from .comoving import ComovingScene
 from .hdm_field import cobe_delta_h, lattice_fields, mode_amplitudes, rms_contrast
 from .pancake1d import PANCAKE_DEFAULTS
 
+# The paper's viscosity sees peculiar velocities (cosmology.viscous_hubble_flow = false): with the Hubble
+# flow, standard SPH shock-heats 55% of the gas instead of the paper's "almost the entire system" (88%
+# without it); ASPH 21% and 19% (docs/validation.md)
 HDM_DEFAULTS = merge(PANCAKE_DEFAULTS, {"gravity": {"mesh": 512},
-                                        "cosmology": {"a_start": 1.0 / 25.0, "a_end": 1.0},
+                                        "cosmology": {"a_start": 1.0 / 25.0, "a_end": 1.0,
+                                                      "viscous_hubble_flow": False},
                                         "output": {"snapshots": 7}})
 
 

@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test test-mpiio bench bench-switches clean
+.PHONY: setup setup-parallel-hdf5 run test test-mpiio bench bench-switches bench-hdm bench-hdm-transfer clean
 
 setup: $(STAMP)
 
@@ -59,5 +59,14 @@ bench: setup
 bench-switches: setup
 	$(BIN)/python bench/switches.py
 
+# The paper's 2D HDM universe on $(RANKS) ranks: ASPH and SPH, both viscosity forms, Fig. 4 and Fig. 5 (~4 min).
+bench-hdm: setup
+	RANKS=$(RANKS) $(BIN)/python bench/hdm.py
+
+# The HDM transfer-function fit against CAMB (bench-only: CAMB goes in its own .venv-camb).
+bench-hdm-transfer:
+	test -x .venv-camb/bin/python || { $(PYTHON) -m venv .venv-camb && .venv-camb/bin/pip install -q camb numpy; }
+	.venv-camb/bin/python bench/hdm_transfer.py
+
 clean:
-	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md .pytest_cache
+	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md bench/hdm.json bench/hdm.md .pytest_cache

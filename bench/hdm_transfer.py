@@ -14,7 +14,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-from pasph.scenes.hdm_field import hdm_transfer  # noqa: E402
+from pasph.scenes.hdm_field import cobe_delta_h, dimensionless_power, hdm_transfer  # noqa: E402
 
 H, OMEGA_B, OMEGA_NU = 0.5, 0.0625, 0.9375
 BOX_MPC = 200.0
@@ -38,6 +38,17 @@ def camb_transfer(k_mpc, species):
     return np.interp(np.log(k_mpc), np.log(k), t), float(results.get_Omega("nu")), mnu
 
 
+def expected_sigma(transfer_ratio):
+    """Expected rms delta at z = 0 of the 2D field over 1 <= |m| <= 32, with T = fit x transfer_ratio(k)."""
+    m = np.arange(-32, 33)
+    mx, my = np.meshgrid(m, m, indexing="ij")
+    norm = np.hypot(mx, my).ravel()
+    norm = norm[(norm >= 1) & (norm <= 32)]
+    k = 2 * math.pi * norm / BOX_MPC
+    power = dimensionless_power(k, cobe_delta_h(1.0, 1.0), 1.0, H) * transfer_ratio(k) ** 2
+    return float(np.sqrt(np.sum(power / (2 * math.pi * norm ** 2))))
+
+
 def main():
     k = 2 * math.pi * np.array(MODES) / BOX_MPC
     fit = hdm_transfer(k, H * H)
@@ -51,11 +62,17 @@ def main():
         rows.append({"m": m, "k_mpc": k[i], "fit": fit[i], "camb_1": one, "camb_3": three})
         lines.append(f"| {m} | {k[i]:.4f} | {fit[i]:.4g} | {one:.4g} | {fit[i] / one:.3f} | {three:.4g} | "
                      f"{fit[i] / three:.3f} |")
+    fine = np.geomspace(2 * math.pi / BOX_MPC, 2 * math.pi * 32 / BOX_MPC, 200)
+    camb_fine = camb_transfer(fine, 1)[0]
+    sigmas = {"fit": expected_sigma(lambda kk: 1.0),
+              "camb_1": expected_sigma(lambda kk: np.interp(kk, fine, camb_fine) / hdm_transfer(kk, H * H))}
+    lines.append(f"\nExpected rms delta of the 2D field at z = 0 (1 <= |m| <= 32, COBE delta_H = 1.94e-5): "
+                 f"{sigmas['fit']:.3f} with the fit, {sigmas['camb_1']:.3f} with CAMB (1 species).")
     text = "\n".join(lines)
     print(f"sum m_nu = {mnu:.2f} eV, CAMB Omega_nu = {omega_nu:.4f}\n{text}")
     here = os.path.dirname(__file__)
     with open(os.path.join(here, "hdm_transfer.json"), "w") as fh:
-        json.dump({"sum_mnu_ev": mnu, "rows": rows}, fh, indent=2)
+        json.dump({"sum_mnu_ev": mnu, "rows": rows, "expected_sigma_z0": sigmas}, fh, indent=2)
     with open(os.path.join(here, "hdm_transfer.md"), "w") as fh:
         fh.write(text + "\n")
 

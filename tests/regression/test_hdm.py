@@ -103,3 +103,21 @@ def test_shock_heated_gas_asph_against_sph_at_z0(tmp_path):
     flags, when = gas["ShockedFlags"], gas["ShockScaleFactors"]
     assert int(flags.sum()) == asph[1]["shock_heating"]["shocked"]
     assert np.all((when[flags == 1] > 0.04) & (when[flags == 1] <= 1.0)) and np.all(when[flags == 0] == 0)
+
+
+def test_restart_keeps_the_shock_history(tmp_path):
+    """A restart from a middle snapshot (written on 2 ranks) continues on 1 rank to the same end state,
+    shock flags and their scale factors included, as the uninterrupted run."""
+    sets = ["cosmology.a_end=0.6", "output.snapshots=3"]
+    whole = run(tmp_path / "whole", sets, 2)
+    assert whole["shock_heating"]["shocked"] > 0
+    cont = [sys.executable, "-m", "pasph", "run", str(tmp_path / "whole" / "snapshot_0001.h5"), "--out",
+            str(tmp_path / "cont"), "--quiet"]
+    done = subprocess.run(cont, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    a = read_snapshot(tmp_path / "whole" / "snapshot_0002.h5").gas
+    b = read_snapshot(tmp_path / "cont" / "snapshot_0002.h5").gas
+    oa, ob = np.argsort(a["ParticleIDs"]), np.argsort(b["ParticleIDs"])
+    for name in ("ShockedFlags", "ShockScaleFactors", "InitialDensities", "InternalEnergies", "Coordinates"):
+        scale = float(np.max(np.abs(a[name]))) or 1.0
+        assert np.max(np.abs(a[name][oa] - b[name][ob])) <= 1e-10 * scale, name

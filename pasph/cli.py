@@ -12,6 +12,7 @@ from .core.config import (ConfigError, build_schema, check_cross_fields, merge, 
                           schema_table)
 from .core.kinematic import KinematicRun
 from .core.simulation import Simulation, SimulationError
+from .io.initial_conditions import is_initial_conditions
 from .io.snapshot import SnapshotError
 from .parallel.comm import Comm
 from .scenes import SCENES, get_scene
@@ -19,9 +20,9 @@ from .scenes import SCENES, get_scene
 EXIT_BAD_INPUT = 2
 
 
-def lookup_scene(name):
+def lookup_scene(name, values=None, dimension=None, box=None):
     try:
-        return get_scene(name)
+        return get_scene(name, values, dimension, box)
     except KeyError as exc:
         raise ConfigError("scene.name", exc.args[0]) from None
 
@@ -51,17 +52,24 @@ def load_scene(spec, sets):
         if not isinstance(name, str) or not name:
             raise ConfigError("scene.name", f"{spec}: the file must say which scene it configures "
                                             f"([scene] name = ...; one of {sorted(SCENES)})")
+        path = (file_values.get("initial") or {}).get("file")
+        if name == "from_file" and isinstance(path, str) and path and not os.path.isabs(path):
+            file_values["initial"]["file"] = os.path.join(os.path.dirname(os.path.abspath(spec)), path)
     else:
         name = spec
-    scene = lookup_scene(name)
-    cfg = resolve(build_schema(scene), merge(file_values, overrides))
+    values = merge(file_values, overrides)
+    scene = lookup_scene(name, values)
+    cfg = resolve(build_schema(scene), values)
     check_cross_fields(cfg)
     scene.validate(cfg)
     return scene, cfg
 
 
 def cmd_run(args, comm):
-    if args.scene.endswith(".h5"):
+    if args.scene.endswith((".h5", ".hdf5")) and is_initial_conditions(args.scene):
+        args.set = [f"initial.file={os.path.abspath(args.scene)!r}"] + list(args.set)
+        args.scene = "from_file"
+    if args.scene.endswith((".h5", ".hdf5")):
         overrides = overrides_from_sets(args.set)
         sim = Simulation.from_snapshot(args.scene, comm, lookup_scene, overrides)
         check_cross_fields(sim.cfg)
@@ -102,7 +110,9 @@ def cmd_scenes(args, comm):
     if not comm.is_root:
         return 0
     if args.name:
-        scene = lookup_scene(args.name)
+        if args.name not in SCENES:
+            lookup_scene(args.name)          # the error lists the built-ins
+        scene = SCENES[args.name]()
         print(f"{scene.name}: {scene.summary}\n")
         print(schema_table(build_schema(scene)))
         return 0

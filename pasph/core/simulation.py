@@ -220,7 +220,7 @@ class Simulation:
         """Restart from any snapshot: configuration and full particle state come from the file."""
         snap = read_snapshot(path)
         meta = snap.metadata
-        scene = scene_lookup(meta["scene"])
+        scene = scene_lookup(meta["scene"], meta["config"], snap.dimension, snap.box_size)
         cfg = scene_config_from_values(scene, meta["config"], overrides or {})
         gas = snap.species["PartType0"]
         mine = owned(scene, cfg, comm, gas["Coordinates"])
@@ -248,6 +248,7 @@ class Simulation:
         sim = cls(scene, cfg, comm, p, t=meta["time"], step=meta["step"],
                   next_output=meta["next_output"], initial_totals=totals0,
                   x_extent=(x.min(), x.max()) if len(x) else None, dark_matter=dm)
+        sim.units = snap.units            # the run keeps the units it was written in
         if comm.is_root:
             sim.viscous_loss = float(meta.get("viscous_loss", 0.0))
         if sim.smoothing.method == "asph" and "LargestHAxes" not in gas:

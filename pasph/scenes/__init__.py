@@ -1,4 +1,5 @@
 """Built-in scenes by name; each lives in its own module."""
+from .from_file import FromFile
 from .gresho2d import Gresho2D
 from .hdm2d import Hdm2D, Hdm2DSmall
 from .kelvin_helmholtz2d import KelvinHelmholtz2D
@@ -18,12 +19,18 @@ from .vacuum2d import Vacuum2D
 
 SCENES = {cls.name: cls for cls in (Sod1D, Sod2D, Sedov2D, Noh2D, Gresho2D, PlaneWave1D, PlaneWave2D,
                                     PlaneWave3D, RotationalFlow2D, Vacuum1D, Vacuum2D,
-                                    Pancake1D, Pancake2DTilted, Pancake3D, KelvinHelmholtz2D, Hdm2D, Hdm2DSmall)}
+                                    Pancake1D, Pancake2DTilted, Pancake3D, KelvinHelmholtz2D, Hdm2D, Hdm2DSmall,
+                                    FromFile)}
 
 
-def get_scene(name):
-    """The scene class registered under `name`; KeyError lists the built-ins."""
+def get_scene(name, values=None, dimension=None, box=None):
+    """The scene registered under `name`, for the configuration `values` (a scene whose shape comes from its
+    input, from_file, reads it there; a restart passes the snapshot's dimension and box); KeyError lists
+    the built-ins."""
     try:
-        return SCENES[name]()
+        cls = SCENES[name]
     except KeyError:
         raise KeyError(f"unknown scene {name!r}; built-in scenes: {', '.join(sorted(SCENES))}") from None
+    if hasattr(cls, "for_values"):
+        return cls.for_values(values or {}, dimension, box)
+    return cls()

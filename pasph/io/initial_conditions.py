@@ -1,0 +1,160 @@
+"""Initial conditions from a SWIFT/GADGET-style HDF5 file (as `swiftsimio.Writer` writes them).
+
+Read: `Header` attributes `BoxSize` (scalar or per dimension) and `Dimension` (default 3); `PartType0`
+datasets `Coordinates` (N x 3, or N x D), `Velocities`, `Masses`, `InternalEnergy` or `InternalEnergies`,
+optionally `SmoothingLength(s)` (the first guess of h) and `ParticleIDs` (default 0..N-1), soft links
+followed; `Units` (the cgs value of the file's code units) when present.  No `Time` is needed.  Every
+problem raises ConfigError naming the file and the dataset: a missing field, a wrong shape, a
+non-finite or non-positive value, duplicate ids, a particle outside [0, BoxSize).
+"""
+import os
+from dataclasses import dataclass
+
+import h5py
+import numpy as np
+
+from ..core.config import ConfigError
+from ..core.units import UnitSystem
+
+SWIFT_ETA = 1.2348          # SWIFT's h = eta (m / rho)^(1/D): the IC's h over it is the spacing
+
+
+@dataclass
+class InitialConditionFile:
+    dimension: int
+    box: np.ndarray
+    pos: np.ndarray
+    vel: np.ndarray
+    mass: np.ndarray
+    u: np.ndarray
+    ids: np.ndarray
+    spacing: np.ndarray
+    units: UnitSystem | None
+
+
+def is_initial_conditions(path):
+    """An HDF5 file with PartType0 and no pasph metadata (a pasph snapshot has /pasph)."""
+    try:
+        with h5py.File(path, "r") as fh:
+            return "PartType0" in fh and "pasph" not in fh
+    except (OSError, ValueError):
+        return False
+
+
+def read_header(path):
+    """(dimension, box per dimension) of an IC file."""
+    with _open(path) as fh:
+        return _header(fh, path)
+
+
+def read_units(path):
+    """The file's code units (its Units group), or None."""
+    with _open(path) as fh:
+        return _units(fh)
+
+
+def _open(path):
+    if not os.path.isfile(path):
+        raise ConfigError("initial.file", f"{path}: no such file")
+    try:
+        return h5py.File(path, "r")
+    except OSError:
+        raise ConfigError("initial.file", f"{path}: not a readable HDF5 file") from None
+
+
+def _header(fh, path):
+    header = fh.get("Header")
+    if header is None or "BoxSize" not in header.attrs:
+        raise ConfigError("initial.file", f"{path}: Header/BoxSize is missing")
+    dim = np.ravel(header.attrs.get("Dimension", 3))
+    if dim.size != 1 or int(dim[0]) not in (1, 2, 3) or dim[0] != int(dim[0]):
+        raise ConfigError("initial.file", f"{path}: Header/Dimension must be 1, 2 or 3 (got {dim.tolist()})")
+    dim = int(dim[0])
+    box = np.ravel(np.asarray(header.attrs["BoxSize"], dtype=float))
+    if box.size == 1:
+        box = np.full(dim, box[0])
+    elif box.size >= dim:
+        box = box[:dim]
+    else:
+        raise ConfigError("initial.file", f"{path}: Header/BoxSize has {box.size} entries for {dim} dimensions")
+    if not np.all(np.isfinite(box) & (box > 0)):
+        raise ConfigError("initial.file", f"{path}: Header/BoxSize must be finite and > 0 (got {box.tolist()})")
+    return dim, box
+
+
+def _dataset(gas, path, names, required=True):
+    for name in names:
+        if name in gas:
+            obj = gas[name]           # h5py follows soft links
+            if not isinstance(obj, h5py.Dataset):
+                raise ConfigError("initial.file", f"{path}: PartType0/{name} is not a dataset")
+            return name, obj[()]
+    if required:
+        raise ConfigError("initial.file", f"{path}: PartType0/{' or '.join(names)} is missing")
+    return None, None
+
+
+def _units(fh):
+    units = fh.get("Units")
+    if units is None:
+        return None
+    try:
+        values = {key: float(np.ravel(units.attrs[f"Unit {key} in cgs (U_{tag})"])[0])
+                  for key, tag in (("length", "L"), ("mass", "M"), ("time", "t"))}
+    except KeyError:
+        return None
+    return UnitSystem(length_cgs=values["length"], mass_cgs=values["mass"], time_cgs=values["time"])
+
+
+def read_initial_conditions(path):
+    """The gas of an IC file, checked (see the module docstring)."""
+    with _open(path) as fh:
+        dim, box = _header(fh, path)
+        gas = fh.get("PartType0")
+        if gas is None:
+            raise ConfigError("initial.file", f"{path}: no PartType0 group (gas particles)")
+        _, pos = _dataset(gas, path, ("Coordinates",))
+        pos = np.asarray(pos, dtype=float)
+        if pos.ndim != 2 or pos.shape[1] not in (dim, 3) or len(pos) == 0:
+            raise ConfigError("initial.file", f"{path}: PartType0/Coordinates must be N x {dim} or N x 3 "
+                              f"with N > 0 (got {pos.shape})")
+        n = len(pos)
+        fields = {}
+        for key, names, width in (("vel", ("Velocities",), pos.shape[1]), ("mass", ("Masses",), None),
+                                  ("u", ("InternalEnergy", "InternalEnergies"), None)):
+            name, values = _dataset(gas, path, names)
+            expected = (n, width) if width else (n,)
+            if np.shape(values) != expected:
+                raise ConfigError("initial.file", f"{path}: PartType0/{name} has shape {np.shape(values)}, "
+                                  f"expected {expected}")
+            fields[key] = np.asarray(values, dtype=float)
+        h_name, h = _dataset(gas, path, ("SmoothingLengths", "SmoothingLength"), required=False)
+        id_name, ids = _dataset(gas, path, ("ParticleIDs",), required=False)
+        units = _units(fh)
+    for name, values in (("Coordinates", pos), ("Velocities", fields["vel"])):
+        if not np.all(np.isfinite(values)):
+            raise ConfigError("initial.file", f"{path}: PartType0/{name} has non-finite values")
+    for name, key in (("Masses", "mass"), ("InternalEnergy", "u")):
+        if not np.all(np.isfinite(fields[key]) & (fields[key] > 0)):
+            raise ConfigError("initial.file", f"{path}: PartType0/{name} must be finite and > 0")
+    pos, vel = pos[:, :dim].copy(), fields["vel"][:, :dim].copy()      # a 1D/2D file's extra columns: unused
+    outside = np.any((pos < 0) | (pos >= box), axis=1)
+    if outside.any():
+        first = int(np.nonzero(outside)[0][0])
+        raise ConfigError("initial.file", f"{path}: {int(outside.sum())} particles lie outside [0, BoxSize) "
+                          f"(the first, index {first}, at {pos[first].tolist()})")
+    if ids is None:
+        ids = np.arange(n, dtype=np.int64)
+    else:
+        if np.shape(ids) != (n,) or not np.issubdtype(np.asarray(ids).dtype, np.integer):
+            raise ConfigError("initial.file", f"{path}: PartType0/{id_name} must be {n} integers")
+        ids = np.asarray(ids).astype(np.int64)
+        if len(np.unique(ids)) != n:
+            raise ConfigError("initial.file", f"{path}: PartType0/{id_name} has duplicate ids")
+    if h is not None:
+        if np.shape(h) != (n,) or not np.all(np.isfinite(h) & (np.asarray(h) > 0)):
+            raise ConfigError("initial.file", f"{path}: PartType0/{h_name} must be {n} finite values > 0")
+        spacing = np.asarray(h, dtype=float) / SWIFT_ETA
+    else:
+        spacing = np.full(n, float(np.prod(box) / n) ** (1.0 / dim))
+    return InitialConditionFile(dim, box, pos, vel, fields["mass"], fields["u"], ids, spacing, units)

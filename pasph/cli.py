@@ -8,21 +8,22 @@ import argparse
 import os
 import sys
 
+from . import __version__
 from .core.config import (ConfigError, build_schema, check_cross_fields, merge, parse_set, parse_toml, resolve,
-                          schema_table)
+                          schema_table, toml_template)
 from .core.kinematic import KinematicRun
 from .core.simulation import Simulation, SimulationError
 from .io.initial_conditions import is_initial_conditions
 from .io.snapshot import SnapshotError
 from .parallel.comm import Comm
-from .scenes import SCENES, get_scene
+from .scenes import SCENES, get_scene, load_scene_file
 
 EXIT_BAD_INPUT = 2
 
 
-def lookup_scene(name, values=None, dimension=None, box=None):
+def lookup_scene(name, values=None, dimension=None, box=None, scene_file=""):
     try:
-        return get_scene(name, values, dimension, box)
+        return get_scene(name, values, dimension, box, scene_file)
     except KeyError as exc:
         raise ConfigError("scene.name", exc.args[0]) from None
 
@@ -39,7 +40,7 @@ def load_scene(spec, sets):
     """(scene, Config) from a built-in name or a TOML scene file, plus --set overrides."""
     overrides = overrides_from_sets(sets)
     file_values = {}
-    if spec.endswith(".toml") or os.path.sep in spec:
+    if spec.endswith(".toml") or (os.path.sep in spec and not spec.endswith(".py")):
         try:
             with open(spec, "rb") as fh:
                 text = fh.read().decode("utf-8")
@@ -55,6 +56,8 @@ def load_scene(spec, sets):
         path = (file_values.get("initial") or {}).get("file")
         if name == "from_file" and isinstance(path, str) and path and not os.path.isabs(path):
             file_values["initial"]["file"] = os.path.join(os.path.dirname(os.path.abspath(spec)), path)
+    elif spec.endswith(".py"):
+        name = load_scene_file(spec).name
     else:
         name = spec
     values = merge(file_values, overrides)
@@ -113,6 +116,9 @@ def cmd_scenes(args, comm):
         if args.name not in SCENES:
             lookup_scene(args.name)          # the error lists the built-ins
         scene = SCENES[args.name]()
+        if args.toml:
+            print(toml_template(scene), end="")
+            return 0
         print(f"{scene.name}: {scene.summary}\n")
         print(schema_table(build_schema(scene)))
         return 0
@@ -133,9 +139,11 @@ def cmd_plot(args, comm):
 
 def build_parser():
     parser = argparse.ArgumentParser(prog="pasph", description="SPH and ASPH hydrodynamics")
+    parser.add_argument("--version", action="version", version=f"pasph {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a scene (built-in name, TOML scene file, or a snapshot to restart from)")
-    run.add_argument("scene", help="built-in scene name, path to a .toml scene file, or a snapshot .h5 to restart")
+    run.add_argument("scene", help="built-in scene name, a .toml scene file, a .py file defining a Scene, a "
+                     "snapshot .h5/.hdf5 to restart, or HDF5 initial conditions")
     run.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                      help="override one scene parameter (repeatable)")
     run.add_argument("--out", help="output directory (default out/SCENE; for a restart, the snapshot's directory)")
@@ -143,6 +151,7 @@ def build_parser():
     run.set_defaults(func=cmd_run)
     scenes = sub.add_parser("scenes", help="list the built-in scenes, or one scene's parameters")
     scenes.add_argument("name", nargs="?", help="print this scene's parameters with their defaults")
+    scenes.add_argument("--toml", action="store_true", help="print them as a scene file to edit and run")
     scenes.set_defaults(func=cmd_scenes)
     plot = sub.add_parser("plot", help="plot the last snapshot of a run against the reference solution")
     plot.add_argument("dir", help="run directory holding snapshot_NNNN.h5")

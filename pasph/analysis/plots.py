@@ -37,7 +37,8 @@ def plot_run(run_dir, output=None, compare=()):
 
     paths = snapshots(run_dir)
     snap = read_snapshot(paths[-1])
-    scene = get_scene(snap.metadata["scene"], snap.metadata["config"], snap.dimension, snap.box_size)
+    meta = snap.metadata
+    scene = get_scene(meta["scene"], meta["config"], snap.dimension, snap.box_size, meta.get("scene_file", ""))
     cfg = scene_config_from_values(scene, snap.metadata["config"], {})
     output = output or os.path.join(run_dir, f"{scene.name}.png")
     if scene.figure in ("pancake", "hdm"):

@@ -5,6 +5,7 @@ every failure is a ConfigError whose message starts with the offending field
 (`hydro.gamma: must be > 1 (got 0.9)`), so the CLI can print one line and exit 2.
 """
 import copy
+import json
 import math
 import tomllib
 from dataclasses import dataclass
@@ -331,6 +332,31 @@ def merge(base, extra):
         else:
             out[section] = entries
     return out
+
+
+def toml_value(value):
+    """A parameter value as TOML writes it."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    return repr(value)
+
+
+def toml_template(scene):
+    """A scene file for `scene` with every parameter at its default, each with its meaning as a comment."""
+    schema = build_schema(scene)
+    values = resolve(schema, {}).values
+    lines = [f"# pasph scene file: {scene.name} ({scene.summary})", "# pasph run THIS_FILE.toml; delete what you"
+             " do not change", "", "[scene]", f'name = "{scene.name}"']
+    for section, entries in schema.items():
+        if section == "scene":
+            continue
+        lines += ["", f"[{section}]"]
+        for key, p in entries.items():
+            doc = p.doc + (f" (one of {', '.join(p.choices)})" if p.choices else "")
+            lines += [f"# {doc}", f"{key} = {toml_value(values[section][key])}"]
+    return "\n".join(lines) + "\n"
 
 
 def schema_table(schema, sections=None):

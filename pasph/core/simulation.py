@@ -220,7 +220,9 @@ class Simulation:
         """Restart from any snapshot: configuration and full particle state come from the file."""
         snap = read_snapshot(path)
         meta = snap.metadata
-        scene = scene_lookup(meta["scene"], meta["config"], snap.dimension, snap.box_size)
+        if "scene" not in meta:
+            raise ConfigError("restart", f"{path}: not a pasph snapshot (no scene in its metadata)")
+        scene = scene_lookup(meta["scene"], meta["config"], snap.dimension, snap.box_size, meta.get("scene_file", ""))
         cfg = scene_config_from_values(scene, meta["config"], overrides or {})
         gas = snap.species["PartType0"]
         mine = owned(scene, cfg, comm, gas["Coordinates"])
@@ -504,6 +506,7 @@ class Simulation:
         tot0 = dict(self.initial_totals)
         tot0["momentum"] = np.asarray(tot0["momentum"]).tolist()
         meta = {"pasph_version": __version__, "scene": self.scene.name, "config": self.cfg.to_dict(),
+                "scene_file": getattr(self.scene, "source_file", ""),
                 "time": self.t, "step": self.step, "next_output": self.next_output + 1,
                 "initial_totals": tot0, "ranks": self.comm.size,
                 "viscous_loss": self.comm.sum(self.viscous_loss)}

@@ -1,4 +1,10 @@
-"""Built-in scenes by name; each lives in its own module."""
+"""Built-in scenes by name; each lives in its own module.  A user's scene (a Scene subclass in their own
+file) joins them through `register_scene` or `load_scene_file`."""
+import importlib.util
+import inspect
+import os
+
+from .base import Scene
 from .from_file import FromFile
 from .gresho2d import Gresho2D
 from .hdm2d import Hdm2D, Hdm2DSmall
@@ -23,10 +29,12 @@ SCENES = {cls.name: cls for cls in (Sod1D, Sod2D, Sedov2D, Noh2D, Gresho2D, Plan
                                     FromFile)}
 
 
-def get_scene(name, values=None, dimension=None, box=None):
+def get_scene(name, values=None, dimension=None, box=None, scene_file=""):
     """The scene registered under `name`, for the configuration `values` (a scene whose shape comes from its
-    input, from_file, reads it there; a restart passes the snapshot's dimension and box); KeyError lists
-    the built-ins."""
+    input, from_file, reads it there; a restart passes the snapshot's dimension and box, and the user's
+    scene file a snapshot names); KeyError lists the built-ins."""
+    if name not in SCENES and scene_file:
+        load_scene_file(scene_file)
     try:
         cls = SCENES[name]
     except KeyError:
@@ -34,3 +42,41 @@ def get_scene(name, values=None, dimension=None, box=None):
     if hasattr(cls, "for_values"):
         return cls.for_values(values or {}, dimension, box)
     return cls()
+
+
+def register_scene(cls):
+    """Make a Scene subclass runnable by name (`pasph run`, `plot` and restarts find it); returns it, so it
+    also works as a class decorator."""
+    if not (inspect.isclass(cls) and issubclass(cls, Scene)) or not isinstance(cls.name, str) or not cls.name:
+        raise TypeError(f"{cls!r} is not a Scene subclass with a name")
+    known = SCENES.get(cls.name)
+    if known is not None and known is not cls and known.__module__.startswith(__name__):
+        raise ValueError(f"scene name {cls.name!r} is a built-in scene's")
+    SCENES[cls.name] = cls
+    return cls
+
+
+def load_scene_file(path):
+    """Import a user's Python file and register the Scene subclasses it defines; returns the one it defines
+    (ValueError when it defines none or several)."""
+    from ..core.config import ConfigError
+
+    path = os.path.abspath(path)
+    if not os.path.isfile(path):
+        raise ConfigError("scene", f"{path}: no such scene file")
+    module_name = "pasph_user_scene_" + os.path.splitext(os.path.basename(path))[0].replace("-", "_")
+    spec = importlib.util.spec_from_file_location(module_name, path)
+    module = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(module)
+    except Exception as exc:     # the user's code: say where it failed, in one line
+        raise ConfigError("scene", f"{path}: importing it failed: {type(exc).__name__}: {exc}") from None
+    found = [obj for obj in vars(module).values()
+             if inspect.isclass(obj) and issubclass(obj, Scene) and obj.__module__ == module_name
+             and isinstance(obj.name, str) and obj.name]
+    if len(found) != 1:
+        raise ConfigError("scene", f"{path}: must define exactly one Scene subclass with a name "
+                          f"(found {len(found)}: {[c.__name__ for c in found]})")
+    cls = register_scene(found[0])
+    cls.source_file = path
+    return cls

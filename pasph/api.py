@@ -1,0 +1,110 @@
+"""The Python API a notebook uses: the same runs as `pasph run`, driven from Python.
+
+    import pasph
+    sim = pasph.Simulation.from_scene("sod1d", initial={"n_dense": 200}, time={"t_end": 0.1})
+    summary = sim.run(out="out/x")
+    sim.gas["rho"], sim.gas["pos"]            # this rank's particles, by field name
+    snap = pasph.load("out/x/snapshot_0004.h5")
+
+A scene is a built-in name, a Scene subclass (or instance) from the user's own code, or a path to a .py
+file defining one; `register_scene` makes a class runnable by name from the command line too.  Parameters
+come as one dict per section (the sections of `pasph scenes NAME`), or `sets=["section.key=value"]`.
+"""
+import inspect
+import os
+
+from .cli import make_output_dir, overrides_from_sets
+from .core.config import build_schema, check_cross_fields, merge, resolve
+from .core.kinematic import KinematicRun
+from .core.simulation import Simulation as _Driver
+from .io.snapshot import read_snapshot
+from .parallel.comm import Comm
+from .scenes import get_scene, load_scene_file, register_scene
+from .scenes.base import Scene
+
+__all__ = ["Simulation", "load", "register_scene", "Scene"]
+
+
+def load(path):
+    """A snapshot (`io.snapshot.Snapshot`: `.gas`, `.species`, `.time`, `.units`, `.metadata`)."""
+    return read_snapshot(path)
+
+
+def _scene_for(scene, values):
+    if inspect.isclass(scene) and issubclass(scene, Scene):
+        register_scene(scene)
+        if not getattr(scene, "source_file", ""):
+            source = inspect.getsourcefile(scene)
+            if source and not source.startswith(os.path.dirname(os.path.abspath(__file__))):
+                scene.source_file = os.path.abspath(source)      # so restarts and plots find it
+        return get_scene(scene.name, values)
+    if isinstance(scene, Scene):
+        return _scene_for(type(scene), values)
+    if isinstance(scene, str) and scene.endswith(".py"):
+        return get_scene(load_scene_file(scene).name, values)
+    return get_scene(scene, values)
+
+
+class Simulation:
+    """One run: built from a scene and parameters (or a snapshot), run to its end by `run(out)`."""
+
+    def __init__(self, driver, comm):
+        self._driver = driver
+        self.comm = comm
+
+    @classmethod
+    def from_scene(cls, scene, sets=(), comm=None, **sections):
+        """A fresh run of `scene` with parameters `sections` (e.g. initial={...}, time={"t_end": 1.0})."""
+        comm = comm or Comm.world()
+        values = merge(sections, overrides_from_sets(sets))
+        instance = _scene_for(scene, values)
+        cfg = resolve(build_schema(instance), values)
+        check_cross_fields(cfg)
+        instance.validate(cfg)
+        if instance.kinematic:
+            return cls(KinematicRun(instance, cfg, comm), comm)
+        return cls(_Driver.from_scene(instance, cfg, comm), comm)
+
+    @classmethod
+    def from_snapshot(cls, path, sets=(), comm=None, **sections):
+        """Continue a run from one of its snapshots (parameters given here override the stored ones)."""
+        comm = comm or Comm.world()
+        driver = _Driver.from_snapshot(path, comm, get_scene, merge(sections, overrides_from_sets(sets)))
+        return cls(driver, comm)
+
+    @property
+    def scene(self):
+        return self._driver.scene
+
+    @property
+    def config(self):
+        """The validated configuration (`config.hydro.gamma`; `config.to_dict()`)."""
+        return self._driver.cfg
+
+    @property
+    def time(self):
+        return getattr(self._driver, "t", None)
+
+    def run(self, out):
+        """Run to the end, writing snapshots, summary.json and run.log into `out`; returns the summary."""
+        make_output_dir(out, self.comm)
+        self._driver.cfg.values["output"]["progress"] = False
+        if isinstance(self._driver, KinematicRun):
+            return self._driver.run(out)
+        self._driver.timestep()
+        return self._driver.run(out)
+
+    def _fields(self, particles):
+        n = particles.n_local
+        return {name: values[:n] for name, values in particles.arrays.items()}
+
+    @property
+    def gas(self):
+        """This rank's gas particles: {field: array} (pos, vel, mass, u, rho, pressure, h, H, ids, ...)."""
+        return self._fields(self._driver.p)
+
+    @property
+    def dark_matter(self):
+        """This rank's dark-matter particles, or None."""
+        dm = getattr(self._driver, "dm", None)
+        return None if dm is None else self._fields(dm)

@@ -51,22 +51,24 @@ SNAPSHOT_FIELDS = {
 # Restart fields that snapshots of earlier versions lack: zeros, or (the H axes) computed from H.
 OPTIONAL_RESTART_FIELDS = {"ViscousHeatLossRates", "SmallestHAxes", "LargestHAxes"}
 
-register_field("VelocityDivergences", time=-1, description="SPH estimate of div v")
-register_field("VelocityCurls", time=-1, description="SPH estimate of |curl v|")
+register_field("VelocityDivergences", time=-1, a_scale=-1, description="SPH estimate of div v (comoving gradient)")
+register_field("VelocityCurls", time=-1, a_scale=-1, description="SPH estimate of |curl v| (comoving gradient)")
 register_field("SignalVelocities", length=1, time=-1, description="Largest pairwise signal speed (Courant limit)")
 register_field("BalsaraFactors", description="Balsara (1995) shear limiter of the viscosity (1 when off)")
 register_field("ViscousHeating", description="1 where viscous heating enters the energy equation, else 0")
 register_field("InverseHTensor", length=-1, a_scale=-1, shape="tensor", description="G = H^-1 (restart state)")
 register_field("InverseHDeterminants", length_per_dim=-1, description="det G (restart state)")
-register_field("VelocityGradients", time=-1, shape="tensor", description="SPH velocity gradient dv_a/dx_b")
-register_field("PreviousVelocityDivergences", time=-1, description="div v of the step before (Cullen-Dehnen)")
-register_field("ViscousHeatLossRates", length=2, time=-3, a_scale=-2,
+register_field("VelocityGradients", time=-1, a_scale=-1, shape="tensor",
+               description="SPH velocity gradient dv_a/dx_b (comoving x)")
+register_field("PreviousVelocityDivergences", time=-1, a_scale=-1,
+               description="div v of the step before (Cullen-Dehnen; comoving gradient)")
+register_field("ViscousHeatLossRates", length=2, time=-3,
                description="Viscous heating per unit mass and time that the caustic switch's gate drops")
 register_field("ShockedFlags", kind="int8", description="1 once T > threshold x T_ad (paper eq. 10), else 0")
 register_field("ShockScaleFactors", description="Scale factor at which the particle was first shocked (0: never)")
-register_field("InitialDensities", mass=1, length_per_dim=-1, a_scale_per_dim=-1,
-               description="Density at the start (shock tracking's rho_i; restart state)")
-register_field("InitialInternalEnergies", length=2, time=-2, a_scale=-2,
+register_field("InitialDensities", mass=1, length_per_dim=-1, physical=True,
+               description="Physical density (per D-volume) at the start (shock tracking's rho_i; restart state)")
+register_field("InitialInternalEnergies", length=2, time=-2, physical=True,
                description="Thermal energy per unit mass at the start (shock tracking's T_i; restart state)")
 register_field("SmallestHAxes", length=1, a_scale=1, description="Smallest axis of H (ASPH; restart state)")
 register_field("LargestHAxes", length=1, a_scale=1, description="Largest axis of H (ASPH; restart state)")
@@ -171,7 +173,7 @@ class Simulation:
         self.viscous_loss = 0.0   # this rank's share of the viscous heat the caustic gate dropped so far
         self.shocks = None
         if "shock_tracking" in scene.physics:
-            self.shocks = ShockTracker(cfg, cfg.cosmology.a_start if self.cosmology.comoving else 1.0)
+            self.shocks = ShockTracker(cfg, self.dim, cfg.cosmology.a_start if self.cosmology.comoving else 1.0)
         self.snapshot_fields = dict(SNAPSHOT_FIELDS, **(SHOCK_FIELDS if self.shocks else {}))
 
     # ---- set-up -------------------------------------------------------------------------

@@ -39,9 +39,13 @@ Densities in 1D and 2D
     A field with a dimension-dependent exponent is registered with
     ``length_per_dim`` / ``a_scale_per_dim`` (exponent = base + per_dim * D).
 
-Cosmological scale-factor exponents follow SWIFT's conventions for gamma=5/3
-(coordinates a, peculiar velocities a^0, internal energy a^-2, density a^-D,
-pressure a^(-D-2), sound speed a^-1).  ``Cosmology/Cosmological run`` is
+Scale-factor exponents say how pasph stores each field, so that swiftsimio's
+``to_physical()`` gives the physical value: comoving positions and lengths a,
+physical peculiar velocities a^0, physical internal energy and sound speed a^0
+(pasph evolves u physical, where SWIFT stores a comoving u with a^-2), comoving
+density and pressure (per D-volume) a^-D, comoving gradients of the velocity a^-1.
+A field registered ``physical`` (a value of another epoch, e.g. the density at
+the start) is marked stored-as-physical and not convertible.  ``Cosmology/Cosmological run`` is
 always 0: pasph has no SWIFT-style cosmology block yet, and swiftsimio would
 otherwise require the full set of cosmological parameters.
 
@@ -142,6 +146,7 @@ class FieldSpec:
     description: str = ""
     kind: str = "float"
     shape: str = "scalar"
+    physical: bool = False       # stored physical, not convertible (a value of another epoch)
 
     def length_exponent(self, dimension: int) -> float:
         """Exponent of code length in a ``dimension``-D run."""
@@ -188,6 +193,7 @@ def register_field(
     kind: str = "float",
     shape: str = "scalar",
     replace: bool = False,
+    physical: bool = False,
 ) -> None:
     """Register a particle field so that it can be written to snapshots.
 
@@ -218,6 +224,7 @@ def register_field(
         description=str(description),
         kind=kind,
         shape=shape,
+        physical=bool(physical),
         **{k: float(v) for k, v in numbers.items()},
     )
     old = FIELDS.get(name)
@@ -233,23 +240,23 @@ def _register_builtin_fields() -> None:
     reg("Coordinates", length=1, a_scale=1, shape="vector",
         description="Co-moving positions of the particles (zero in unused dimensions)")
     reg("Velocities", length=1, time=-1, shape="vector",
-        description="Peculiar velocities of the particles (zero in unused dimensions)")
-    reg("Accelerations", length=1, time=-2, shape="vector",
-        description="Total accelerations of the particles (zero in unused dimensions)")
+        description="Peculiar velocities a dx/dt of the particles (physical; zero in unused dimensions)")
+    reg("Accelerations", length=1, time=-2, a_scale=-1, shape="vector",
+        description="Accelerations of the particles (zero in unused dimensions); comoving runs store "
+                    "d(a v)/dt, a^-1 of which is the physical force per unit mass")
     reg("Masses", mass=1, description="Masses of the particles")
-    reg("InternalEnergies", length=2, time=-2, a_scale=-2,
-        description="Co-moving thermal energies per unit mass of the particles")
-    reg("InternalEnergyRates", length=2, time=-3, a_scale=-2,
-        description="Time derivatives of the thermal energies per unit mass (du/dt)")
+    reg("InternalEnergies", length=2, time=-2,
+        description="Thermal energies per unit mass of the particles (physical)")
+    reg("InternalEnergyRates", length=2, time=-3,
+        description="Time derivatives of the thermal energies per unit mass (du/dt, physical)")
     reg("Densities", mass=1, length_per_dim=-1, a_scale_per_dim=-1,
         description="Co-moving mass densities of the particles (mass per D-volume)")
-    reg("Pressures", mass=1, length=2, time=-2, length_per_dim=-1, a_scale=-2,
-        a_scale_per_dim=-1,
-        description="Co-moving pressures of the particles (energy per D-volume)")
+    reg("Pressures", mass=1, length=2, time=-2, length_per_dim=-1, a_scale_per_dim=-1,
+        description="Co-moving pressures of the particles (energy per D-volume: (gamma - 1) rho u)")
     reg("SmoothingLengths", length=1, a_scale=1,
         description="Co-moving kernel smoothing lengths h of the particles (support = kappa h)")
-    reg("SoundSpeeds", length=1, time=-1, a_scale=-1,
-        description="Sound speeds of the particles")
+    reg("SoundSpeeds", length=1, time=-1,
+        description="Sound speeds of the particles (physical)")
     reg("ParticleIDs", kind="int", description="Unique IDs of the particles")
     reg("HTensor", length=1, a_scale=1, shape="tensor",
         description="Co-moving ASPH smoothing tensors H (N x D x D) of the particles")
@@ -476,8 +483,8 @@ def _write_dataset(
     attrs["Description"] = _bytes_attr(spec.description or spec.name)
     attrs["Lossy compression filter"] = _bytes_attr("None")
     attrs["Is Compressed"] = np.array([0], dtype=np.int32)
-    attrs["Value stored as physical"] = np.array([0], dtype=np.int32)
-    attrs["Property can be converted to comoving"] = np.array([1], dtype=np.int32)
+    attrs["Value stored as physical"] = np.array([int(spec.physical)], dtype=np.int32)
+    attrs["Property can be converted to comoving"] = np.array([int(not spec.physical)], dtype=np.int32)
     attrs["pasph field kind"] = _bytes_attr(spec.shape)
 
 

@@ -5,7 +5,8 @@ The physical density of a comoving run is rho / a^3 (the third dimension expands
 energy equation's -3 H (gamma - 1) u assumes), and T is proportional to u, so
   T / T_ad = (u / u_i) ((rho_i / a_i^3) / (rho / a^3))^(gamma - 1).
 Each step compares it with the threshold; the flag and the scale factor of the first crossing stay for the
-rest of the run (fields `shocked`, `shock_a`; the start's `rho0`, `u0`).
+rest of the run (fields `shocked`, `shock_a`; the start's `u0` and physical density per D-volume `rho0`,
+rho_i a_i^-D, which snapshots store as physical values).
 """
 import numpy as np
 
@@ -15,15 +16,16 @@ SNAPSHOT_FIELDS = {"ShockedFlags": "shocked", "ShockScaleFactors": "shock_a", "I
 
 
 class ShockTracker:
-    def __init__(self, cfg, a_start):
+    def __init__(self, cfg, dimension, a_start):
         self.gamma = cfg.hydro.gamma
+        self.dimension = dimension
         self.threshold = cfg.shock_tracking.threshold
         self.a_start = a_start
 
     def start(self, p):
         """Record every particle's initial density and energy (after the first density estimate)."""
         n = p.n_local
-        p.rho0[:n] = p.rho[:n]
+        p.rho0[:n] = p.rho[:n] * self.a_start ** -self.dimension
         p.u0[:n] = p.u[:n]
         p.shocked[:n] = 0
         p.shock_a[:n] = 0.0
@@ -31,8 +33,9 @@ class ShockTracker:
     def heating(self, p, a):
         """T / T_ad of the local particles."""
         n = p.n_local
+        rho_start = p.rho0[:n] * self.a_start ** self.dimension        # comoving
         expansion = (a / self.a_start) ** 3
-        return p.u[:n] / p.u0[:n] * (p.rho0[:n] * expansion / p.rho[:n]) ** (self.gamma - 1.0)
+        return p.u[:n] / p.u0[:n] * (rho_start * expansion / p.rho[:n]) ** (self.gamma - 1.0)
 
     def update(self, p, a):
         """Flag the particles whose temperature exceeds threshold x T_ad for the first time."""

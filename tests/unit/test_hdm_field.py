@@ -67,7 +67,7 @@ def test_lattice_fields_match_a_direct_sum():
 
 def test_shock_tracker_flags_heating_not_adiabatic_compression():
     cfg = SimpleNamespace(hydro=SimpleNamespace(gamma=5.0 / 3.0), shock_tracking=SimpleNamespace(threshold=10.0))
-    tracker = ShockTracker(cfg, a_start=0.1)
+    tracker = ShockTracker(cfg, 2, a_start=0.1)
     p = Particles(2, 3)
     p.rho[:3] = 1.0
     p.u[:3] = 2.0

@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import __version__
 from ..analysis.norms import l1_errors, relative_change, totals
-from ..io.log import get_logger, progress_bar
+from ..io.log import RunLog, get_logger, progress_bar
 from ..io.snapshot import read_snapshot, register_field, write_snapshot
 from ..kernels.sph_kernel import KAPPA, kernel_id
 from ..parallel.decomposition import SlabDecomposition
@@ -79,6 +79,9 @@ DARK_MATTER_FIELDS = {"Coordinates": "pos", "Velocities": "vel", "Masses": "mass
 
 # What a scene may declare in `Scene.physics`; the driver builds only what is declared.
 IMPLEMENTED_PHYSICS = {"hydro", "gravity", "cosmology", "dark_matter", "shock_tracking"}
+# run.log: one line per step (io/log.py RunLog); a is 1 without cosmology, the totals are gas + dark matter
+RUN_LOG_COLUMNS = ("step", "time", "scale_factor", "dt", "caustic_flagged", "neighbour_list_rebuilds", "imbalance",
+                   "mass", "momentum", "energy")
 FFT_PLANNERS = {"estimate": "FFTW_ESTIMATE", "measure": "FFTW_MEASURE", "patient": "FFTW_PATIENT"}
 
 
@@ -167,7 +170,8 @@ class Simulation:
         self.snapshots_written = []
         self.collective_hdf5 = comm.size > 1 and use_collective_hdf5(cfg.output.parallel_hdf5)
         self.last_dt = 0.0
-        self.step_log = []        # (step, t, dt, caustic flags, list rebuilds) per step: the run log
+        self.step_log = []        # (step, t, dt, caustic flags, list rebuilds, imbalance) per step
+        self.run_log = None       # run.log while run() goes
         self.step_max = {}        # the scene's per-step counts, their maximum over the run
         self.id_sums = None
         self.viscous_loss = 0.0   # this rank's share of the viscous heat the caustic gate dropped so far
@@ -408,6 +412,11 @@ class Simulation:
             self.check_particle_set()
         flags, imbalance = self.step_statistics()
         self.step_log.append((self.step, self.t, dt, flags, int(self.nlist.rebuilds), imbalance))
+        if self.run_log is not None:
+            tot = self.global_totals()
+            self.run_log.write((self.step, self.t, self.cosmology.a(self.t), dt, flags, int(self.nlist.rebuilds),
+                                f"{imbalance:.4f}", tot["mass"], float(np.linalg.norm(tot["momentum"])),
+                                tot["energy"]))
         for key, value in self.scene.step_counts(self.cfg, p).items():
             self.step_max[key] = max(self.step_max.get(key, 0), self.comm.sum(value))
 
@@ -552,36 +561,35 @@ class Simulation:
             self.write_snapshot(out_dir)
         start_step = self.step
         t0 = wallclock.perf_counter()
-        bar = progress_bar(self.comm, self.cfg.output.progress, self.t_end, self.t, self.scene.name)
-        while self.next_output < self.cfg.output.snapshots:
-            if self.step >= tc.max_steps:
-                raise SimulationError("time.max_steps", f"reached {tc.max_steps} steps at t = {self.t:.6g}")
-            dt = self.timestep()
-            self.advance(dt)
-            bar.update(dt)
-            if self.t >= self.output_time(self.next_output) * (1 - 1e-12):
-                self.t = self.output_time(self.next_output)
-                self.write_snapshot(out_dir)
-        bar.close()
+        cosmo = self.cosmology
+        if cosmo.comoving:
+            bar = progress_bar(self.comm, self.cfg.output.progress, cosmo.a(self.t_end), cosmo.a(self.t),
+                               self.scene.name, unit="a")
+        else:
+            bar = progress_bar(self.comm, self.cfg.output.progress, self.t_end, self.t, self.scene.name)
+        self.run_log = RunLog(os.path.join(out_dir, "run.log"), self.comm, RUN_LOG_COLUMNS)
+        try:
+            while self.next_output < self.cfg.output.snapshots:
+                if self.step >= tc.max_steps:
+                    raise SimulationError("time.max_steps", f"reached {tc.max_steps} steps at t = {self.t:.6g}")
+                dt = self.timestep()
+                self.advance(dt)
+                bar.update(cosmo.a(self.t) if cosmo.comoving else self.t, self.step, dt)
+                if self.t >= self.output_time(self.next_output) * (1 - 1e-12):
+                    self.t = self.output_time(self.next_output)
+                    self.write_snapshot(out_dir)
+        finally:
+            self.run_log.close()
+            self.run_log = None
+            bar.close()
         wall = wallclock.perf_counter() - t0
         steps = self.step - start_step
         summary = self.summary(n_global, steps, wall)
         if self.comm.is_root:
             write_json_atomic(os.path.join(out_dir, "summary.json"), summary)
-            self.write_run_log(os.path.join(out_dir, "run.log"))
         self.log.info("%s: %d steps, t = %.4g, %.2f s wall, %.3g particle updates/s",
                       self.scene.name, steps, self.t, wall, summary["particle_updates_per_s"])
         return summary
-
-    def write_run_log(self, path):
-        """One line per step: step, time, timestep, caustic-flagged particles, list rebuilds so far."""
-        lines = ["# step time dt caustic_flagged neighbour_list_rebuilds imbalance"]
-        lines += [f"{s} {t:.17g} {dt:.17g} {flags} {rebuilds} {imb:.4f}"
-                  for s, t, dt, flags, rebuilds, imb in self.step_log]
-        tmp = f"{path}.tmp-{os.getpid()}"
-        with open(tmp, "w") as fh:
-            fh.write("\n".join(lines) + "\n")
-        os.replace(tmp, path)
 
     def final_diagnostics(self):
         """The scene's end-of-run numbers, computed on rank 0 over all particles."""

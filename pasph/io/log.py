@@ -18,16 +18,61 @@ def get_logger(comm):
 
 
 class _NoBar:
-    def update(self, _):
+    def update(self, *_):
         pass
 
     def close(self):
         pass
 
 
-def progress_bar(comm, enabled, t_end, t_start, label):
-    """A time-based progress bar on rank 0 when stderr is a terminal; a no-op elsewhere."""
+class ProgressBar:
+    """tqdm over the run's clock (the scale factor in cosmological runs), with the step and dt beside it."""
+
+    def __init__(self, start, end, label, unit):
+        self.unit = unit
+        self.bar = tqdm(total=end, initial=start, desc=label, unit=unit, file=sys.stderr,
+                        bar_format="{desc}: {percentage:3.0f}%|{bar}| " + unit
+                        + "={n:.4g}/{total:.4g} {postfix} [{elapsed}<{remaining}]")
+
+    def update(self, clock, step, dt):
+        self.bar.n = clock
+        self.bar.set_postfix_str(f"step {step}, dt {dt:.3g}", refresh=False)
+        self.bar.refresh()
+
+    def close(self):
+        self.bar.close()
+
+
+def progress_bar(comm, enabled, end, start, label, unit="t"):
+    """A progress bar on rank 0 when stderr is a terminal (over t, or a with unit "a"); a no-op elsewhere."""
     if not (enabled and comm.is_root and sys.stderr.isatty()):
         return _NoBar()
-    return tqdm(total=t_end, initial=t_start, desc=label, unit="t", file=sys.stderr,
-                bar_format="{desc}: {percentage:3.0f}%|{bar}| t={n:.4g}/{total:.4g} [{elapsed}<{remaining}]")
+    return ProgressBar(start, end, label, unit)
+
+
+class RunLog:
+    """run.log as the run goes, on rank 0: a header, then one line per step, flushed every `flush_every`
+    steps and at the end, so that a killed run leaves its log up to its last flush."""
+
+    def __init__(self, path, comm, columns, flush_every=10):
+        self.handle = None
+        self.flush_every = flush_every
+        self.rows = 0
+        if comm.is_root:
+            self.handle = open(path, "w")
+            self.handle.write("# " + " ".join(columns) + "\n")
+            self.handle.flush()
+
+    def write(self, values):
+        if self.handle is None:
+            return
+        self.handle.write(" ".join(v if isinstance(v, str) else f"{v:.17g}" if isinstance(v, float) else str(v)
+                                   for v in values) + "\n")
+        self.rows += 1
+        if self.rows % self.flush_every == 0:
+            self.handle.flush()
+
+    def close(self):
+        if self.handle is not None:
+            self.handle.close()
+            self.handle = None

@@ -137,6 +137,15 @@ def cmd_plot(args, comm):
     return 0
 
 
+def cmd_export(args, comm):
+    from .analysis.plots import snapshots
+    from .io.xdmf import write_xdmf
+
+    if comm.is_root:
+        print("\n".join(write_xdmf(args.dir, snapshots(args.dir), args.output)))
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog="pasph", description="SPH and ASPH hydrodynamics")
     parser.add_argument("--version", action="version", version=f"pasph {__version__}")
@@ -159,6 +168,11 @@ def build_parser():
     plot.add_argument("--compare", action="append", default=[], metavar="DIR",
                       help="overlay another run of the same scene (pancakes: SPH beside ASPH; repeatable)")
     plot.set_defaults(func=cmd_plot)
+    export = sub.add_parser("export", help="describe a run for other tools: xdmf (ParaView, VisIt)")
+    export.add_argument("format", choices=("xdmf",), help="xdmf: DIR/run.xdmf, a time series of point clouds")
+    export.add_argument("dir", help="run directory holding snapshot_NNNN.h5")
+    export.add_argument("--output", help="descriptor path (default DIR/run.xdmf)")
+    export.set_defaults(func=cmd_export)
     return parser
 
 

@@ -1,0 +1,50 @@
+"""`pasph export xdmf DIR`: an XDMF descriptor that meshio's XDMF reader (the format ParaView's Xdmf3 reader
+opens) reads as a time series whose point data are the snapshots' fields, on a 2-rank run whose snapshots
+are virtual datasets over rank files; every DataItem names an existing dataset of the stated shape."""
+import os
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import h5py
+import numpy as np
+import pytest
+
+from pasph.io.snapshot import read_snapshot
+
+meshio = pytest.importorskip("meshio")
+MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
+
+
+def test_xdmf_time_series_of_a_two_rank_run(tmp_path):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "pasph", "run", "hdm2d_small", "--out", str(out), "--quiet",
+           "--set", "cosmology.a_end=0.1", "--set", "output.snapshots=3"]
+    if MPIEXEC:
+        cmd = [MPIEXEC, "-n", "2"] + cmd
+    assert subprocess.run(cmd, capture_output=True, timeout=240).returncode == 0
+    done = subprocess.run([sys.executable, "-m", "pasph", "export", "xdmf", str(out)], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == [str(out / "run.xdmf"), str(out / "run_dark_matter.xdmf")]
+    for name in ("run.xdmf", "run_dark_matter.xdmf"):
+        root = ET.parse(out / name).getroot()
+        grids = root.findall("./Domain/Grid/Grid")
+        assert len(grids) == 3
+        for item in root.iter("DataItem"):
+            file, path = item.text.split(":")
+            with h5py.File(out / file, "r") as fh:
+                assert fh[path].shape == tuple(int(d) for d in item.get("Dimensions").split())
+    with meshio.xdmf.TimeSeriesReader(str(out / "run.xdmf")) as reader:
+        points, cells = reader.read_points_cells()
+        first = read_snapshot(out / "snapshot_0000.h5").gas
+        assert np.array_equal(points[:, :2], first["Coordinates"]) and cells[0].type == "vertex"
+        assert reader.num_steps == 3
+        for k in range(3):
+            t, point_data, _ = reader.read_data(k)
+            snap = read_snapshot(out / f"snapshot_{k:04d}.h5")
+            assert t == pytest.approx(snap.time)
+            assert np.array_equal(point_data["Densities"], snap.gas["Densities"])
+            assert np.array_equal(point_data["Velocities"][:, :2], snap.gas["Velocities"])
+            assert np.array_equal(point_data["ShockedFlags"], snap.gas["ShockedFlags"])

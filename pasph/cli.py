@@ -77,7 +77,8 @@ def cmd_run(args, comm):
         sim = Simulation.from_snapshot(args.scene, comm, lookup_scene, overrides)
         check_cross_fields(sim.cfg)
         sim.scene.validate(sim.cfg)
-        out = args.out or os.path.dirname(os.path.abspath(args.scene))
+        out = args.out or restart_directory(args.scene, sim.next_output - 1)
+        check_no_clobber(args.scene, out, args.force)
     else:
         scene, cfg = load_scene(args.scene, args.set)
         if args.quiet:
@@ -93,6 +94,22 @@ def cmd_run(args, comm):
     make_output_dir(out, comm)
     sim.run(out)
     return 0
+
+
+def restart_directory(snapshot, index):
+    """Where a restart writes by default: a new directory beside the snapshot, never over its run."""
+    return os.path.join(os.path.dirname(os.path.abspath(snapshot)), f"restart_from_{index:04d}")
+
+
+def check_no_clobber(snapshot, out, force):
+    """A restart into the snapshot's own run directory would overwrite that run's later snapshots and its
+    summary: refused unless --force."""
+    if force or not os.path.isdir(out):
+        return
+    if os.path.samefile(out, os.path.dirname(os.path.abspath(snapshot))):
+        raise ConfigError("--out", f"{out} holds the run {os.path.basename(snapshot)} belongs to: restarting into "
+                          "it overwrites its later snapshots and summary.json (pass --force to do so, or "
+                          "another --out)")
 
 
 def make_output_dir(out, comm):
@@ -155,8 +172,11 @@ def build_parser():
                      "snapshot .h5/.hdf5 to restart, or HDF5 initial conditions")
     run.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                      help="override one scene parameter (repeatable)")
-    run.add_argument("--out", help="output directory (default out/SCENE; for a restart, the snapshot's directory)")
+    run.add_argument("--out", help="output directory (default out/SCENE; for a restart, DIR/restart_from_NNNN "
+                     "beside the snapshot)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--force", action="store_true",
+                     help="a restart may write into the snapshot's own run directory (over its later outputs)")
     run.set_defaults(func=cmd_run)
     scenes = sub.add_parser("scenes", help="list the built-in scenes, or one scene's parameters")
     scenes.add_argument("name", nargs="?", help="print this scene's parameters with their defaults")

@@ -230,6 +230,7 @@ class Simulation:
             raise ConfigError("restart", f"{path}: not a pasph snapshot (no scene in its metadata)")
         scene = scene_lookup(meta["scene"], meta["config"], snap.dimension, snap.box_size, meta.get("scene_file", ""))
         cfg = scene_config_from_values(scene, meta["config"], overrides or {})
+        check_restart(path, snap, scene, cfg)
         gas = snap.species["PartType0"]
         mine = owned(scene, cfg, comm, gas["Coordinates"])
         p = Particles(scene.dimension, int(mine.sum()))
@@ -644,6 +645,59 @@ class Simulation:
             "diagnostics": dict(self.final_diagnostics(), **self.step_max),
             "snapshots": [os.path.basename(s) for s in self.snapshots_written],
         }
+
+
+def check_restart(path, snap, scene, cfg):
+    """What a restart reads, checked against the scene before the first step: dimension and box, the time
+    and step (finite, not before the start, not past the end: a restart never runs backwards), and each
+    restart field's shape, finiteness and sign, ids distinct."""
+    meta = snap.metadata
+    if snap.dimension != scene.dimension:
+        raise ConfigError("restart", f"{path}: a {snap.dimension}D snapshot, but {scene.name} is {scene.dimension}D")
+    lo, hi = scene.box(cfg)
+    if not np.allclose(np.asarray(snap.box_size)[: scene.dimension], hi - lo, rtol=1e-12):
+        raise ConfigError("restart", f"{path}: box {np.asarray(snap.box_size)[: scene.dimension].tolist()} is not "
+                          f"{scene.name}'s {(hi - lo).tolist()} with these parameters")
+    time, step, next_output = meta.get("time"), meta.get("step"), meta.get("next_output")
+    if not (isinstance(time, (int, float)) and math.isfinite(time)):
+        raise ConfigError("restart", f"{path}: its time {time!r} is not a finite number")
+    if not (isinstance(step, int) and step >= 0 and isinstance(next_output, int) and next_output >= 1):
+        raise ConfigError("restart", f"{path}: its step {step!r} / next output {next_output!r} are not valid")
+    cosmo = make_cosmology(cfg, scene)
+    if cosmo.comoving:
+        start, end = cosmo.t_of_a(cfg.cosmology.a_start), cosmo.t_of_a(cfg.cosmology.a_end)
+        a = cosmo.a(time) if time > 0 else float("nan")
+        if not (start * (1 - 1e-12) <= time < end * (1 - 1e-12)):
+            raise ConfigError("cosmology.a_end", f"{path} is at a = {a:.6g}: a restart runs forward, from there to "
+                              f"cosmology.a_end = {cfg.cosmology.a_end:g} (raise it, and output.snapshots, to go on)")
+    elif not (0.0 <= time < cfg.time.t_end * (1 - 1e-12)):
+        raise ConfigError("time.t_end", f"{path} is at t = {time:.6g}: a restart runs forward, from there to "
+                          f"time.t_end = {cfg.time.t_end:g} (raise it, and output.snapshots, to go on)")
+    if next_output >= cfg.output.snapshots:
+        raise ConfigError("output.snapshots", f"{path} is snapshot {next_output - 1} of {cfg.output.snapshots}: "
+                          f"raise output.snapshots to write more")
+    for species, checks in (("PartType0", RESTART_CHECKS), ("PartType1", RESTART_CHECKS)):
+        fields = snap.species.get(species)
+        if fields is None:
+            continue
+        n = len(fields.get("ParticleIDs", ()))
+        for dataset, rule in checks.items():
+            if dataset not in fields:
+                continue
+            values = fields[dataset]
+            if len(values) != n:
+                raise ConfigError("restart", f"{path}: {species}/{dataset} has {len(values)} rows for {n} particles")
+            if not np.all(np.isfinite(values)) or (rule == "positive" and not np.all(values > 0)):
+                what = "finite and > 0" if rule == "positive" else "finite"
+                raise ConfigError("restart", f"{path}: {species}/{dataset} must be {what}")
+        if n and len(np.unique(fields["ParticleIDs"])) != n:
+            raise ConfigError("restart", f"{path}: {species}/ParticleIDs has duplicate ids")
+
+
+# restart datasets checked before the first step: finite, or finite and > 0
+RESTART_CHECKS = {"Coordinates": "finite", "Velocities": "finite", "Masses": "positive",
+                  "InternalEnergies": "positive", "Densities": "positive", "SmoothingLengths": "positive",
+                  "Pressures": "positive", "Accelerations": "finite", "HTensor": "finite"}
 
 
 def peak_memory_mb():

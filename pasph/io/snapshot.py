@@ -849,6 +849,24 @@ def _first(value: Any) -> Any:
     return arr[0]
 
 
+def _check_virtual_sources(dataset, path: str, name: str) -> None:
+    """A virtual dataset reads its missing source files as zeros: name the first missing one instead."""
+    here = os.path.dirname(os.path.abspath(path))
+    for source in dataset.virtual_sources():
+        file = source.file_name
+        full = file if os.path.isabs(file) else os.path.join(here, file)
+        if file != "." and not os.path.exists(full):
+            raise SnapshotError(f"{path}: {name} is a virtual dataset over {file}, which is missing "
+                                f"(a per-rank file of a multi-rank run)")
+        if file != "." and os.path.exists(full):
+            try:
+                with h5py.File(full, "r") as fh:
+                    if source.dset_name not in fh:
+                        raise SnapshotError(f"{path}: {name}: {file} has no {source.dset_name}")
+            except OSError:
+                raise SnapshotError(f"{path}: {name}: {file} is not a readable HDF5 file") from None
+
+
 def read_snapshot(path: str | os.PathLike) -> Snapshot:
     """Read a snapshot written by :func:`write_snapshot` (or a single-file SWIFT snapshot).
 
@@ -960,6 +978,8 @@ def _read_open(f: h5py.File, p: str, ctx: _Context) -> Snapshot:
             if not isinstance(obj, h5py.Dataset):
                 continue
             ctx.item = f"dataset /{sname}/{name}"
+            if obj.is_virtual:
+                _check_virtual_sources(obj, p, f"/{sname}/{name}")
             data = obj[()]
             if not isinstance(data, np.ndarray) or data.ndim == 0:
                 raise SnapshotError(f"{p}: /{sname}/{name} is not a per-particle array")

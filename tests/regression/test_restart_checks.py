@@ -1,0 +1,130 @@
+"""Restarts that check what they read (issue 12): backwards in time, a wrong dimension, a missing per-rank
+file, bad fields and duplicate ids, and clobbering the original run end with one line and exit 2 on 1 and
+2 ranks, within the timeout, touching nothing; the default restart directory is a new one."""
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
+RANKS = (1, 2) if MPIEXEC else (0,)
+
+
+def pasph(*args, ranks=0):
+    cmd = [sys.executable, "-m", "pasph", *args]
+    if ranks:
+        cmd = [MPIEXEC, "-n", str(ranks)] + cmd
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=env)
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """A 1D and a 2D run of 3 snapshots (the 2D one on 2 ranks: per-rank files + virtual-dataset master)."""
+    root = tmp_path_factory.mktemp("runs")
+    one = pasph("run", "sod1d", "--out", str(root / "sod1d"), "--quiet", "--set", "time.t_end=0.02",
+                "--set", "output.snapshots=3")
+    assert one.returncode == 0, one.stderr
+    two = pasph("run", "sod2d", "--out", str(root / "sod2d"), "--quiet", "--set", "initial.n_dense=32",
+                "--set", "time.t_end=0.02", "--set", "output.snapshots=3", ranks=2 if MPIEXEC else 0)
+    assert two.returncode == 0, two.stderr
+    return root
+
+
+def refused(done, *words):
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2, done.stderr[-2000:]
+    assert len(lines) == 1 and lines[0].startswith("pasph: error:"), done.stderr
+    assert all(w in lines[0] for w in words), lines[0]
+    assert "Traceback" not in done.stdout + done.stderr
+
+
+def edit_metadata(snap, **changes):
+    """Rewrite the snapshot's /pasph metadata with `changes` (a new scene name relabels its config too)."""
+    with h5py.File(snap, "r+") as fh:
+        raw = fh["pasph/metadata_json"][()]
+        meta = json.loads(raw.decode() if isinstance(raw, bytes) else raw)
+        meta.update(changes)
+        if "scene" in changes:
+            meta["config"]["scene"]["name"] = changes["scene"]
+            del meta["config"]["initial"]["boundary"]
+        del fh["pasph/metadata_json"]
+        fh["pasph/metadata_json"] = json.dumps(meta)
+
+
+def copy_run(runs, name, tmp_path):
+    shutil.copytree(runs / name, tmp_path / name)
+    return tmp_path / name
+
+
+@pytest.mark.parametrize("ranks", RANKS)
+def test_a_restart_never_runs_backwards(runs, tmp_path, ranks):
+    run = copy_run(runs, "sod1d", tmp_path)
+    before = sorted(os.listdir(run))
+    done = pasph("run", str(run / "snapshot_0002.h5"), "--set", "time.t_end=0.01", "--out", str(tmp_path / "x"),
+                 ranks=ranks)
+    refused(done, "time.t_end", "runs forward")
+    for bad_time in (-5.0, float("nan")):
+        snap = run / "snapshot_0001.h5"
+        edit_metadata(snap, time=bad_time)
+        refused(pasph("run", str(snap), "--out", str(tmp_path / "y"), ranks=ranks),
+                "not a finite number" if bad_time != bad_time else "runs forward")
+    assert sorted(os.listdir(run)) == before and not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+@pytest.mark.parametrize("ranks", RANKS)
+def test_a_snapshot_of_another_dimension_is_refused(runs, tmp_path, ranks):
+    run = copy_run(runs, "sod1d", tmp_path)
+    snap = run / "snapshot_0001.h5"
+    edit_metadata(snap, scene="sod2d")
+    refused(pasph("run", str(snap), "--out", str(tmp_path / "x"), ranks=ranks), "1D snapshot", "sod2d is 2D")
+
+
+@pytest.mark.parametrize("ranks", RANKS)
+def test_a_missing_rank_file_is_named(runs, tmp_path, ranks):
+    if not MPIEXEC:
+        pytest.skip("needs a 2-rank run")
+    run = copy_run(runs, "sod2d", tmp_path)
+    os.remove(run / "snapshot_0001.rank0001.h5")
+    refused(pasph("run", str(run / "snapshot_0001.h5"), "--out", str(tmp_path / "x"), ranks=ranks),
+            "snapshot_0001.rank0001.h5", "missing")
+
+
+@pytest.mark.parametrize("ranks", RANKS)
+@pytest.mark.parametrize("how", ["zero mass", "nan energy", "duplicate ids"])
+def test_bad_fields_are_refused_before_the_first_step(runs, tmp_path, ranks, how):
+    run = copy_run(runs, "sod1d", tmp_path)
+    snap = run / "snapshot_0001.h5"
+    dataset, words = {"zero mass": ("Masses", "Masses must be finite and > 0"),
+                      "nan energy": ("InternalEnergies", "InternalEnergies must be finite and > 0"),
+                      "duplicate ids": ("ParticleIDs", "duplicate ids")}[how]
+    with h5py.File(snap, "r+") as fh:
+        values = fh[f"PartType0/{dataset}"][()]
+        if how == "zero mass":
+            values[3] = 0.0
+        elif how == "nan energy":
+            values[3] = np.nan
+        else:
+            values[3] = values[4]
+        fh[f"PartType0/{dataset}"][...] = values
+    refused(pasph("run", str(snap), "--out", str(tmp_path / "x"), ranks=ranks), words)
+
+
+@pytest.mark.parametrize("ranks", RANKS)
+def test_a_restart_does_not_clobber_its_run(runs, tmp_path, ranks):
+    run = copy_run(runs, "sod1d", tmp_path)
+    later = (run / "snapshot_0002.h5").read_bytes()
+    summary = (run / "summary.json").read_text()
+    refused(pasph("run", str(run / "snapshot_0001.h5"), "--out", str(run), ranks=ranks), "--force", "overwrites")
+    assert (run / "snapshot_0002.h5").read_bytes() == later and (run / "summary.json").read_text() == summary
+    done = pasph("run", str(run / "snapshot_0001.h5"), "--quiet", ranks=ranks)
+    assert done.returncode == 0, done.stderr
+    assert (run / "restart_from_0001" / "snapshot_0002.h5").exists()
+    assert (run / "snapshot_0002.h5").read_bytes() == later
+    forced = pasph("run", str(run / "snapshot_0001.h5"), "--out", str(run), "--force", "--quiet", ranks=ranks)
+    assert forced.returncode == 0, forced.stderr

@@ -9,12 +9,22 @@ JSON go to bench/hdm_transfer.{md,json}.
 import json
 import math
 import os
-import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-from pasph.scenes.hdm_field import cobe_delta_h, dimensionless_power, hdm_transfer  # noqa: E402
+def _field_module():
+    """scenes/hdm_field.py alone (numpy only), without the package: CAMB's venv has nothing else."""
+    import importlib.util
+
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "pasph", "scenes", "hdm_field.py")
+    spec = importlib.util.spec_from_file_location("hdm_field", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+_field = _field_module()
+cobe_delta_h, dimensionless_power, hdm_transfer = _field.cobe_delta_h, _field.dimensionless_power, _field.hdm_transfer
 
 H, OMEGA_B, OMEGA_NU = 0.5, 0.0625, 0.9375
 BOX_MPC = 200.0
@@ -45,13 +55,13 @@ def expected_sigma(transfer_ratio):
     norm = np.hypot(mx, my).ravel()
     norm = norm[(norm >= 1) & (norm <= 32)]
     k = 2 * math.pi * norm / BOX_MPC
-    power = dimensionless_power(k, cobe_delta_h(1.0, 1.0), 1.0, H) * transfer_ratio(k) ** 2
+    power = dimensionless_power(k, cobe_delta_h(1.0, 1.0), 1.0, H, OMEGA_NU) * transfer_ratio(k) ** 2
     return float(np.sqrt(np.sum(power / (2 * math.pi * norm ** 2))))
 
 
 def main():
     k = 2 * math.pi * np.array(MODES) / BOX_MPC
-    fit = hdm_transfer(k, H * H)
+    fit = hdm_transfer(k, OMEGA_NU * H * H)
     rows, columns = [], {}
     for species in (1, 3):
         columns[species], omega_nu, mnu = camb_transfer(k, species)
@@ -65,7 +75,7 @@ def main():
     fine = np.geomspace(2 * math.pi / BOX_MPC, 2 * math.pi * 32 / BOX_MPC, 200)
     camb_fine = camb_transfer(fine, 1)[0]
     sigmas = {"fit": expected_sigma(lambda kk: 1.0),
-              "camb_1": expected_sigma(lambda kk: np.interp(kk, fine, camb_fine) / hdm_transfer(kk, H * H))}
+              "camb_1": expected_sigma(lambda kk: np.interp(kk, fine, camb_fine) / hdm_transfer(kk, OMEGA_NU * H * H))}
     lines.append(f"\nExpected rms delta of the 2D field at z = 0 (1 <= |m| <= 32, COBE delta_H = 1.94e-5): "
                  f"{sigmas['fit']:.3f} with the fit, {sigmas['camb_1']:.3f} with CAMB (1 species).")
     text = "\n".join(lines)

@@ -87,11 +87,12 @@ class Simulation:
 
     def run(self, out):
         """Run to the end, writing snapshots, summary.json and run.log into `out`; returns the summary."""
-        make_output_dir(out, self.comm)
         self._driver.cfg.values["output"]["progress"] = False
         if isinstance(self._driver, KinematicRun):
+            make_output_dir(out, self.comm)
             return self._driver.run(out)
-        self._driver.timestep()
+        self._driver.preflight()
+        make_output_dir(out, self.comm)
         return self._driver.run(out)
 
     def _fields(self, particles):

@@ -2,7 +2,10 @@
 
 Bad input (a malformed scene file, an unknown key, a wrong type, an impossible
 value, a corrupt snapshot) ends with one line naming the field and exit code 2,
-before any output file is created.
+before any output file is created; a run that fails on the way (a non-finite
+state, a timestep below its floor) ends with one line and exit 3; SIGINT and
+SIGTERM end it with one line and exit 128 + the signal (130, 143), leaving no
+temporary file.
 """
 import argparse
 import os
@@ -11,14 +14,17 @@ import sys
 from . import __version__
 from .core.config import (ConfigError, build_schema, check_cross_fields, merge, parse_set, parse_toml, resolve,
                           schema_table, toml_template)
+from .core import stop
 from .core.kinematic import KinematicRun
+from .core.stop import Interrupted
 from .core.simulation import Simulation, SimulationError
 from .io.initial_conditions import is_initial_conditions
 from .io.snapshot import SnapshotError
 from .parallel.comm import Comm
 from .scenes import SCENES, get_scene, load_scene_file
 
-EXIT_BAD_INPUT = 2
+EXIT_BAD_INPUT = 2      # the input cannot be run: scene files, --set, snapshots, IC files, output paths
+EXIT_RUNTIME = 3        # the run failed on the way: a non-finite state, a timestep below its floor
 
 
 def lookup_scene(name, values=None, dimension=None, box=None, scene_file=""):
@@ -90,7 +96,7 @@ def cmd_run(args, comm):
             run.run(out)
             return 0
         sim = Simulation.from_scene(scene, cfg, comm)
-    sim.timestep()          # pre-flight: an impossible first timestep fails before any file exists
+    sim.preflight()         # an impossible first timestep or end time fails before any file exists
     make_output_dir(out, comm)
     sim.run(out)
     return 0
@@ -199,12 +205,23 @@ def build_parser():
 def main(argv=None):
     args = build_parser().parse_args(argv)
     comm = Comm.world()
+    handlers = stop.install()
     try:
         return args.func(args, comm)
-    except (ConfigError, SimulationError, SnapshotError) as exc:
+    except (ConfigError, SnapshotError) as exc:
         if comm.is_root:
             print(f"pasph: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except SimulationError as exc:
+        if comm.is_root:
+            print(f"pasph: error: {exc}", file=sys.stderr)
+        return EXIT_RUNTIME
+    except Interrupted as exc:
+        if comm.is_root:
+            print(f"pasph: stopped by {exc}: the snapshots written so far are complete", file=sys.stderr)
+        return 128 + exc.signum
+    finally:
+        stop.restore(handlers)
 
 
 if __name__ == "__main__":

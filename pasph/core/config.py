@@ -222,7 +222,8 @@ PHYSICS_SCHEMA = {
                          choices=("estimate", "measure", "patient")),
     },
     "shock_tracking": {
-        "threshold": pos_float(10.0, "a gas particle is shocked once T > threshold x T_ad (paper eq. 10)"),
+        "threshold": Param(float, 10.0, "a gas particle is shocked once T > threshold x T_ad (paper eq. 10)",
+                           check=lambda v: v > 1, requirement="> 1"),
     },
     "cosmology": {
         "H0": pos_float(1.0, "Hubble constant in code units (Einstein-de Sitter, Omega_m = 1)"),

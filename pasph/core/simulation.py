@@ -30,6 +30,7 @@ from ..physics.shock_heating import SNAPSHOT_FIELDS as SHOCK_FIELDS
 from ..physics.shock_heating import ShockTracker
 from ..physics.smoothing import SPHSmoothing, make_smoothing
 from ..physics.viscosity import Viscosity
+from . import stop
 from .boundaries import Boundaries
 from .config import ConfigError
 from .neighbour_list import NeighbourList
@@ -230,7 +231,7 @@ class Simulation:
             raise ConfigError("restart", f"{path}: not a pasph snapshot (no scene in its metadata)")
         scene = scene_lookup(meta["scene"], meta["config"], snap.dimension, snap.box_size, meta.get("scene_file", ""))
         cfg = scene_config_from_values(scene, meta["config"], overrides or {})
-        check_restart(path, snap, scene, cfg)
+        check_restart_geometry(path, snap, scene, cfg)
         gas = snap.species["PartType0"]
         mine = owned(scene, cfg, comm, gas["Coordinates"])
         p = Particles(scene.dimension, int(mine.sum()))
@@ -251,6 +252,7 @@ class Simulation:
                 if dataset not in cold:
                     raise ConfigError("restart", f"{path}: dataset PartType1/{dataset} is missing")
                 dm.arrays[name][: dm.n_local] = cold[dataset][mine_dm]
+        check_restart(path, snap, scene, cfg)
         totals0 = meta["initial_totals"]
         totals0["momentum"] = np.asarray(totals0["momentum"])
         x = gas["Coordinates"][:, 0]
@@ -263,6 +265,20 @@ class Simulation:
         if sim.smoothing.method == "asph" and "LargestHAxes" not in gas:
             sim.smoothing.refresh_axes(p)
         return sim
+
+    def preflight(self):
+        """Before any file is written: the first timestep must be possible and the scene's exact solution
+        must hold at the end time (the summary compares with it there); either failure is bad input."""
+        try:
+            self.timestep()
+        except SimulationError as exc:
+            raise ConfigError(exc.field, str(exc).split(": ", 1)[1]) from None
+        if not self.cosmology.comoving:
+            try:
+                self.scene.reference(self.cfg, self.t_end, self.p.pos[: min(self.p.n_local, 1)])
+            except (ValueError, RuntimeError) as exc:
+                raise ConfigError("time.t_end", f"the exact solution does not hold at t_end = {self.t_end:g}: "
+                                  f"{exc}") from None
 
     def _h_max(self):
         h_max = self.cfg.smoothing.h_max or math.inf
@@ -573,6 +589,7 @@ class Simulation:
             while self.next_output < self.cfg.output.snapshots:
                 if self.step >= tc.max_steps:
                     raise SimulationError("time.max_steps", f"reached {tc.max_steps} steps at t = {self.t:.6g}")
+                stop.check(self.comm)
                 dt = self.timestep()
                 self.advance(dt)
                 bar.update(cosmo.a(self.t) if cosmo.comoving else self.t, self.step, dt)
@@ -647,17 +664,21 @@ class Simulation:
         }
 
 
-def check_restart(path, snap, scene, cfg):
-    """What a restart reads, checked against the scene before the first step: dimension and box, the time
-    and step (finite, not before the start, not past the end: a restart never runs backwards), and each
-    restart field's shape, finiteness and sign, ids distinct."""
-    meta = snap.metadata
+def check_restart_geometry(path, snap, scene, cfg):
+    """A snapshot's dimension and box against the scene's (before anything reads its particles)."""
     if snap.dimension != scene.dimension:
         raise ConfigError("restart", f"{path}: a {snap.dimension}D snapshot, but {scene.name} is {scene.dimension}D")
     lo, hi = scene.box(cfg)
     if not np.allclose(np.asarray(snap.box_size)[: scene.dimension], hi - lo, rtol=1e-12):
         raise ConfigError("restart", f"{path}: box {np.asarray(snap.box_size)[: scene.dimension].tolist()} is not "
                           f"{scene.name}'s {(hi - lo).tolist()} with these parameters")
+
+
+def check_restart(path, snap, scene, cfg):
+    """What a restart reads, checked against the scene before the first step: the time and step (finite,
+    not before the start, not past the end: a restart never runs backwards), and each restart field's
+    length, finiteness and sign, ids distinct."""
+    meta = snap.metadata
     time, step, next_output = meta.get("time"), meta.get("step"), meta.get("next_output")
     if not (isinstance(time, (int, float)) and math.isfinite(time)):
         raise ConfigError("restart", f"{path}: its time {time!r} is not a finite number")

@@ -7,7 +7,7 @@ mod gas_stride, a 64^2 sub-lattice of the 256^2 one), every other site is dark m
 Omega_b = 1/16 and 1/16 of the sites gas, every particle has the same mass, 1 / n_side^2 (the mean comoving
 density is 1), so the total mass is uniform on the lattice.  Ids: gas 0..N_gas-1, then dark matter, each in
 lattice order.  Both species take the Zel'dovich displacement and growing-mode velocity of their own site
-(scenes/hdm_field.py); the gas starts adiabatic, T = T_i (rho / mean)^(2/3).  Snapshots are evenly spaced in a.
+(scenes/hdm_field.py); the gas starts adiabatic, T = T_i (rho / mean)^(gamma - 1).  Snapshots are evenly spaced in a.
 """
 import math
 
@@ -62,11 +62,21 @@ class Hdm2D(ComovingScene, Scene):
     def validate(self, cfg):
         i = cfg.initial
         self.validate_units(cfg)
+        require(i.gas_stride >= 2, "initial.gas_stride", f"must be >= 2: the other sites are the dark matter "
+                f"(got {i.gas_stride})")
         require(i.n_side % i.gas_stride == 0, "initial.gas_stride",
                 f"must divide initial.n_side = {i.n_side} (got {i.gas_stride})")
         require(i.n_side // i.gas_stride >= 8, "initial.n_side", "needs at least 8 gas particles per side")
-        require(1.0 <= i.k_min <= i.k_max, "initial.k_max", f"need 1 <= k_min <= k_max (got {i.k_min}, {i.k_max})")
-        require(i.n_side <= 4096, "initial.n_side", f"at most 4096 sites per side (got {i.n_side})")
+        require(i.n_side <= 2048, "initial.n_side", f"at most 2048 sites per side (got {i.n_side}; every rank "
+                "builds the whole lattice: 0.7 GB at 2048)")
+        require(abs(i.omega_b * i.gas_stride ** 2 - 1.0) < 1e-9, "initial.omega_b",
+                f"must be 1 / gas_stride^2 = {1.0 / i.gas_stride ** 2:g} so that gas and dark matter have equal "
+                f"masses (got {i.omega_b:g}; unequal masses on the two sub-lattices are a density wave)")
+        nyquist = i.n_side // 2
+        require(1.0 <= i.k_min <= i.k_max <= nyquist, "initial.k_max",
+                f"need 1 <= k_min <= k_max <= n_side / 2 = {nyquist} (got {i.k_min:g}, {i.k_max:g})")
+        mx, _, _ = self.modes(cfg)
+        require(len(mx) > 0, "initial.k_min", f"no integer wavevector has {i.k_min:g} <= |m| <= {i.k_max:g}")
         _, grad = self.field(cfg)
         crossing = float(np.linalg.eigvalsh(-grad).max()) * cfg.cosmology.a_start
         require(crossing < 0.5, "cosmology.a_start", f"the field has shell-crossed or nearly so at the start "
@@ -76,7 +86,7 @@ class Hdm2D(ComovingScene, Scene):
         """(m_x, m_y, delta_m) of the linear z = 0 field this lattice can carry."""
         i = cfg.initial
         return mode_amplitudes(i.seed, i.k_min, i.k_max, i.box_mpc, i.delta_h, i.spectral_index, i.hubble_h,
-                               nyquist=i.n_side // 2)
+                               nyquist=i.n_side // 2, omega_nu=1.0 - i.omega_b)
 
     def field(self, cfg):
         """psi and d psi / d q at every lattice site (code units, z = 0 linear amplitude)."""
@@ -118,7 +128,7 @@ class Hdm2D(ComovingScene, Scene):
         over = 1.0 / np.linalg.det(np.eye(2) + a0 * grad)
         gas, dark = self.sites(cfg)
         n_gas, n_dark = len(gas), len(dark)
-        u = i.T_i * self.u_per_kelvin(cfg) * over[gas] ** (2.0 / 3.0)
+        u = i.T_i * self.u_per_kelvin(cfg) * over[gas] ** (cfg.hydro.gamma - 1.0)
         spacing = i.gas_stride / i.n_side * over[gas] ** -0.5
         cold = CollisionlessState(pos=x[dark], vel=v[dark], mass=np.full(n_dark, (1.0 - i.omega_b) / n_dark),
                                   ids=np.arange(n_gas, n_gas + n_dark, dtype=np.int64))

@@ -3,7 +3,8 @@
 Linear spectrum at z = 0 (3D, dimensionless): Delta^2(k) = k^3 P(k) / (2 pi^2) = delta_H^2 (c k / H0)^(3+n) T(k)^2
 with
   - T(k) the adiabatic massive-neutrino (HDM) fit of Bardeen, Bond, Kaiser & Szalay (1986, ApJ 304, 15,
-    Appendix G; after Bond & Szalay 1983): T = exp(-3.9 q - 2.1 q^2), q = k / (Omega_m h^2 Mpc^-1);
+    Appendix G; after Bond & Szalay 1983): T = exp(-3.9 q - 2.1 q^2), q = k / (Omega_nu h^2 Mpc^-1), the
+    neutrinos' density setting their mass and so their free-streaming length (Omega_nu = 1 - Omega_b);
     checked against CAMB in bench/hdm_transfer.py (docs/validation.md);
   - delta_H the COBE 4-year normalisation of Bunn & White (1997, ApJ 480, 6, eq. 29):
     1.94e-5 Omega^(-0.785 - 0.05 ln Omega) exp(-0.95 (n - 1) - 0.169 (n - 1)^2), 1.94e-5 for EdS and n = 1.
@@ -37,17 +38,19 @@ def cobe_delta_h(omega, n):
     return 1.94e-5 * omega ** (-0.785 - 0.05 * ln_omega) * math.exp(-0.95 * (n - 1) - 0.169 * (n - 1) ** 2)
 
 
-def dimensionless_power(k_mpc, delta_h, n, hubble_h, omega=1.0):
-    """Delta^2(k) of the linear 3D density field at z = 0 (k in 1/Mpc)."""
+def dimensionless_power(k_mpc, delta_h, n, hubble_h, omega_nu=1.0):
+    """Delta^2(k) of the linear 3D density field at z = 0 (k in 1/Mpc; Omega_nu sets the transfer function)."""
     hubble_radius = C_KM_S / (100.0 * hubble_h)            # c / H0 in Mpc
     k = np.asarray(k_mpc, dtype=float)
-    return delta_h ** 2 * (k * hubble_radius) ** (3 + n) * hdm_transfer(k, omega * hubble_h ** 2) ** 2
+    return delta_h ** 2 * (k * hubble_radius) ** (3 + n) * hdm_transfer(k, omega_nu * hubble_h ** 2) ** 2
 
 
 def wavevectors(k_min, k_max, nyquist=None):
     """Integer wavevectors (m_x, m_y) of the upper half plane with k_min <= |m| <= k_max (and |m_x|, |m_y|
     below `nyquist`), in a fixed order."""
     r = int(math.floor(k_max))
+    if nyquist is not None:
+        r = min(r, nyquist - 1)
     mx, my = np.meshgrid(np.arange(-r, r + 1), np.arange(0, r + 1), indexing="ij")
     mx, my = mx.ravel(), my.ravel()
     norm = np.hypot(mx, my)
@@ -66,12 +69,12 @@ def gaussian_modes(seed, mx, my):
     return z
 
 
-def mode_amplitudes(seed, k_min, k_max, box_mpc, delta_h, n, hubble_h, nyquist=None):
+def mode_amplitudes(seed, k_min, k_max, box_mpc, delta_h, n, hubble_h, nyquist=None, omega_nu=1.0):
     """(m_x, m_y, delta_m): the linear z = 0 density modes of the upper half plane."""
     mx, my = wavevectors(k_min, k_max, nyquist)
     m = np.hypot(mx, my)
     k_mpc = 2.0 * math.pi * m / box_mpc
-    sigma = np.sqrt(dimensionless_power(k_mpc, delta_h, n, hubble_h) / (2.0 * math.pi * m * m))
+    sigma = np.sqrt(dimensionless_power(k_mpc, delta_h, n, hubble_h, omega_nu) / (2.0 * math.pi * m * m))
     return mx, my, sigma * gaussian_modes(seed, mx, my)
 
 

@@ -52,21 +52,45 @@ def growth(tmp_path, name, sets):
 
 def test_dark_matter_follows_linear_theory_on_two_ranks(tmp_path):
     """a_i -> 2 a_i, D grows by 2.  At the COBE amplitude the power-weighted growth of the |m| <= 3 modes is 2
-    within 3%, phases kept, and so is every mode well above the second-order coupling (|delta| >= 4 sigma^2,
-    sigma = 0.039); at a tenth of the amplitude every one of them is (the weak modes' 5-20% at full
-    amplitude is that coupling, not an error of the linear growth)."""
+    within 3%, phases kept, and the five strongest modes (all well above the second-order coupling,
+    |delta| > 4 sigma^2) grow by 2 within 1%; at a hundredth of the amplitude every one of the 14 does within
+    0.5% (the weak modes' 5-20% at full amplitude is that coupling, not an error of the linear growth)."""
     ratio, d0, sigma = growth(tmp_path, "cobe", [])
     weighted = np.sum(np.abs(d0) ** 2 * ratio) / np.sum(np.abs(d0) ** 2)
     assert abs(abs(weighted) / 2.0 - 1.0) <= 0.03
     assert abs(np.angle(weighted)) <= 0.02
-    strong = np.abs(d0) >= 4.0 * sigma ** 2
-    assert strong.sum() >= 4
-    assert np.all(np.abs(np.abs(ratio[strong]) / 2.0 - 1.0) <= 0.03), np.abs(ratio)
+    strong = np.argsort(np.abs(d0))[-5:]             # the five strongest carry most of the power
+    assert np.all(np.abs(d0[strong]) > 4.0 * sigma ** 2)
+    assert np.all(np.abs(np.abs(ratio[strong]) / 2.0 - 1.0) <= 0.01), np.abs(ratio)
     assert np.all(np.abs(np.angle(ratio[strong])) <= 0.03)
-    faint, _, _ = growth(tmp_path, "faint", ["initial.delta_h=1.94e-6"])
+    faint, _, _ = growth(tmp_path, "faint", ["initial.delta_h=1.94e-7"])
     assert len(faint) == 14
-    assert np.all(np.abs(np.abs(faint) / 2.0 - 1.0) <= 0.03), np.abs(faint)
-    assert np.all(np.abs(np.angle(faint)) <= 0.02)
+    assert np.all(np.abs(np.abs(faint) / 2.0 - 1.0) <= 0.005), np.abs(faint)
+    assert np.all(np.abs(np.angle(faint)) <= 0.01)
+
+
+def test_initial_particles_carry_the_field(tmp_path):
+    """At 1/1000 of the COBE amplitude (linear to 1e-3): the dark matter's density modes at a_i are a_i delta_m
+    of the field (sign, phase and the 2D spectrum's amplitude), and every particle's velocity is the
+    growing mode's a_i^(1/2) psi(q) at its Lagrangian site."""
+    from pasph.core.config import build_schema, resolve
+    from pasph.scenes import get_scene
+
+    run(tmp_path / "ic", ["cosmology.a_end=0.0405", "output.snapshots=2", "initial.delta_h=1.94e-8"], 1)
+    scene = get_scene("hdm2d_small")
+    cfg = resolve(build_schema(scene), {"initial": {"delta_h": 1.94e-8}})
+    mx, my, delta = scene.modes(cfg)
+    measured, snap = density_modes(tmp_path / "ic" / "snapshot_0000.h5")
+    a0 = snap.scale_factor
+    strong = [(k, delta[i]) for i, k in enumerate(zip(mx, my)) if k in measured]
+    assert len(strong) == 14
+    for k, d in strong:
+        assert abs(measured[k] / (a0 * d) - 1.0) <= 1e-3, k
+    psi = scene.field(cfg)[0]
+    for species in ("PartType0", "PartType1"):
+        fields = snap.species[species]
+        expected = np.sqrt(a0) * psi[scene.site_of_ids(cfg, fields["ParticleIDs"])]
+        assert np.allclose(fields["Velocities"], expected, rtol=0, atol=1e-12 * np.abs(expected).max())
 
 
 def test_one_and_two_ranks_agree_after_twenty_steps(tmp_path):
@@ -99,10 +123,17 @@ def test_shock_heated_gas_asph_against_sph_at_z0(tmp_path):
     assert 0 < f2 <= f_sph / 3.0
     assert asph[1]["diagnostics"]["alignment"]["median_angle_deg"] < 20.0
     assert asph[1]["diagnostics"]["alignment"]["collapsed"] > 0
-    gas = read_snapshot(tmp_path / "asph2" / "snapshot_0006.h5").gas
+    snap = read_snapshot(tmp_path / "asph2" / "snapshot_0006.h5")
+    gas = snap.gas
     flags, when = gas["ShockedFlags"], gas["ShockScaleFactors"]
     assert int(flags.sum()) == asph[1]["shock_heating"]["shocked"]
     assert np.all((when[flags == 1] > 0.04) & (when[flags == 1] <= 1.0)) and np.all(when[flags == 0] == 0)
+    # the unshocked gas has stayed on its adiabat: T / T_ad = (u / u_i) (rho_i,phys / rho_phys)^(gamma - 1)
+    a, gamma = snap.scale_factor, 5.0 / 3.0
+    rho_phys_i = gas["InitialDensities"] * 0.04 ** 2 / 0.04 ** 3          # per D-volume -> the 3D physical
+    ratio = gas["InternalEnergies"] / gas["InitialInternalEnergies"] * (
+        rho_phys_i / (gas["Densities"] / a ** 3)) ** (gamma - 1.0)
+    assert abs(np.median(ratio[flags == 0]) - 1.0) <= 0.05 and ratio[flags == 1].min() > 10.0
 
 
 def test_restart_keeps_the_shock_history(tmp_path):

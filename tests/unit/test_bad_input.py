@@ -40,6 +40,13 @@ def run_cli(args, tmp_path, capsys):
     ("pancake2d_tilted", ["gravity.fft_planner=fast"], "gravity.fft_planner"),
     ("pancake2d_tilted", ["time.t_end=1"], "time.t_end"),        # comoving runs end at cosmology.a_end
     ("pancake2d_tilted", ["gravity.assignment=ngp"], "gravity.assignment"),
+    ("sod1d", ["time.t_end=0.3"], "time.t_end"),                # the two interfaces' waves meet at 0.285
+    ("hdm2d_small", ["initial.k_max=1e6"], "initial.k_max"),
+    ("hdm2d_small", ["initial.gas_stride=1"], "initial.gas_stride"),
+    ("hdm2d_small", ["initial.omega_b=0.2"], "initial.omega_b"),
+    ("hdm2d_small", ["initial.k_min=1.2", "initial.k_max=1.3"], "initial.k_min"),
+    ("hdm2d_small", ["shock_tracking.threshold=0.5"], "shock_tracking.threshold"),
+    ("hdm2d_small", ["cosmology.a_start=0.9"], "cosmology.a_start"),
 ])
 def test_bad_parameters_name_the_field(scene, sets, field, tmp_path, capsys):
     args = [scene]

@@ -185,6 +185,7 @@ class Simulation:
     @classmethod
     def from_scene(cls, scene, cfg, comm):
         """Fresh start: initial conditions for this rank's share of the global ids."""
+        check_memory(scene, cfg, comm)
         state = scene.initial_conditions(cfg)
         n_global = len(state.ids)
         if n_global == 0:
@@ -719,6 +720,44 @@ def check_restart(path, snap, scene, cfg):
 RESTART_CHECKS = {"Coordinates": "finite", "Velocities": "finite", "Masses": "positive",
                   "InternalEnergies": "positive", "Densities": "positive", "SmoothingLengths": "positive",
                   "Pressures": "positive", "Accelerations": "finite", "HTensor": "finite"}
+
+
+# The pre-flight memory estimate: a run's arrays per particle (docs/benchmarks.md measures ~1.4 kB), the
+# initial conditions as a scene builds them (every rank builds all of them), and the PM mesh per cell.
+BYTES_PER_PARTICLE = 1600
+BYTES_PER_INITIAL_PARTICLE = 200
+BYTES_PER_MESH_CELL = 64
+
+
+def node_memory_bytes():
+    """Physical memory of this node, or the container's limit when lower."""
+    total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    try:
+        with open("/sys/fs/cgroup/memory.max") as fh:
+            limit = fh.read().strip()
+        if limit.isdigit():
+            total = min(total, int(limit))
+    except OSError:
+        pass
+    return total
+
+
+def check_memory(scene, cfg, comm):
+    """Refuse, before building anything, a run whose particles and mesh would not fit in 80% of the node's
+    memory (every rank on the node counted), naming the parameter that sets the particle count."""
+    estimate = scene.particle_count(cfg)
+    if estimate is None:
+        return
+    count, parameter = estimate
+    mesh = cfg.gravity.mesh ** scene.dimension if "gravity" in scene.physics else 0
+    per_rank = (count * BYTES_PER_INITIAL_PARTICLE + count / comm.size * BYTES_PER_PARTICLE
+                + mesh / comm.size * BYTES_PER_MESH_CELL)
+    on_node = comm.ranks_on_node()
+    need, have = per_rank * on_node, node_memory_bytes()
+    if need > 0.8 * have:
+        what = f"{count:.3g} particles" + (f" and a {mesh:.3g}-cell mesh" if mesh else "")
+        raise ConfigError(parameter, f"{what} need about {need / 2 ** 30:.1f} GiB on this node ({on_node} rank{'s' * (on_node > 1)}), more "
+                          f"than 80% of its {have / 2 ** 30:.1f} GiB")
 
 
 def peak_memory_mb():

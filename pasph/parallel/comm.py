@@ -102,6 +102,17 @@ class Comm:
                             [recv, (recv_counts, recv_displ), MPI.DOUBLE])
         return np.split(recv, np.cumsum(recv_counts)[:-1])
 
+    def ranks_on_node(self):
+        """How many ranks share this rank's node (its memory)."""
+        if self._mpi is None:
+            return 1
+        from mpi4py import MPI
+
+        node = self._mpi.Split_type(MPI.COMM_TYPE_SHARED)
+        count = node.Get_size()
+        node.Free()
+        return count
+
     def mpi_communicator(self):
         """The underlying mpi4py communicator (for h5py's MPI-IO driver only), or None."""
         return self._mpi

@@ -79,6 +79,15 @@ class Scene:
         """Per-step integer diagnostics of the local particles (summed over ranks; summary keeps the max)."""
         return {}
 
+    def particle_count(self, cfg):
+        """How many particles (gas + dark matter) the initial conditions will hold, without building them
+        (the pre-flight memory check); (count, the parameter that sets it), or None when unknown.
+        Default: initial.n_side per dimension, doubled with dark matter on the same lattice."""
+        if "n_side" not in self.initial:
+            return None
+        n = cfg.initial.n_side ** self.dimension
+        return (2 * n if "dark_matter" in self.physics else n), "initial.n_side"
+
     def initial_shape(self, cfg, ids):
         """ASPH: the shape of each particle's initial H (any scale; None: isotropic), from global ids:
         scenes whose initial conditions are a known deformation of a lattice give its Jacobian."""

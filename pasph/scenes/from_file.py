@@ -51,6 +51,9 @@ class FromFile(Scene):
             raise ConfigError("initial.file", "from_file needs initial.file, the HDF5 initial conditions")
         return cls(*read_header(path))
 
+    def particle_count(self, cfg):
+        return None              # the file's arrays already exist: reading them is the check
+
     def box(self, cfg):
         return np.zeros(self.dimension), self.box_size.copy()
 

@@ -53,6 +53,9 @@ class Hdm2D(ComovingScene, Scene):
     }
 
     # ---- set-up -----------------------------------------------------------------------
+    def particle_count(self, cfg):
+        return cfg.initial.n_side ** 2, "initial.n_side"
+
     def comoving_length_mpc(self, cfg):
         return cfg.initial.box_mpc
 

@@ -70,6 +70,11 @@ class KelvinHelmholtz2D(Scene):
         ratio = max(i.rho1, i.rho2) / min(i.rho1, i.rho2)
         require(ratio <= 100.0, "initial.rho2", f"density ratio {ratio:.3g} too large for equal-mass rows (<= 100)")
 
+    def particle_count(self, cfg):
+        """An upper bound: the whole box at the dense band's spacing."""
+        i = cfg.initial
+        return int(i.n_side ** 2 * max(1.0, i.rho2 / i.rho1, i.rho1 / i.rho2)), "initial.n_side"
+
     def box(self, cfg):
         return np.array([0.0, 0.0]), np.array([1.0, 1.0])
 

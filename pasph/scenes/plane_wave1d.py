@@ -60,6 +60,9 @@ class PlaneWave1D(Scene):
         grids = np.meshgrid(*axes, indexing="ij")
         return np.stack([g.ravel() for g in grids], axis=1)
 
+    def particle_count(self, cfg):
+        return cfg.initial.n_per_wavelength * self.cross(cfg) ** (self.dimension - 1), "initial.n_per_wavelength"
+
     def cross(self, cfg):
         return 1
 

@@ -44,6 +44,9 @@ class Sod1D(PlanarScene):
         i = cfg.initial
         return int(round(i.n_dense * i.rho_right / i.rho_left))
 
+    def particle_count(self, cfg):
+        return cfg.initial.n_dense + self.n_light(cfg), "initial.n_dense"
+
     def validate(self, cfg):
         require(self.n_light(cfg) >= 1, "initial.rho_right",
                 "too light: the light gas would hold zero particles")

@@ -30,6 +30,11 @@ class Sod2D(Sod1D):
         i = cfg.initial
         return max(int(round(np.sqrt(i.rho_left / i.rho_right))), 1)
 
+    def particle_count(self, cfg):
+        i = cfg.initial
+        return (i.n_dense * i.rows_dense + self.light_columns(cfg) * (i.rows_dense // self.row_factor(cfg)),
+                "initial.n_dense")
+
     def light_columns(self, cfg):
         i = cfg.initial
         ratio = i.rho_left / i.rho_right

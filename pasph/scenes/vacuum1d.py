@@ -56,6 +56,9 @@ class Vacuum1D(PlanarScene):
         return (np.where(near_right, right[0], left[0]), np.where(near_right, right[1], -left[1]),
                 np.where(near_right, right[2], left[2]))
 
+    def particle_count(self, cfg):
+        return cfg.initial.n_gas, "initial.n_gas"
+
     def initial_conditions(self, cfg):
         i = cfg.initial
         x = (np.arange(i.n_gas) + 0.5) / i.n_gas

@@ -15,6 +15,9 @@ class Vacuum2D(Vacuum1D):
     initial["n_gas"] = pos_int(64, "gas particles per unit length in x and y")
     initial["rows"] = pos_int(12, "lattice rows across the periodic width")
 
+    def particle_count(self, cfg):
+        return cfg.initial.n_gas * cfg.initial.rows, "initial.n_gas"
+
     def width(self, cfg):
         return cfg.initial.rows / cfg.initial.n_gas
 

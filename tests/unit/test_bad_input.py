@@ -41,6 +41,9 @@ def run_cli(args, tmp_path, capsys):
     ("pancake2d_tilted", ["time.t_end=1"], "time.t_end"),        # comoving runs end at cosmology.a_end
     ("pancake2d_tilted", ["gravity.assignment=ngp"], "gravity.assignment"),
     ("sod1d", ["time.t_end=0.3"], "time.t_end"),                # the two interfaces' waves meet at 0.285
+    ("sod1d", ["initial.n_dense=1e9"], "initial.n_dense"),      # refused before anything is allocated
+    ("sedov2d", ["initial.n_side=100000"], "initial.n_side"),
+    ("pancake3d", ["initial.n_side=2000"], "initial.n_side"),                # the two interfaces' waves meet at 0.285
     ("hdm2d_small", ["initial.k_max=1e6"], "initial.k_max"),
     ("hdm2d_small", ["initial.gas_stride=1"], "initial.gas_stride"),
     ("hdm2d_small", ["initial.omega_b=0.2"], "initial.omega_b"),

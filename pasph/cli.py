@@ -155,7 +155,8 @@ def cmd_plot(args, comm):
     from .analysis.plots import plot_run
 
     if comm.is_root:
-        path = plot_run(args.dir, args.output, args.compare)
+        kind = "map" if args.map else "log" if args.log else "figure"
+        path = plot_run(args.dir, args.output, args.compare, args.snapshot, kind)
         print(path)
     return 0
 
@@ -189,10 +190,13 @@ def build_parser():
     scenes.add_argument("--toml", action="store_true", help="print them as a scene file to edit and run")
     scenes.set_defaults(func=cmd_scenes)
     plot = sub.add_parser("plot", help="plot the last snapshot of a run against the reference solution")
-    plot.add_argument("dir", help="run directory holding snapshot_NNNN.h5")
+    plot.add_argument("dir", help="run directory holding snapshot_NNNN.h5, or one snapshot file")
     plot.add_argument("--output", help="PNG path (default DIR/SCENE.png)")
     plot.add_argument("--compare", action="append", default=[], metavar="DIR",
                       help="overlay another run of the same scene (pancakes: SPH beside ASPH; repeatable)")
+    plot.add_argument("--snapshot", type=int, metavar="N", help="the run's snapshot N instead of the last")
+    plot.add_argument("--map", action="store_true", help="2D maps of density and temperature (and H ellipses)")
+    plot.add_argument("--log", action="store_true", help="run.log as time series: dt, conservation, caustic flags")
     plot.set_defaults(func=cmd_plot)
     export = sub.add_parser("export", help="describe a run for other tools: xdmf (ParaView, VisIt)")
     export.add_argument("format", choices=("xdmf",), help="xdmf: DIR/run.xdmf, a time series of point clouds")

@@ -2,6 +2,7 @@
 import glob
 import json
 import os
+import sys
 
 import matplotlib
 
@@ -29,17 +30,33 @@ def snapshots(run_dir):
     return paths
 
 
-def plot_run(run_dir, output=None, compare=()):
-    """Draw the scene's figure from a run directory (with the last snapshots of the `compare` runs
-    of the same scene overlaid, where the figure supports it); return the PNG path."""
+def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure"):
+    """Draw the scene's figure from a run directory or one snapshot file (`snapshot`: its index in the run;
+    default the last), with the last snapshots of the `compare` runs of the same scene overlaid where the
+    figure supports it; kind "map" draws 2D maps instead, "log" the run.log time series.  Returns the PNG."""
     from ..core.simulation import scene_config_from_values
     from ..scenes import get_scene
 
-    paths = snapshots(run_dir)
+    if os.path.isfile(run_dir):
+        paths, run_dir = [run_dir], os.path.dirname(os.path.abspath(run_dir))
+    else:
+        paths = snapshots(run_dir)
+    if kind == "log":
+        output = output or os.path.join(run_dir, "run_log.png")
+        plot_log(run_dir, output)
+        return output
+    if snapshot is not None:
+        if not -len(paths) <= snapshot < len(paths):
+            raise ConfigError("--snapshot", f"{run_dir} has snapshots 0..{len(paths) - 1} (got {snapshot})")
+        paths = paths[: snapshot % len(paths) + 1]
     snap = read_snapshot(paths[-1])
     meta = snap.metadata
     scene = get_scene(meta["scene"], meta["config"], snap.dimension, snap.box_size, meta.get("scene_file", ""))
     cfg = scene_config_from_values(scene, snap.metadata["config"], {})
+    if kind == "map":
+        output = output or os.path.join(run_dir, f"{scene.name}_map.png")
+        plot_map(scene, cfg, snap, output)
+        return output
     output = output or os.path.join(run_dir, f"{scene.name}.png")
     if scene.figure in ("pancake", "hdm"):
         others = []
@@ -78,7 +95,7 @@ def plot_profile(scene, cfg, paths, snap, output):
     if ref is not None:
         with np.errstate(divide="ignore", invalid="ignore"):
             ref["u"] = ref["P"] / ((cfg.hydro.gamma - 1.0) * ref["rho"])
-    labels = {"rho": r"density $\rho$", "v": f"velocity $v_{{{scene.profile_label}}}$",
+    labels = {"rho": r"density $\rho$", "v": f"velocity ${scene.velocity_label or 'v_' + scene.profile_label}$",
               "P": "pressure $P$", "u": "internal energy $u$"}
     fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
     for ax, key in zip(axes.ravel(), ("rho", "v", "P", "u")):
@@ -179,6 +196,8 @@ def pancake_reference(scene, cfg, a, run_dir):
         with np.load(cache) as stored:
             if np.array_equal(stored["key"], key):
                 return {name: stored[name] for name in stored.files if name != "key"}
+    print(f"pasph: computing the 1D pancake reference at a = {a:.4g} (up to a minute; cached in {cache})",
+          file=sys.stderr, flush=True)
     ref = run_pancake_reference(a, n_cells=REFERENCE_CELLS, n_sheets=4 * REFERENCE_CELLS, a_i=c.a_start,
                                 a_c=i.a_caustic, f_b=i.omega_b, gamma=cfg.hydro.gamma, u_i=u_i)
     out = {"x": ref["x"], "rho": ref["rho"], "v": ref["v"], "u": ref["u"]}
@@ -201,7 +220,8 @@ def plot_pancake(scene, cfg, paths, snap, output, others=()):
         d = scene.distance(run_cfg, gas["Coordinates"])
         side = d >= 0
         ax_d = np.abs(d)
-        style = dict(ls="none", marker=markers[k % 4], ms=3.5, mfc="none", alpha=0.7, label=label)
+        style = dict(ls="none", marker=markers[k % 4], ms=3.5, mfc="none", alpha=0.7, label=label,
+                     zorder=3 if run_cfg.smoothing.method == "asph" else 2)      # ASPH drawn above SPH
         axes[0].plot(ax_d, gas["Densities"] / run_cfg.initial.omega_b, **style)
         axes[1].plot(ax_d, gas["Temperatures"], **style)
         v = scene.profile_velocity(run_cfg, gas["Coordinates"], gas["Velocities"])
@@ -302,3 +322,83 @@ def zoom_path(output):
     """Where Fig. 4 goes beside the Fig. 5 of `output`."""
     stem, ext = os.path.splitext(output)
     return f"{stem}_zoom{ext}"
+
+
+def plot_map(scene, cfg, snap, output):
+    """2D maps of the density and the temperature (or u) of one snapshot, and for ASPH the H-ellipse field
+    (axes of H x 0.3): every particle of a 2D run, the slab |z - z_mid| < one mean spacing of a 3D one."""
+    from matplotlib.collections import EllipseCollection
+
+    if scene.dimension == 1:
+        raise ConfigError("--map", f"{scene.name} is 1D: its figure is the profile (pasph plot without --map)")
+    gas = snap.gas
+    pos = gas["Coordinates"]
+    keep = np.ones(len(pos), dtype=bool)
+    if scene.dimension == 3:
+        z = pos[:, 2]
+        mid = 0.5 * (z.min() + z.max())
+        keep = np.abs(z - mid) < (np.ptp(z) + 1e-300) / len(pos) ** (1.0 / 3.0)
+    xy = pos[keep, :2]
+    heat = gas["Temperatures"] if "Temperatures" in gas else gas["InternalEnergies"]
+    heat_label = "temperature [K]" if "Temperatures" in gas else "internal energy u"
+    asph = "HTensor" in gas and cfg.smoothing.method == "asph"
+    panels = 3 if asph else 2
+    fig, axes = plt.subplots(1, panels, figsize=(5.6 * panels, 5.0))
+    for ax, values, label in ((axes[0], gas["Densities"][keep], "density"), (axes[1], heat[keep], heat_label)):
+        logscale = values.min() > 0 and values.max() > 30 * values.min()
+        shown = np.log10(values) if logscale else values
+        art = ax.scatter(xy[:, 0], xy[:, 1], c=shown, s=min(20.0, max(1.0, 2e4 / len(xy))), cmap="viridis",
+                         linewidths=0)
+        fig.colorbar(art, ax=ax, label=("log10 " if logscale else "") + label)
+    if asph:
+        H = gas["HTensor"][keep][:, :2, :2]
+        w, v = np.linalg.eigh(0.5 * (H + np.swapaxes(H, 1, 2)))
+        angles = np.degrees(np.arctan2(v[:, 1, 1], v[:, 0, 1]))
+        axes[2].add_collection(EllipseCollection(0.6 * w[:, 1], 0.6 * w[:, 0], angles, units="xy", offsets=xy,
+                                                 offset_transform=axes[2].transData, facecolors="C0",
+                                                 edgecolors="none", alpha=0.5))
+        axes[2].set_title("H ellipses (axes x 0.3)")
+    lo, hi = scene.box(cfg)
+    for ax in axes:
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_aspect("equal")
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+    fig.suptitle(f"{scene.name}: t = {snap.time:.4g}" + (f", a = {snap.scale_factor:.4g}" if snap.scale_factor != 1
+                                                          else "") + (", mid-plane slab" if scene.dimension == 3
+                                                                      else ""))
+    fig.tight_layout()
+    fig.savefig(output, dpi=110)
+    plt.close(fig)
+
+
+def plot_log(run_dir, output):
+    """run.log as time series: the timestep, the conserved totals' drift and the caustic flags."""
+    path = os.path.join(run_dir, "run.log")
+    if not os.path.exists(path):
+        raise ConfigError("--log", f"{run_dir}: no run.log")
+    with open(path) as fh:
+        header = fh.readline().lstrip("# ").split()
+    data = np.loadtxt(path, ndmin=2)
+    if data.size == 0:
+        raise ConfigError("--log", f"{path}: no steps logged yet")
+    col = {name: data[:, k] for k, name in enumerate(header)}
+    clock = col["scale_factor"] if np.ptp(col["scale_factor"]) > 0 else col["time"]
+    clock_label = "scale factor a" if np.ptp(col["scale_factor"]) > 0 else "time"
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    axes[0].semilogy(clock, col["dt"])
+    axes[0].set_ylabel("dt")
+    for name in ("mass", "energy"):
+        ref = col[name][0]
+        axes[1].plot(clock, (col[name] - ref) / abs(ref) if ref else col[name], label=name)
+    axes[1].set_ylabel("relative change since the first logged step")
+    axes[1].legend()
+    axes[2].plot(clock, col["caustic_flagged"])
+    axes[2].set_ylabel("caustic-flagged particles")
+    for ax in axes:
+        ax.set_xlabel(clock_label)
+    fig.suptitle(f"{run_dir}: {len(data)} steps")
+    fig.tight_layout()
+    fig.savefig(output, dpi=110)
+    plt.close(fig)

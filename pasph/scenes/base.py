@@ -42,6 +42,7 @@ class Scene:
     defaults: dict = {}
     initial: dict = {}
     profile_label = "x"
+    velocity_label = ""   # the profile velocity's name in plots (default v_<profile_label>)
     kinematic = False     # True: particles follow `kinematics` (core/kinematic.py), no forces integrated
     figure = "profile"    # what `pasph plot` draws: profile, plane_wave (paper Fig. 1), rotational_flow (Fig. 2)
 

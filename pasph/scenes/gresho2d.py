@@ -20,6 +20,7 @@ class Gresho2D(Scene):
     summary = "2D Gresho-Chan vortex (stationary rotation) in a periodic box, exact reference"
     dimension = 2
     profile_label = "r"
+    velocity_label = r"v_\phi"
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": TURNOVER_TIME}}
     initial = {
         "n_side": pos_int(64, "particles per side of the box"),

@@ -222,7 +222,9 @@ def main(argv=None):
         return EXIT_RUNTIME
     except Interrupted as exc:
         if comm.is_root:
-            print(f"pasph: stopped by {exc}: the snapshots written so far are complete", file=sys.stderr)
+            where = getattr(exc, "checkpoint", None)
+            tail = f"; continue with: pasph run {where}" if where else ""
+            print(f"pasph: stopped by {exc}: the snapshots written so far are complete{tail}", file=sys.stderr)
         return 128 + exc.signum
     finally:
         stop.restore(handlers)

@@ -195,6 +195,9 @@ BASE_SCHEMA = {
         "snapshots": Param(int, 5, "snapshots evenly spaced in time, the start and the end included",
                            check=lambda v: v >= 2, requirement=">= 2"),
         "progress": P(bool, True, "progress bar on rank 0"),
+        "checkpoint_every": Param(int, 0, "write DIR/checkpoint_SSSSSSSS.h5 (a restart file) every this many steps, "
+                                  "replacing the previous one once complete (0: only when SIGINT or SIGTERM stops "
+                                  "the run)", check=non_negative, requirement=">= 0"),
         "check_ids": P(bool, False, "debug: check every step that no particle was lost or duplicated"),
         "parallel_hdf5": P(str, "auto", "snapshots on N ranks: collective MPI-IO (h5py built with MPI), "
                            "per-rank files joined by a virtual dataset, or auto (collective when available)",

@@ -176,6 +176,7 @@ class Simulation:
         self.step_max = {}        # the scene's per-step counts, their maximum over the run
         self.id_sums = None
         self.viscous_loss = 0.0   # this rank's share of the viscous heat the caustic gate dropped so far
+        self.last_checkpoint = None   # the newest complete checkpoint file of this run
         self.shocks = None
         if "shock_tracking" in scene.physics:
             self.shocks = ShockTracker(cfg, self.dim, cfg.cosmology.a_start if self.cosmology.comoving else 1.0)
@@ -517,10 +518,27 @@ class Simulation:
         return {name: np.concatenate([part[name] for part in parts]) for name in names}
 
     def write_snapshot(self, out_dir):
-        """One file on one rank; on N ranks every rank writes its own file (snapshot_NNNN.rankRRRR.h5)
-        and rank 0 then writes snapshot_NNNN.h5, whose datasets are virtual datasets over the rank
-        files: readers see one snapshot either way.  Every file is written atomically, the master
-        last, so a snapshot that looks complete is complete."""
+        """The next output, snapshot_NNNN.h5 (`write_state`)."""
+        path = self.snapshot_path(out_dir, self.next_output)
+        self.write_state(path, self.next_output + 1)
+        self.snapshots_written.append(path)
+        self.next_output += 1
+
+    def write_checkpoint(self, out_dir):
+        """checkpoint_SSSSSSSS.h5 (S the step): the full state without advancing the outputs; the previous
+        checkpoint is removed only once this one is complete, so a kill at any moment leaves one."""
+        path = os.path.join(out_dir, f"checkpoint_{self.step:08d}.h5")
+        self.write_state(path, self.next_output)
+        if self.comm.is_root and self.last_checkpoint and self.last_checkpoint != path:
+            remove_state_files(self.last_checkpoint, self.comm.size)
+        self.last_checkpoint = path
+        return path
+
+    def write_state(self, path, next_output):
+        """One file on one rank; on N ranks every rank writes its own file (NAME.rankRRRR.h5) and rank 0
+        then writes NAME.h5, whose datasets are virtual datasets over the rank files: readers see one
+        snapshot either way.  Every file is written atomically, the master last, so a snapshot that looks
+        complete is complete.  A restart from it continues with output `next_output`."""
         p = self.p
         n = p.n_local
         self.smoothing.sync_tensor(p)
@@ -536,10 +554,9 @@ class Simulation:
         tot0["momentum"] = np.asarray(tot0["momentum"]).tolist()
         meta = {"pasph_version": __version__, "scene": self.scene.name, "config": self.cfg.to_dict(),
                 "scene_file": getattr(self.scene, "source_file", ""),
-                "time": self.t, "step": self.step, "next_output": self.next_output + 1,
+                "time": self.t, "step": self.step, "next_output": next_output,
                 "initial_totals": tot0, "ranks": self.comm.size,
                 "viscous_loss": self.comm.sum(self.viscous_loss)}
-        path = self.snapshot_path(out_dir, self.next_output)
         common = dict(dimension=self.dim, box_size=self.boundaries.box, time=self.t, units=self.units,
                       metadata=meta, scale_factor=self.cosmology.a(self.t),
                       hydro_scheme={"Adiabatic index": self.cfg.hydro.gamma,
@@ -567,8 +584,6 @@ class Simulation:
                     sources[name] = [(os.path.basename(f"{path[:-3]}.rank{r:04d}.h5"), c)
                                      for r, c in enumerate(counts[name])]
                 write_snapshot(path, species=shapes, virtual_sources=sources, **common)
-        self.snapshots_written.append(path)
-        self.next_output += 1
         self.nlist.force_rebuild = True   # a restart from this file rebuilds too: identical lists
 
     def run(self, out_dir):
@@ -586,21 +601,31 @@ class Simulation:
         else:
             bar = progress_bar(self.comm, self.cfg.output.progress, self.t_end, self.t, self.scene.name)
         self.run_log = RunLog(os.path.join(out_dir, "run.log"), self.comm, RUN_LOG_COLUMNS)
+        every = self.cfg.output.checkpoint_every
         try:
             while self.next_output < self.cfg.output.snapshots:
                 if self.step >= tc.max_steps:
                     raise SimulationError("time.max_steps", f"reached {tc.max_steps} steps at t = {self.t:.6g}")
-                stop.check(self.comm)
+                try:
+                    stop.check(self.comm)
+                except stop.Interrupted as exc:
+                    exc.checkpoint = self.write_checkpoint(out_dir)
+                    raise
                 dt = self.timestep()
                 self.advance(dt)
                 bar.update(cosmo.a(self.t) if cosmo.comoving else self.t, self.step, dt)
                 if self.t >= self.output_time(self.next_output) * (1 - 1e-12):
                     self.t = self.output_time(self.next_output)
                     self.write_snapshot(out_dir)
+                elif every and self.step % every == 0:
+                    self.write_checkpoint(out_dir)
         finally:
             self.run_log.close()
             self.run_log = None
             bar.close()
+        if self.comm.is_root and self.last_checkpoint:
+            remove_state_files(self.last_checkpoint, self.comm.size)     # the last snapshot holds it all
+        self.last_checkpoint = None
         wall = wallclock.perf_counter() - t0
         steps = self.step - start_step
         summary = self.summary(n_global, steps, wall)
@@ -663,6 +688,16 @@ class Simulation:
             "diagnostics": dict(self.final_diagnostics(), **self.step_max),
             "snapshots": [os.path.basename(s) for s in self.snapshots_written],
         }
+
+
+def remove_state_files(path, ranks):
+    """A snapshot or checkpoint written by write_state: the master first (so none points at missing rank
+    files), then the rank files."""
+    for name in [path] + [f"{path[:-3]}.rank{r:04d}.h5" for r in range(ranks if ranks > 1 else 0)]:
+        try:
+            os.remove(name)
+        except FileNotFoundError:
+            pass
 
 
 def check_restart_geometry(path, snap, scene, cfg):

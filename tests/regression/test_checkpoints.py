@@ -1,0 +1,99 @@
+"""Checkpoints (issue 12): SIGKILL at random moments never corrupts a snapshot or a checkpoint, and the run
+resumed from the newest complete one ends equal, bit for bit, to the uninterrupted run (which wrote the same
+checkpoints); SIGTERM writes a checkpoint and names it."""
+import glob
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from pasph.io.snapshot import SnapshotError, read_snapshot
+
+SETS = ["initial.n_side=48", "time.t_end=0.03", "output.checkpoint_every=10", "output.snapshots=4"]
+
+
+def command(out, *extra):
+    cmd = [sys.executable, "-m", "pasph", "run", *extra, "--out", str(out), "--quiet"]
+    for s in SETS:
+        cmd += ["--set", s]
+    return cmd
+
+
+def gas(path):
+    snap = read_snapshot(path)
+    order = np.argsort(snap.gas["ParticleIDs"])
+    return {k: v[order] for k, v in snap.gas.items()}, snap
+
+
+def newest_complete(out):
+    """The latest checkpoint or snapshot that reads whole (a kill may have stopped one being written)."""
+    candidates = sorted(glob.glob(str(out / "checkpoint_*.h5")), key=lambda p: read_step(p), reverse=True)
+    candidates += sorted(glob.glob(str(out / "snapshot_[0-9][0-9][0-9][0-9].h5")), reverse=True)
+    for path in candidates:
+        if read_step(path) is not None:
+            return path
+    return None
+
+
+def read_step(path):
+    try:
+        return read_snapshot(path).metadata["step"]
+    except SnapshotError:
+        return None
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    out = tmp_path_factory.mktemp("whole")
+    assert subprocess.run(command(out, "sedov2d"), capture_output=True, timeout=120).returncode == 0
+    assert not glob.glob(str(out / "checkpoint_*"))          # removed at the end: the last snapshot has it all
+    return gas(out / "snapshot_0003.h5")
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path, uninterrupted, seed):
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(command(out, "sedov2d"), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 60
+    while time.time() < deadline and not (out / "run.log").exists():
+        time.sleep(0.01)
+    time.sleep(random.Random(seed).uniform(0.1, 1.0))
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    for path in glob.glob(str(out / "snapshot_[0-9][0-9][0-9][0-9].h5")):
+        read_snapshot(path)                                    # every snapshot that exists is complete
+    start = newest_complete(out)
+    assert start is not None
+    if os.path.basename(start) == "snapshot_0003.h5":
+        final = gas(start)
+    else:
+        done = subprocess.run([sys.executable, "-m", "pasph", "run", start, "--out", str(tmp_path / "resumed"),
+                               "--quiet"], capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
+        final = gas(tmp_path / "resumed" / "snapshot_0003.h5")
+    expected, snap = uninterrupted
+    assert final[1].metadata["step"] == snap.metadata["step"]
+    for name in ("Coordinates", "Velocities", "InternalEnergies", "Densities", "SmoothingLengths"):
+        assert np.array_equal(final[0][name], expected[name]), name
+
+
+def test_sigterm_writes_a_checkpoint_and_names_it(tmp_path):
+    out = tmp_path / "term"
+    proc = subprocess.Popen(command(out, "sedov2d"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and not (out / "snapshot_0001.h5").exists():
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    named = err.strip().split("continue with: pasph run ")[-1]
+    assert os.path.basename(named).startswith("checkpoint_") and os.path.exists(named)
+    assert len(glob.glob(str(out / "checkpoint_*.h5"))) == 1
+    done = subprocess.run([sys.executable, "-m", "pasph", "run", named, "--out", str(tmp_path / "more"), "--quiet"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr

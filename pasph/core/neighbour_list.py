@@ -51,6 +51,13 @@ class NeighbourList:
         if self.decomposition is not None:
             self.decomposition.exchange_ghosts(particles, reach)
         cutoff = comm.max(float(reach.max()) if n_loc else 0.0)
+        for d in range(particles.dim):
+            # on N ranks x is split into slabs and its images come as remote ghosts: check the box itself,
+            # collectively, so that a run refused on one rank is refused on any number
+            if boundaries.periodic[d] and cutoff >= 0.5 * boundaries.box[d]:
+                raise ConfigError("kernel.eta", f"a kernel support ({cutoff:.4g}) reaches half the periodic box "
+                                  f"along axis {d} ({boundaries.box[d]:.4g}): use more particles or a larger box "
+                                  "(or lower kernel.eta)")
         boundaries.add_wall_ghosts(particles, cutoff)
         n = particles.n_total
         self.radius = (1.0 + self.skin) * self.support(particles, n)

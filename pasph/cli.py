@@ -11,6 +11,8 @@ import argparse
 import os
 import sys
 
+import numpy as np
+
 from . import __version__
 from .core.config import (ConfigError, build_schema, check_cross_fields, merge, parse_set, parse_toml, resolve,
                           schema_table, toml_template)
@@ -210,6 +212,7 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     comm = Comm.world()
     handlers = stop.install()
+    np.seterr(all="ignore")       # a non-finite state is caught by the health check, with one line
     try:
         return args.func(args, comm)
     except (ConfigError, SnapshotError) as exc:

@@ -476,14 +476,54 @@ class Simulation:
             raise SimulationError("output.check_ids", f"particle set changed at step {self.step}: "
                                   f"{count} particles (expected {self.id_sums[0]})")
 
-    def check_state(self):
+    def unhealthy(self):
+        """{field: mask} of the local particles whose state is broken: u, rho and h not finite and > 0,
+        v or x not finite, and (ASPH) H not positive definite (its smallest axis)."""
         p = self.p
         n = p.n_local
-        bad = ~np.isfinite(p.u[:n]) | (p.u[:n] <= 0) | ~np.isfinite(p.vel[:n]).all(axis=1)
+        checks = {"u": ~(np.isfinite(p.u[:n]) & (p.u[:n] > 0)),
+                  "rho": ~(np.isfinite(p.rho[:n]) & (p.rho[:n] > 0)),
+                  "h": ~(np.isfinite(p.h[:n]) & (p.h[:n] > 0)),
+                  "vel": ~np.isfinite(p.vel[:n]).all(axis=1),
+                  "pos": ~np.isfinite(p.pos[:n]).all(axis=1)}
+        if self.smoothing.method == "asph":
+            checks["H"] = ~(np.isfinite(p.h_lo[:n]) & (p.h_lo[:n] > 0) & np.isfinite(p.H[:n]).all(axis=(1, 2)))
+        return checks
+
+    def check_state(self):
+        """The per-step health check (collective): any broken particle on any rank ends the run."""
+        checks = self.unhealthy()
+        bad = np.zeros(self.p.n_local, dtype=bool)
+        for mask in checks.values():
+            bad |= mask
         if not self.comm.all(not bad.any()):
-            ids = p.ids[:n][bad][:5].tolist()
-            raise SimulationError("hydro", f"non-finite or non-positive state at t = {self.t:.6g} "
-                                  f"(step {self.step}), particle ids {ids} on rank {self.comm.rank}")
+            fields = sorted({name for name, mask in checks.items() if mask.any()})
+            raise SimulationError("hydro", f"broken state at t = {self.t:.6g} (step {self.step}): "
+                                  f"{int(self.comm.sum(int(bad.sum())))} particles with {', '.join(fields) or 'fields'} "
+                                  "non-finite or non-positive")
+
+    def write_failure(self, out_dir, error):
+        """A diagnostic snapshot of the broken step and failure.txt naming the particles, their fields and
+        values (rank 0 writes the report); returns the two paths."""
+        path = os.path.join(out_dir, f"failed_step_{self.step:08d}.h5")
+        self.write_state(path, self.next_output)
+        p, n = self.p, self.p.n_local
+        rows = []
+        for name, mask in self.unhealthy().items():
+            for k in np.nonzero(mask)[0][:20]:
+                value = p.arrays[name][k] if name != "H" else p.h_lo[k]
+                rows.append(f"rank {self.comm.rank} id {int(p.ids[k])} at {p.pos[k].tolist()}: {name} = "
+                            f"{np.asarray(value).tolist()}")
+        everything = self.comm.gather(rows)
+        report = os.path.join(out_dir, "failure.txt")
+        if self.comm.is_root:
+            lines = [f"pasph: {error}", f"step {self.step}, t = {self.t!r}, last dt = {self.last_dt!r}, "
+                     f"{self.comm.size} ranks; diagnostic snapshot {os.path.basename(path)}",
+                     "the last good snapshot is the newest snapshot_NNNN.h5", "broken particles (first 20 per field "
+                     "and rank):"] + [row for part in everything for row in part]
+            with open(report, "w") as fh:
+                fh.write("\n".join(lines) + "\n")
+        return path, report
 
     # ---- diagnostics and output ---------------------------------------------------------
     def global_totals(self):
@@ -611,8 +651,15 @@ class Simulation:
                 except stop.Interrupted as exc:
                     exc.checkpoint = self.write_checkpoint(out_dir)
                     raise
-                dt = self.timestep()
-                self.advance(dt)
+                try:
+                    dt = self.timestep()
+                    self.advance(dt)
+                except SimulationError as exc:
+                    if exc.field == "hydro":
+                        snapshot, report = self.write_failure(out_dir, exc)
+                        raise SimulationError("hydro", f"{str(exc).split(': ', 1)[1]}; see {report} and "
+                                              f"{os.path.basename(snapshot)}") from None
+                    raise
                 bar.update(cosmo.a(self.t) if cosmo.comoving else self.t, self.step, dt)
                 if self.t >= self.output_time(self.next_output) * (1 - 1e-12):
                     self.t = self.output_time(self.next_output)

@@ -26,6 +26,7 @@ from ..parallel.decomposition import SlabDecomposition
 from ..physics.cosmology import make_cosmology
 from ..physics.gravity import PMGravity
 from ..physics.hydro import compute_forces, equation_of_state
+from ..physics.modules import PHYSICS_MODULES
 from ..physics.shock_heating import SNAPSHOT_FIELDS as SHOCK_FIELDS
 from ..physics.shock_heating import ShockTracker
 from ..physics.smoothing import SPHSmoothing, make_smoothing
@@ -116,7 +117,7 @@ class Geometry:
 class Simulation:
     def __init__(self, scene, cfg, comm, particles, t=None, step=0, next_output=0, initial_totals=None,
                  x_extent=None, dark_matter=None):
-        unknown = set(scene.physics) - IMPLEMENTED_PHYSICS
+        unknown = set(scene.physics) - IMPLEMENTED_PHYSICS - set(PHYSICS_MODULES)
         if unknown:
             raise ConfigError("scene.name", f"{scene.name} needs physics this release lacks: {sorted(unknown)}")
         if "dark_matter" in scene.physics and "gravity" not in scene.physics:
@@ -177,6 +178,7 @@ class Simulation:
         self.id_sums = None
         self.viscous_loss = 0.0   # this rank's share of the viscous heat the caustic gate dropped so far
         self.last_checkpoint = None   # the newest complete checkpoint file of this run
+        self.modules = [PHYSICS_MODULES[name](cfg, self.dim) for name in scene.physics if name in PHYSICS_MODULES]
         self.shocks = None
         if "shock_tracking" in scene.physics:
             self.shocks = ShockTracker(cfg, self.dim, cfg.cosmology.a_start if self.cosmology.comoving else 1.0)
@@ -326,6 +328,8 @@ class Simulation:
             p.dudt_lost[:n] /= a
         if self.gravity is not None:
             self.add_gravity(a)
+        for module in self.modules:
+            module.accelerations(self)
         self.viscosity.after_forces(p, self.smoothing, self.last_dt)
         nlist.steps_since_build += 1
 
@@ -377,6 +381,8 @@ class Simulation:
                 dt = min(dt, tc.courant * cell / speed)
             if acc > 0:
                 dt = min(dt, tc.accel_factor * math.sqrt(cell / acc))
+        for module in self.modules:
+            dt = min(dt, module.dt_limit(self))
         dt = self.comm.min(dt)
         span = self.t_end - self.t_start
         if not math.isfinite(dt) or dt < tc.dt_min * span:
@@ -534,6 +540,7 @@ class Simulation:
             m = self.dm.n_local
             cold = totals(self.dm.mass[:m], self.dm.vel[:m], np.zeros(m))
             tot = {k: tot[k] + cold[k] for k in tot}
+        tot["energy"] += sum(module.potential_energy(self) for module in self.modules)
         return {k: self.comm.sum(v) for k, v in tot.items()}
 
     def output_time(self, k):

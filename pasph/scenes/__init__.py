@@ -16,6 +16,7 @@ from .pancake3d import Pancake3D
 from .plane_wave1d import PlaneWave1D
 from .plane_wave2d import PlaneWave2D
 from .plane_wave3d import PlaneWave3D
+from .rayleigh_taylor2d import RayleighTaylor2D
 from .rotational_flow2d import RotationalFlow2D
 from .sedov2d import Sedov2D
 from .sod1d import Sod1D
@@ -26,7 +27,7 @@ from .vacuum2d import Vacuum2D
 SCENES = {cls.name: cls for cls in (Sod1D, Sod2D, Sedov2D, Noh2D, Gresho2D, PlaneWave1D, PlaneWave2D,
                                     PlaneWave3D, RotationalFlow2D, Vacuum1D, Vacuum2D,
                                     Pancake1D, Pancake2DTilted, Pancake3D, KelvinHelmholtz2D, Hdm2D, Hdm2DSmall,
-                                    FromFile)}
+                                    FromFile, RayleighTaylor2D)}
 
 
 def get_scene(name, values=None, dimension=None, box=None, scene_file=""):

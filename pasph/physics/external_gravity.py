@@ -1,0 +1,32 @@
+"""A uniform external gravitational field, g along one axis (the physics module `external_gravity`):
+every gas particle feels g, and its potential energy -m g x_axis joins the conserved total."""
+import numpy as np
+
+from ..core.config import Param
+from .modules import PhysicsModule, physics_module
+
+SCHEMA = {
+    "g": Param(float, -0.5, "acceleration along initial axis `axis` (negative: towards lower coordinates)"),
+    "axis": Param(int, -1, "the axis g points along (-1: the last one)", check=lambda v: -3 <= v <= 2,
+                  requirement="in -3..2"),
+}
+
+
+@physics_module("external_gravity", SCHEMA)
+class ExternalGravity(PhysicsModule):
+    def __init__(self, cfg, dimension):
+        super().__init__(cfg, dimension)
+        self.g = cfg.external_gravity.g
+        self.axis = cfg.external_gravity.axis % dimension
+
+    def accelerations(self, sim):
+        n = sim.p.n_local
+        sim.p.acc[:n, self.axis] += self.g
+
+    def dt_limit(self, sim):
+        """The acceleration limit sqrt(h / |g|) is in the driver's; nothing more."""
+        return np.inf
+
+    def potential_energy(self, sim):
+        n = sim.p.n_local
+        return float(-self.g * np.dot(sim.p.mass[:n], sim.p.pos[:n, self.axis]))

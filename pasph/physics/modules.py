@@ -1,0 +1,43 @@
+"""The physics-module interface: a module owns its parameters (a [section] of the scene file named after
+it), its per-step work and its share of the conserved totals.  A scene asks for a module by name in
+`Scene.physics`; the driver builds the ones asked for and calls their hooks at fixed points of the step.
+Register a module with `@physics_module(name, schema)` in its own file (docs/method.md, "Physics modules").
+"""
+import math
+
+from ..core.config import PHYSICS_SCHEMA
+
+PHYSICS_MODULES = {}
+
+
+def physics_module(name, schema=None):
+    """Class decorator: the module `name`, with its parameters `schema` ({key: Param}) as section [name]."""
+    def register(cls):
+        if name in PHYSICS_MODULES and PHYSICS_MODULES[name] is not cls:
+            raise ValueError(f"physics module {name!r} is already registered")
+        PHYSICS_MODULES[name] = cls
+        if schema is not None:
+            PHYSICS_SCHEMA[name] = schema
+        cls.name = name
+        return cls
+    return register
+
+
+class PhysicsModule:
+    """The hooks, each optional.  They see the Simulation (its particles `sim.p`, `sim.cfg`, `sim.comm`)
+    and act only on local particles."""
+
+    def __init__(self, cfg, dimension):
+        self.cfg = cfg
+        self.dimension = dimension
+
+    def accelerations(self, sim):
+        """Add this module's accelerations (sim.p.acc) and heating (sim.p.dudt), after the forces."""
+
+    def dt_limit(self, sim):
+        """This rank's timestep limit from this module."""
+        return math.inf
+
+    def potential_energy(self, sim):
+        """This rank's potential energy in this module's field (it joins the conserved total)."""
+        return 0.0

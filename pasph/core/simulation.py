@@ -603,7 +603,8 @@ class Simulation:
                 "scene_file": getattr(self.scene, "source_file", ""),
                 "time": self.t, "step": self.step, "next_output": next_output,
                 "initial_totals": tot0, "ranks": self.comm.size,
-                "viscous_loss": self.comm.sum(self.viscous_loss)}
+                "viscous_loss": self.comm.sum(self.viscous_loss),
+                "periodic": int(bool(np.all(self.boundaries.periodic)))}
         common = dict(dimension=self.dim, box_size=self.boundaries.box, time=self.t, units=self.units,
                       metadata=meta, scale_factor=self.cosmology.a(self.t),
                       hydro_scheme={"Adiabatic index": self.cfg.hydro.gamma,

@@ -771,6 +771,12 @@ def _write_file(
     p = f.create_group("Parameters").attrs
     for key, value in params.items():
         p[key] = _bytes_attr(value)
+    # what yt's SWIFT reader looks for (pasph.io.yt_frontend)
+    p["InitialConditions:periodic"] = _bytes_attr(str(int(bool(metadata.get("periodic", 1)))))
+    policy = f.create_group("Policy").attrs
+    policy["cosmological integration"] = np.array([0], dtype=np.int32)
+    policy["hydro"] = np.array([1], dtype=np.int32)
+    f.create_group("SubgridScheme")
 
     # pasph: lossless restart information
     pg = f.create_group("pasph")

@@ -1,0 +1,38 @@
+"""yt.load opens a pasph snapshot (the pasph frontend, registered through the yt.frontends entry point) and
+gives the physical values with units: a 3D comoving run's density, velocity, positions and temperature
+against our own arrays converted by hand with the snapshot's units."""
+import warnings
+
+import numpy as np
+import pytest
+
+from pasph.cli import main
+from pasph.io.snapshot import read_snapshot
+
+yt = pytest.importorskip("yt")
+
+
+def test_yt_loads_a_3d_snapshot_with_units(tmp_path):
+    assert main(["run", "pancake3d", "--out", str(tmp_path), "--quiet", "--set", "initial.n_side=8",
+                 "--set", "gravity.mesh=32", "--set", "cosmology.a_end=0.04", "--set", "output.snapshots=2"]) == 0
+    path = str(tmp_path / "snapshot_0001.h5")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        yt.set_log_level(40)
+        ds = yt.load(path)
+        assert type(ds).__name__ == "PasphDataset" and ds.dimensionality == 3
+        ad = ds.all_data()
+        order = np.argsort(ad["PartType0", "ParticleIDs"].v)
+        ours = read_snapshot(path)
+        mine = np.argsort(ours.gas["ParticleIDs"])
+        units = ours.units
+        rho = ad["gas", "density"].to("g/cm**3").v[order]
+        assert np.allclose(rho, ours.gas["Densities"][mine] * units.mass_cgs / units.length_cgs ** 3, rtol=1e-10)
+        vel = ad["PartType0", "Velocities"].to("cm/s").v[order]
+        assert np.allclose(vel, ours.gas["Velocities"][mine] * units.length_cgs / units.time_cgs, rtol=1e-10)
+        pos = ad["PartType0", "Coordinates"].to("cm").v[order]
+        assert np.allclose(pos, ours.gas["Coordinates"][mine] * units.length_cgs, rtol=1e-10)
+        temperature = ad["PartType0", "Temperatures"].to("K").v[order]
+        assert np.allclose(temperature, ours.gas["Temperatures"][mine], rtol=1e-10)
+        dm_mass = ad["PartType1", "Mass"].to("g").v
+        assert np.allclose(np.sort(dm_mass), np.sort(ours.species["PartType1"]["Masses"] * units.mass_cgs))

@@ -13,7 +13,7 @@ come as one dict per section (the sections of `pasph scenes NAME`), or `sets=["s
 import inspect
 import os
 
-from .cli import make_output_dir, overrides_from_sets
+from .cli import make_output_dir, output_lock, overrides_from_sets
 from .core.config import build_schema, check_cross_fields, merge, resolve
 from .core.kinematic import KinematicRun
 from .core.simulation import Simulation as _Driver
@@ -88,12 +88,11 @@ class Simulation:
     def run(self, out):
         """Run to the end, writing snapshots, summary.json and run.log into `out`; returns the summary."""
         self._driver.cfg.values["output"]["progress"] = False
-        if isinstance(self._driver, KinematicRun):
-            make_output_dir(out, self.comm)
-            return self._driver.run(out)
-        self._driver.preflight()
+        if not isinstance(self._driver, KinematicRun):
+            self._driver.preflight()
         make_output_dir(out, self.comm)
-        return self._driver.run(out)
+        with output_lock(out, self.comm):
+            return self._driver.run(out)
 
     def _fields(self, particles):
         n = particles.n_local

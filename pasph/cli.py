@@ -8,7 +8,9 @@ SIGTERM end it with one line and exit 128 + the signal (130, 143), leaving no
 temporary file.
 """
 import argparse
+import contextlib
 import os
+import socket
 import sys
 
 import numpy as np
@@ -95,12 +97,14 @@ def cmd_run(args, comm):
         if scene.kinematic:
             run = KinematicRun(scene, cfg, comm)
             make_output_dir(out, comm)
-            run.run(out)
+            with output_lock(out, comm):
+                run.run(out)
             return 0
         sim = Simulation.from_scene(scene, cfg, comm)
     sim.preflight()         # an impossible first timestep or end time fails before any file exists
     make_output_dir(out, comm)
-    sim.run(out)
+    with output_lock(out, comm):
+        sim.run(out)
     return 0
 
 
@@ -118,6 +122,62 @@ def check_no_clobber(snapshot, out, force):
         raise ConfigError("--out", f"{out} holds the run {os.path.basename(snapshot)} belongs to: restarting into "
                           "it overwrites its later snapshots and summary.json (pass --force to do so, or "
                           "another --out)")
+
+
+@contextlib.contextmanager
+def output_lock(out, comm):
+    """DIR/.pasph.lock (host and pid) while a run writes into DIR: a second run on the same --out is refused
+    (one line, exit 2) instead of the two overwriting each other; a lock whose process is gone is taken over."""
+    path = os.path.join(out, ".pasph.lock")
+    problem = None
+    if comm.is_root:
+        problem = _take_lock(path, out)
+    problem = comm.bcast(problem)
+    if problem is not None:
+        raise ConfigError("--out", problem)
+    try:
+        yield
+    finally:
+        if comm.is_root:
+            try:
+                os.remove(path)
+            except FileNotFoundError:
+                pass
+
+
+def _take_lock(path, out):
+    me = f"{socket.gethostname()} {os.getpid()}"
+    for _ in range(2):
+        try:
+            fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            try:
+                with open(path) as fh:
+                    host, pid = fh.read().split()
+                pid = int(pid)
+            except (OSError, ValueError):
+                host, pid = "", 0
+            if host == socket.gethostname() and pid > 0 and not _alive(pid):
+                os.remove(path)               # stale: its run is gone
+                continue
+            return (f"{out} is in use by another run (pid {pid} on {host or 'an unknown host'}); wait for it, "
+                    f"choose another --out, or remove {path} if that run is gone")
+        except OSError as exc:
+            return f"cannot write {path}: {exc.strerror or exc}"
+        with os.fdopen(fd, "w") as fh:
+            fh.write(me + "\n")
+        return None
+    return f"cannot take the lock {path}"
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def make_output_dir(out, comm):

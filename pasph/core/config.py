@@ -224,10 +224,6 @@ PHYSICS_SCHEMA = {
         "fft_planner": P(str, "estimate", "pyFFTW planner effort (plans are built once per run)",
                          choices=("estimate", "measure", "patient")),
     },
-    "shock_tracking": {
-        "threshold": Param(float, 10.0, "a gas particle is shocked once T > threshold x T_ad (paper eq. 10)",
-                           check=lambda v: v > 1, requirement="> 1"),
-    },
     "cosmology": {
         "H0": pos_float(1.0, "Hubble constant in code units (Einstein-de Sitter, Omega_m = 1)"),
         "a_start": pos_float(1.0 / 28.0, "scale factor at the start"),

@@ -27,8 +27,6 @@ from ..physics.cosmology import make_cosmology
 from ..physics.gravity import PMGravity
 from ..physics.hydro import compute_forces, equation_of_state
 from ..physics.modules import PHYSICS_MODULES
-from ..physics.shock_heating import SNAPSHOT_FIELDS as SHOCK_FIELDS
-from ..physics.shock_heating import ShockTracker
 from ..physics.smoothing import SPHSmoothing, make_smoothing
 from ..physics.viscosity import Viscosity
 from . import stop
@@ -66,12 +64,6 @@ register_field("PreviousVelocityDivergences", time=-1, a_scale=-1,
                description="div v of the step before (Cullen-Dehnen; comoving gradient)")
 register_field("ViscousHeatLossRates", length=2, time=-3,
                description="Viscous heating per unit mass and time that the caustic switch's gate drops")
-register_field("ShockedFlags", kind="int8", description="1 once T > threshold x T_ad (paper eq. 10), else 0")
-register_field("ShockScaleFactors", description="Scale factor at which the particle was first shocked (0: never)")
-register_field("InitialDensities", mass=1, length_per_dim=-1, physical=True,
-               description="Physical density (per D-volume) at the start (shock tracking's rho_i; restart state)")
-register_field("InitialInternalEnergies", length=2, time=-2, physical=True,
-               description="Thermal energy per unit mass at the start (shock tracking's T_i; restart state)")
 register_field("SmallestHAxes", length=1, a_scale=1, description="Smallest axis of H (ASPH; restart state)")
 register_field("LargestHAxes", length=1, a_scale=1, description="Largest axis of H (ASPH; restart state)")
 
@@ -80,7 +72,7 @@ DARK_MATTER_FIELDS = {"Coordinates": "pos", "Velocities": "vel", "Masses": "mass
                       "Accelerations": "acc"}
 
 # What a scene may declare in `Scene.physics`; the driver builds only what is declared.
-IMPLEMENTED_PHYSICS = {"hydro", "gravity", "cosmology", "dark_matter", "shock_tracking"}
+IMPLEMENTED_PHYSICS = {"hydro", "gravity", "cosmology", "dark_matter"}
 # run.log: one line per step (io/log.py RunLog); a is 1 without cosmology, the totals are gas + dark matter
 RUN_LOG_COLUMNS = ("step", "time", "scale_factor", "dt", "caustic_flagged", "neighbour_list_rebuilds", "imbalance",
                    "mass", "momentum", "energy")
@@ -179,10 +171,7 @@ class Simulation:
         self.viscous_loss = 0.0   # this rank's share of the viscous heat the caustic gate dropped so far
         self.last_checkpoint = None   # the newest complete checkpoint file of this run
         self.modules = [PHYSICS_MODULES[name](cfg, self.dim) for name in scene.physics if name in PHYSICS_MODULES]
-        self.shocks = None
-        if "shock_tracking" in scene.physics:
-            self.shocks = ShockTracker(cfg, self.dim, cfg.cosmology.a_start if self.cosmology.comoving else 1.0)
-        self.snapshot_fields = dict(SNAPSHOT_FIELDS, **(SHOCK_FIELDS if self.shocks else {}))
+        self.snapshot_fields = snapshot_fields(scene)
 
     # ---- set-up -------------------------------------------------------------------------
     @classmethod
@@ -221,8 +210,8 @@ class Simulation:
         if sim.smoothing.method == "asph":
             sim.start_asph()
         sim.compute_forces()
-        if sim.shocks is not None:
-            sim.shocks.start(p)
+        for module in sim.modules:
+            module.start(sim)
         sim.initial_totals = sim.global_totals()
         return sim
 
@@ -239,7 +228,7 @@ class Simulation:
         gas = snap.species["PartType0"]
         mine = owned(scene, cfg, comm, gas["Coordinates"])
         p = Particles(scene.dimension, int(mine.sum()))
-        fields = dict(SNAPSHOT_FIELDS, **(SHOCK_FIELDS if "shock_tracking" in scene.physics else {}))
+        fields = snapshot_fields(scene)
         for dataset, name in fields.items():
             if dataset in gas:
                 p.arrays[name][: p.n_local] = gas[dataset][mine]
@@ -429,8 +418,8 @@ class Simulation:
             m = self.dm.n_local
             self.dm.vel[:m] = (self.dm.vel_half[:m] + half * self.dm.acc[:m]) / a1
         self.smoothing.finish(p, rate_dt)
-        if self.shocks is not None:
-            self.shocks.update(p, a1)
+        for module in self.modules:
+            module.after_step(self)
         self.step += 1
         self.check_state()
         if self.cfg.output.check_ids:
@@ -739,10 +728,19 @@ class Simulation:
                           "rebalances": self.decomposition.rebalances if self.decomposition else 0,
                           "empty_rank_builds": self.decomposition.empty_builds if self.decomposition else 0},
             "viscosity_switch": self.viscosity.switch,
-            "shock_heating": self.shocks.summary(p, self.comm) if self.shocks is not None else None,
+            **{m.summary_key: m.summary(self) for m in self.modules if m.summary_key},
             "diagnostics": dict(self.final_diagnostics(), **self.step_max),
             "snapshots": [os.path.basename(s) for s in self.snapshots_written],
         }
+
+
+def snapshot_fields(scene):
+    """Dataset <- particle field of a scene's snapshots: the driver's, and those of its physics modules."""
+    fields = dict(SNAPSHOT_FIELDS)
+    for name in scene.physics:
+        if name in PHYSICS_MODULES:
+            fields.update(PHYSICS_MODULES[name].snapshot_fields)
+    return fields
 
 
 def remove_state_files(path, ranks):

@@ -24,12 +24,26 @@ def physics_module(name, schema=None):
 
 
 class PhysicsModule:
-    """The hooks, each optional.  They see the Simulation (its particles `sim.p`, `sim.cfg`, `sim.comm`)
-    and act only on local particles."""
+    """The hooks, each optional.  They see the Simulation (its particles `sim.p`, `sim.cfg`, `sim.comm`,
+    its clock `sim.t` and `sim.cosmology`) and act only on local particles.  `snapshot_fields` ({dataset:
+    particle field}) are written to every snapshot and read back by restarts (fields the module adds to
+    core/particles.py); `summary_key` names its entry in summary.json."""
+    snapshot_fields = {}
+    summary_key = ""
 
     def __init__(self, cfg, dimension):
         self.cfg = cfg
         self.dimension = dimension
+
+    def start(self, sim):
+        """Once, after the first forces of a fresh start (not on a restart)."""
+
+    def after_step(self, sim):
+        """After every step's closing kick."""
+
+    def summary(self, sim):
+        """This module's entry in summary.json (collective), or None."""
+        return None
 
     def accelerations(self, sim):
         """Add this module's accelerations (sim.p.acc) and heating (sim.p.dudt), after the forces."""

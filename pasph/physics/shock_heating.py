@@ -10,19 +10,40 @@ rho_i a_i^-D, which snapshots store as physical values).
 """
 import numpy as np
 
-# snapshot dataset <- particle field (restart state of the scenes that track shocks)
-SNAPSHOT_FIELDS = {"ShockedFlags": "shocked", "ShockScaleFactors": "shock_a", "InitialDensities": "rho0",
-                   "InitialInternalEnergies": "u0"}
+from ..core.config import Param
+from ..io.snapshot import register_field
+from .modules import PhysicsModule, physics_module
+
+SCHEMA = {"threshold": Param(float, 10.0, "a gas particle is shocked once T > threshold x T_ad (paper eq. 10)",
+                             check=lambda v: v > 1, requirement="> 1")}
+
+register_field("ShockedFlags", kind="int8", description="1 once T > threshold x T_ad (paper eq. 10), else 0")
+register_field("ShockScaleFactors", description="Scale factor at which the particle was first shocked (0: never)")
+register_field("InitialDensities", mass=1, length_per_dim=-1, physical=True,
+               description="Physical density (per D-volume) at the start (shock tracking's rho_i; restart state)")
+register_field("InitialInternalEnergies", length=2, time=-2, physical=True,
+               description="Thermal energy per unit mass at the start (shock tracking's T_i; restart state)")
 
 
-class ShockTracker:
-    def __init__(self, cfg, dimension, a_start):
+@physics_module("shock_tracking", SCHEMA)
+class ShockTracker(PhysicsModule):
+    snapshot_fields = {"ShockedFlags": "shocked", "ShockScaleFactors": "shock_a", "InitialDensities": "rho0",
+                       "InitialInternalEnergies": "u0"}
+    summary_key = "shock_heating"
+
+    def __init__(self, cfg, dimension):
+        super().__init__(cfg, dimension)
         self.gamma = cfg.hydro.gamma
-        self.dimension = dimension
         self.threshold = cfg.shock_tracking.threshold
-        self.a_start = a_start
+        self.a_start = cfg.cosmology.a_start if "cosmology" in cfg.values else 1.0
 
-    def start(self, p):
+    def start(self, sim):
+        self.record(sim.p)
+
+    def after_step(self, sim):
+        self.update(sim.p, sim.cosmology.a(sim.t))
+
+    def record(self, p):
         """Record every particle's initial density and energy (after the first density estimate)."""
         n = p.n_local
         p.rho0[:n] = p.rho[:n] * self.a_start ** -self.dimension
@@ -44,8 +65,9 @@ class ShockTracker:
         p.shocked[:n][new] = 1
         p.shock_a[:n][new] = a
 
-    def summary(self, p, comm):
+    def summary(self, sim):
         """Fraction of the gas (by number) shocked so far, and the median scale factor of first shocking."""
+        p, comm = sim.p, sim.comm
         n = p.n_local
         counts = comm.allgather((int(p.shocked[:n].sum()), n))
         first = comm.gather(p.shock_a[:n][p.shocked[:n] == 1])

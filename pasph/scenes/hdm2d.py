@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from ..core.config import Param, merge, pos_float, pos_int
+from ..physics import shock_heating  # noqa: F401  (registers the shock_tracking module)
 from .base import CollisionlessState, InitialState, Scene, lattice, require
 from .comoving import ComovingScene
 from .hdm_field import cobe_delta_h, lattice_fields, mode_amplitudes, rms_contrast

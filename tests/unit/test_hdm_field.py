@@ -66,12 +66,13 @@ def test_lattice_fields_match_a_direct_sum():
 
 
 def test_shock_tracker_flags_heating_not_adiabatic_compression():
-    cfg = SimpleNamespace(hydro=SimpleNamespace(gamma=5.0 / 3.0), shock_tracking=SimpleNamespace(threshold=10.0))
-    tracker = ShockTracker(cfg, 2, a_start=0.1)
+    cfg = SimpleNamespace(hydro=SimpleNamespace(gamma=5.0 / 3.0), shock_tracking=SimpleNamespace(threshold=10.0),
+                          cosmology=SimpleNamespace(a_start=0.1), values={"cosmology": {}})
+    tracker = ShockTracker(cfg, 2)
     p = Particles(2, 3)
     p.rho[:3] = 1.0
     p.u[:3] = 2.0
-    tracker.start(p)
+    tracker.record(p)
     a = 0.2                       # the physical density fell by 8 at fixed comoving rho: u_ad = u_i / 4
     p.rho[:3] = [1.0, 27.0, 1.0]  # particle 1: comoving compression by 27
     p.u[:3] = [0.5 * 1.01, 0.5 * 9.0 * 5.0, 0.5 * 10.5]

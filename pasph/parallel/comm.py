@@ -80,10 +80,6 @@ class Comm:
     def allgather(self, obj):
         return [obj] if self._mpi is None else self._mpi.allgather(obj)
 
-    def alltoall(self, objs):
-        """objs[r] goes to rank r; returns what every rank sent here (pickled: for arrays of any shape)."""
-        return list(objs) if self._mpi is None else self._mpi.alltoall(objs)
-
     def alltoallv(self, blocks, recv_sizes):
         """blocks[r] (1D float64) goes to rank r; recv_sizes[r] values come from rank r.
 
@@ -101,6 +97,15 @@ class Comm:
         self._mpi.Alltoallv([send, (send_counts, send_displ), MPI.DOUBLE],
                             [recv, (recv_counts, recv_displ), MPI.DOUBLE])
         return np.split(recv, np.cumsum(recv_counts)[:-1])
+
+    def exchange_counts(self, counts):
+        """counts[r] goes to rank r; returns what every rank sent here (a buffer Alltoall of int64)."""
+        send = np.asarray(counts, dtype=np.int64)
+        if self._mpi is None:
+            return send.copy()
+        recv = np.empty_like(send)
+        self._mpi.Alltoall(send, recv)
+        return recv
 
     def ranks_on_node(self):
         """How many ranks share this rank's node (its memory)."""

@@ -49,32 +49,27 @@ class SlabDecomposition:
     # ---- migration ---------------------------------------------------------------
     def migrate(self, p, count_empty=True):
         """Send every local particle outside this slab to its owner; returns how many left.
-        `count_empty`: count this build in `empty_builds` when some rank is left with none."""
+        `count_empty`: count this build in `empty_builds` when some rank is left with none.
+        Every field travels bit for bit in one float64 buffer per destination (no pickling)."""
         n = p.n_local
         dest = self.owner(p.pos[:n, 0])
         leaving = dest != self.comm.rank
-        outgoing = [None] * self.comm.size
-        for r in range(self.comm.size):
-            if r != self.comm.rank:
-                idx = np.nonzero(dest == r)[0]
-                outgoing[r] = {name: p.arrays[name][idx] for name in p.arrays}
-        incoming = self.comm.alltoall(outgoing)
+        layout = row_layout(p)
+        sends = [np.nonzero(dest == r)[0] if r != self.comm.rank else np.empty(0, dtype=np.int64)
+                 for r in range(self.comm.size)]
+        counts = self.comm.exchange_counts([len(s) for s in sends])
+        width = layout_width(layout)
+        incoming = self.comm.alltoallv([pack_rows(p, s, layout).ravel() for s in sends],
+                                       [c * width for c in counts])
         keep = np.nonzero(~leaving)[0]
         n_keep = len(keep)
-        n_new = n_keep + sum(len(b["ids"]) for b in incoming if b is not None)
+        n_new = n_keep + int(sum(counts))
         p.clear_ghosts()
         if n_new > p.capacity:
             p.resize(int(1.25 * n_new) + 8)
         for name, arr in p.arrays.items():
             arr[:n_keep] = arr[keep]
-        pos = n_keep
-        for block in incoming:
-            if block is None or len(block["ids"]) == 0:
-                continue
-            m = len(block["ids"])
-            for name, arr in p.arrays.items():
-                arr[pos:pos + m] = block[name]
-            pos += m
+        unpack_rows(np.concatenate(incoming).reshape(-1, width), layout, p, n_keep)
         p.n_local = n_new
         if count_empty and self.comm.min(n_new) == 0:
             self.empty_builds += 1
@@ -110,35 +105,24 @@ class SlabDecomposition:
                 if len(idx):
                     self.sends.append((r, idx, shift))
                     outgoing[r].append((idx, shift))
-        payload = [[self._pack(p, idx, shift) for idx, shift in blocks] for blocks in outgoing]
-        incoming = comm.alltoall(payload)
+        layout = row_layout(p)
+        width = layout_width(layout)
+        rows = [np.concatenate([pack_rows(p, idx, layout, shift) for idx, shift in blocks])
+                if blocks else np.empty((0, width)) for blocks in outgoing]
+        self.recv_counts = [int(c) for c in comm.exchange_counts([len(r) for r in rows])]
+        incoming = comm.alltoallv([r.ravel() for r in rows], [c * width for c in self.recv_counts])
         start = p.n_total
-        total = sum(len(b["ids"]) for blocks in incoming for b in blocks)
+        total = sum(self.recv_counts)
         if start + total > p.capacity:
             p.resize(int(1.25 * (start + total)) + 8)
-        pos = start
-        self.recv_counts = []
-        for blocks in incoming:
-            for block in blocks:
-                m = len(block["ids"])
-                for name, values in block.items():
-                    p.arrays[name][pos:pos + m] = values
-                slots = np.arange(pos, pos + m)
-                p.ghost_src[slots] = slots         # remote ghosts are their own source (refreshed by MPI)
-                p.ghost_sign[slots] = 1.0
-                p.ghost_offset[slots] = 0.0
-                pos += m
-            self.recv_counts.append(sum(len(b["ids"]) for b in blocks))
+        unpack_rows(np.concatenate(incoming).reshape(-1, width), layout, p, start)
+        slots = np.arange(start, start + total)
+        p.ghost_src[slots] = slots         # remote ghosts are their own source (refreshed by MPI)
+        p.ghost_sign[slots] = 1.0
+        p.ghost_offset[slots] = 0.0
         p.n_ghost += total
         self.ghost_start = start
         self.ghost_stop = start + total
-
-    @staticmethod
-    def _pack(p, idx, shift):
-        """Every field of particles `idx`, positions shifted by `shift` along x."""
-        out = {name: arr[idx].copy() for name, arr in p.arrays.items()}
-        out["pos"][:, 0] += shift
-        return out
 
     def refresh(self, p, names):
         """Resend `names` for the ghosts of the last exchange (same particles, same order).
@@ -197,3 +181,47 @@ class SlabDecomposition:
         self.edges[1:-1] = np.maximum.accumulate(inner)
         self.rebalances += 1
         return before
+
+
+def row_layout(p):
+    """(name, trailing shape, dtype, columns) of every field: the columns of a particle row."""
+    return [(name, arr.shape[1:], arr.dtype, int(np.prod(arr.shape[1:])) if arr.ndim > 1 else 1)
+            for name, arr in p.arrays.items()]
+
+
+def layout_width(layout):
+    return sum(w for *_, w in layout)
+
+
+def pack_rows(p, idx, layout, shift=0.0):
+    """Particles `idx` as float64 rows, bit for bit: float64 as is, int64 reinterpreted (a view of the same
+    bits), smaller integers converted (exact); positions shifted by `shift` along x."""
+    m = len(idx)
+    rows = np.empty((m, layout_width(layout)))
+    col = 0
+    for name, _, dtype, w in layout:
+        values = np.ascontiguousarray(p.arrays[name][idx]).reshape(m, w)
+        if dtype == np.float64:
+            rows[:, col:col + w] = values
+        elif dtype == np.int64:
+            rows[:, col:col + w] = values.view(np.float64)
+        else:
+            rows[:, col:col + w] = values
+        if name == "pos" and shift:
+            rows[:, col] += shift
+        col += w
+    return rows
+
+
+def unpack_rows(rows, layout, p, start):
+    """Rows from pack_rows into the slots [start, start + len(rows)) of `p`."""
+    m = len(rows)
+    col = 0
+    for name, shape, dtype, w in layout:
+        block = np.ascontiguousarray(rows[:, col:col + w])
+        if dtype == np.int64:
+            values = block.view(np.int64)
+        else:
+            values = block.astype(dtype)
+        p.arrays[name][start:start + m] = values.reshape((m,) + shape)
+        col += w

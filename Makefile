@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test test-mpiio bench bench-switches bench-hdm bench-hdm-transfer clean
+.PHONY: setup setup-parallel-hdf5 run test test-mpiio bench bench-switches bench-hdm bench-hdm-transfer bench-extremes clean
 
 setup: $(STAMP)
 
@@ -63,10 +63,14 @@ bench-switches: setup
 bench-hdm: setup
 	RANKS=$(RANKS) $(BIN)/python bench/hdm.py
 
+# Toro's tests 1-5 and Sod tubes at pressure ratios 1e3-1e10, SPH and ASPH (tests/extremes runs them smaller).
+bench-extremes: setup
+	$(BIN)/python bench/extremes.py
+
 # The HDM transfer-function fit against CAMB (bench-only: CAMB goes in its own .venv-camb).
 bench-hdm-transfer:
 	test -x .venv-camb/bin/python || { $(PYTHON) -m venv .venv-camb && .venv-camb/bin/pip install -q camb numpy; }
 	.venv-camb/bin/python bench/hdm_transfer.py
 
 clean:
-	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md bench/hdm.json bench/hdm.md .pytest_cache
+	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md bench/hdm.json bench/hdm.md bench/extremes.json bench/extremes.md .pytest_cache

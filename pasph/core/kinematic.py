@@ -19,6 +19,7 @@ import numpy as np
 
 from .. import __version__
 from ..io.log import get_logger
+from . import stop
 from ..io.snapshot import register_field, write_snapshot
 from ..kernels.hydro import aniso_density, density_h, hydro_forces, metric_squares
 from ..kernels.sph_kernel import KAPPA, kernel_id
@@ -85,6 +86,7 @@ class KinematicRun:
         state = self.scene.kinematics(cfg, times[:1])
         self.write(out_dir, 0, times[0], state, 0)
         for k in range(1, len(times)):
+            stop.check(self.comm)              # SIGINT / SIGTERM: stop between outputs
             grid = np.linspace(times[k - 1], times[k], steps + 1)
             mids = 0.5 * (grid[1:] + grid[:-1])
             mid_state = self.scene.kinematics(cfg, mids)

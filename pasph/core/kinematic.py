@@ -19,11 +19,11 @@ import numpy as np
 
 from .. import __version__
 from ..io.log import get_logger
-from . import stop
 from ..io.snapshot import register_field, write_snapshot
 from ..kernels.hydro import aniso_density, density_h, hydro_forces, metric_squares
 from ..kernels.sph_kernel import KAPPA, kernel_id
 from ..physics.smoothing import ASPHSmoothing
+from . import stop
 from .boundaries import Boundaries
 from .config import ConfigError
 from .neighbour_list import find_neighbours

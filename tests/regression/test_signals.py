@@ -45,3 +45,15 @@ def test_a_signal_stops_the_run_cleanly(tmp_path, sig, code, ranks):
     for name in snaps:
         read_snapshot(out / name)          # every snapshot that exists is complete
     assert not (out / "summary.json").exists()
+
+
+@pytest.mark.parametrize("delay", [0.05, 0.3, 0.8])
+def test_a_signal_during_start_up_gives_one_line(tmp_path, delay):
+    """SIGINT while the imports and the set-up run (before or after the run's own handlers are in place)."""
+    proc = start(tmp_path / "run", 0)
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("pasph: stopped by SIGINT") and "Traceback" not in err

@@ -13,7 +13,8 @@ come as one dict per section (the sections of `pasph scenes NAME`), or `sets=["s
 import inspect
 import os
 
-from .cli import make_output_dir, output_lock, overrides_from_sets
+from .cli import check_no_clobber, make_output_dir, output_lock, overrides_from_sets
+from .core.config import ConfigError
 from .core.config import build_schema, check_cross_fields, merge, resolve
 from .core.kinematic import KinematicRun
 from .core.simulation import Simulation as _Driver
@@ -48,15 +49,17 @@ def _scene_for(scene, values):
 class Simulation:
     """One run: built from a scene and parameters (or a snapshot), run to its end by `run(out)`."""
 
-    def __init__(self, driver, comm):
+    def __init__(self, driver, comm, snapshot=None):
         self._driver = driver
         self.comm = comm
+        self._snapshot = snapshot      # the snapshot a restart came from (never written over)
+        self._ran = False
 
     @classmethod
     def from_scene(cls, scene, sets=(), comm=None, **sections):
         """A fresh run of `scene` with parameters `sections` (e.g. initial={...}, time={"t_end": 1.0})."""
         comm = comm or Comm.world()
-        values = merge(sections, overrides_from_sets(sets))
+        values = merge(sections, overrides_from_sets([sets] if isinstance(sets, str) else sets))
         instance = _scene_for(scene, values)
         cfg = resolve(build_schema(instance), values)
         check_cross_fields(cfg)
@@ -69,8 +72,9 @@ class Simulation:
     def from_snapshot(cls, path, sets=(), comm=None, **sections):
         """Continue a run from one of its snapshots (parameters given here override the stored ones)."""
         comm = comm or Comm.world()
-        driver = _Driver.from_snapshot(path, comm, get_scene, merge(sections, overrides_from_sets(sets)))
-        return cls(driver, comm)
+        overrides = merge(sections, overrides_from_sets([sets] if isinstance(sets, str) else sets))
+        driver = _Driver.from_snapshot(path, comm, get_scene, overrides)
+        return cls(driver, comm, snapshot=path)
 
     @property
     def scene(self):
@@ -85,8 +89,14 @@ class Simulation:
     def time(self):
         return getattr(self._driver, "t", None)
 
-    def run(self, out):
-        """Run to the end, writing snapshots, summary.json and run.log into `out`; returns the summary."""
+    def run(self, out, force=False):
+        """Run to the end, writing snapshots, summary.json and run.log into `out`; returns the summary.
+        A Simulation runs once; a restart does not write into its snapshot's own run without force=True."""
+        if self._ran:
+            raise ConfigError("run", "this Simulation has run: build a new one (or from_snapshot) to run again")
+        if self._snapshot is not None:
+            check_no_clobber(self._snapshot, out, force)
+        self._ran = True
         self._driver.cfg.values["output"]["progress"] = False
         if not isinstance(self._driver, KinematicRun):
             self._driver.preflight()

@@ -218,7 +218,10 @@ def cmd_plot(args, comm):
 
     if comm.is_root:
         kind = "map" if args.map else "log" if args.log else "figure"
-        path = plot_run(args.dir, args.output, args.compare, args.snapshot, kind)
+        try:
+            path = plot_run(args.dir, args.output, args.compare, args.snapshot, kind)
+        except (OSError, ValueError) as exc:        # matplotlib: an unwritable or unknown --output
+            raise ConfigError("--output", f"cannot write the figure: {exc}") from None
         print(path)
     return 0
 
@@ -228,14 +231,25 @@ def cmd_export(args, comm):
     from .io.xdmf import write_xdmf
 
     if comm.is_root:
-        print("\n".join(write_xdmf(args.dir, snapshots(args.dir), args.output)))
+        try:
+            print("\n".join(write_xdmf(args.dir, snapshots(args.dir), args.output)))
+        except OSError as exc:
+            raise ConfigError("--output", f"cannot write the descriptor: {exc}") from None
     return 0
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """Command-line mistakes end like every other bad input: one line, exit 2."""
+
+    def error(self, message):
+        print(f"pasph: error: {message} (see {self.prog} --help)", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
+
+
 def build_parser():
-    parser = argparse.ArgumentParser(prog="pasph", description="SPH and ASPH hydrodynamics")
+    parser = OneLineParser(prog="pasph", description="SPH and ASPH hydrodynamics")
     parser.add_argument("--version", action="version", version=f"pasph {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     run = sub.add_parser("run", help="run a scene (built-in name, TOML scene file, or a snapshot to restart from)")
     run.add_argument("scene", help="built-in scene name, a .toml scene file, a .py file defining a Scene, a "
                      "snapshot .h5/.hdf5 to restart, or HDF5 initial conditions")
@@ -268,6 +282,17 @@ def build_parser():
     return parser
 
 
+def user_scene_frame(exc):
+    """'file:line' of the innermost frame of a user's scene file in the exception's traceback, or None."""
+    found = None
+    tb = exc.__traceback__
+    while tb is not None:
+        if tb.tb_frame.f_globals.get("__name__", "").startswith("pasph_user_scene_"):
+            found = f"{tb.tb_frame.f_code.co_filename}:{tb.tb_lineno}"
+        tb = tb.tb_next
+    return found
+
+
 def main(argv=None):
     args = build_parser().parse_args(argv)
     comm = Comm.world()
@@ -289,6 +314,13 @@ def main(argv=None):
             tail = f"; continue with: pasph run {where}" if where else ""
             print(f"pasph: stopped by {exc}: the snapshots written so far are complete{tail}", file=sys.stderr)
         return 128 + exc.signum
+    except Exception as exc:
+        where = user_scene_frame(exc)
+        if where is None:
+            raise
+        if comm.is_root:
+            print(f"pasph: error: scene: {where}: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     finally:
         stop.restore(handlers)
 

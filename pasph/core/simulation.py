@@ -179,9 +179,8 @@ class Simulation:
         """Fresh start: initial conditions for this rank's share of the global ids."""
         check_memory(scene, cfg, comm)
         state = scene.initial_conditions(cfg)
+        check_initial_state(state, scene.dimension)      # every rank holds all of it: all refuse alike
         n_global = len(state.ids)
-        if n_global == 0:
-            raise ConfigError("initial", "the scene has zero particles")
         mine = owned(scene, cfg, comm, state.pos)
         p = Particles(scene.dimension, int(mine.sum()))
         n = p.n_local
@@ -192,7 +191,6 @@ class Simulation:
         p.ids[:n] = state.ids[mine]
         kappa = float(KAPPA[kernel_id(cfg.kernel.name)])
         p.h[:n] = 2.0 * cfg.kernel.eta / kappa * state.spacing[mine]
-        _check_initial_state(p)
         dm = None
         if "dark_matter" in scene.physics:
             cold = state.dark_matter
@@ -200,8 +198,6 @@ class Simulation:
             dm = Particles(scene.dimension, int(mine_dm.sum()), fields=COLLISIONLESS_FIELDS)
             for name in ("pos", "vel", "mass", "ids"):
                 dm.arrays[name][: dm.n_local] = getattr(cold, name)[mine_dm]
-            if not (np.all(np.isfinite(dm.pos[: dm.n_local])) and np.all(dm.mass[: dm.n_local] > 0)):
-                raise ConfigError("initial", "dark-matter positions must be finite and masses > 0")
         sim = cls(scene, cfg, comm, p, x_extent=(state.pos[:, 0].min(), state.pos[:, 0].max()), dark_matter=dm)
         sim.boundaries.apply(p.pos[:n], p.vel[:n])
         if dm is not None:
@@ -220,8 +216,14 @@ class Simulation:
         """Restart from any snapshot: configuration and full particle state come from the file."""
         snap = read_snapshot(path)
         meta = snap.metadata
-        if "scene" not in meta:
-            raise ConfigError("restart", f"{path}: not a pasph snapshot (no scene in its metadata)")
+        if not isinstance(meta, dict) or "scene" not in meta or not isinstance(meta.get("config"), dict):
+            raise ConfigError("restart", f"{path}: not a pasph snapshot (no scene and config in its metadata)")
+        if meta.get("part_of"):
+            raise ConfigError("restart", f"{path} is one rank's part of {meta['part_of']}: restart from that file")
+        for section in ("initial", "scene"):
+            if section in (overrides or {}):
+                raise ConfigError(section, f"{path}: a restart takes its particles and scene from the snapshot; "
+                                  f"{section}.* cannot change")
         scene = scene_lookup(meta["scene"], meta["config"], snap.dimension, snap.box_size, meta.get("scene_file", ""))
         cfg = scene_config_from_values(scene, meta["config"], overrides or {})
         check_restart_geometry(path, snap, scene, cfg)
@@ -610,7 +612,8 @@ class Simulation:
             write_snapshot(path, species=species, **common, collective=(self.comm.mpi_communicator(), layout))
         else:
             rank_path = f"{path[:-3]}.rank{self.comm.rank:04d}.h5"
-            write_snapshot(rank_path, species=species, **common)
+            rank_meta = dict(meta, part_of=os.path.basename(path))
+            write_snapshot(rank_path, species=species, **dict(common, metadata=rank_meta))
             counts = {name: self.comm.allgather(len(fields["ParticleIDs"])) for name, fields in species.items()}
             self.comm.barrier()
             if self.comm.is_root:
@@ -786,6 +789,24 @@ def check_restart(path, snap, scene, cfg):
     if next_output >= cfg.output.snapshots:
         raise ConfigError("output.snapshots", f"{path} is snapshot {next_output - 1} of {cfg.output.snapshots}: "
                           f"raise output.snapshots to write more")
+    last = cfg.output.snapshots - 1
+    if cosmo.comoving:
+        c = cfg.cosmology
+        next_time = cosmo.t_of_a(c.a_start + (c.a_end - c.a_start) * next_output / last)
+    else:
+        next_time = cfg.time.t_end * next_output / last
+    if not next_time > time:
+        raise ConfigError("output.snapshots", f"{path}: with these settings its next output ({next_output}) falls "
+                          f"at or before its own time: a restart keeps the output schedule of the run (change "
+                          f"the end time and output.snapshots together so that output {next_output} comes later)")
+    tot = meta.get("initial_totals")
+    if not (isinstance(tot, dict) and all(isinstance(tot.get(k), (int, float)) and math.isfinite(tot[k])
+                                          for k in ("mass", "energy"))
+            and isinstance(tot.get("momentum"), (list, int, float))):
+        raise ConfigError("restart", f"{path}: its metadata's initial_totals are missing or not numbers")
+    loss = meta.get("viscous_loss", 0.0)
+    if not (isinstance(loss, (int, float)) and math.isfinite(loss)):
+        raise ConfigError("restart", f"{path}: its metadata's viscous_loss is not a finite number")
     for species, checks in (("PartType0", RESTART_CHECKS), ("PartType1", RESTART_CHECKS)):
         fields = snap.species.get(species)
         if fields is None:
@@ -853,16 +874,38 @@ def peak_memory_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def _check_initial_state(p):
-    n = p.n_local
-    checks = (("initial.mass", p.mass[:n], "particle masses must be > 0"),
-              ("initial.u", p.u[:n], "internal energies must be > 0 (pressure and density > 0)"),
-              ("initial.spacing", p.h[:n], "particle spacings must be > 0"))
-    for name, arr, msg in checks:
-        if not (np.all(np.isfinite(arr)) and np.all(arr > 0)):
-            raise ConfigError(name, msg)
-    if not np.all(np.isfinite(p.pos[:n])) or not np.all(np.isfinite(p.vel[:n])):
-        raise ConfigError("initial", "positions and velocities must be finite")
+def check_initial_state(state, dimension):
+    """A scene's initial conditions (all particles, identical on every rank, so every rank refuses alike):
+    real arrays of the right shapes, finite positions and velocities, masses, energies and spacings
+    finite and > 0, distinct integer ids; the dark matter likewise."""
+    species = [("initial", state.pos, state.vel, state.mass, state.ids,
+                {"u": state.u, "spacing": state.spacing})]
+    if state.dark_matter is not None:
+        cold = state.dark_matter
+        species.append(("initial (dark matter)", cold.pos, cold.vel, cold.mass, cold.ids, {}))
+    for label, pos, vel, mass, ids, scalars in species:
+        arrays = dict(pos=pos, vel=vel, mass=mass, ids=ids, **scalars)
+        for name, values in arrays.items():
+            if not isinstance(values, np.ndarray) or not (np.issubdtype(values.dtype, np.integer) if name == "ids"
+                                                          else np.issubdtype(values.dtype, np.floating)):
+                raise ConfigError(label, f"{name} must be a numpy array of {'integers' if name == 'ids' else 'reals'}"
+                                  f" (got {type(values).__name__} {getattr(values, 'dtype', '')})")
+        n = len(ids)
+        if n == 0:
+            raise ConfigError(label, "the scene has zero particles")
+        for name, values in arrays.items():
+            expected = (n, dimension) if name in ("pos", "vel") else (n,)
+            if values.shape != expected:
+                raise ConfigError(label, f"{name} has shape {values.shape}, expected {expected}")
+        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))):
+            raise ConfigError(label, "positions and velocities must be finite")
+        for name in ["mass"] + list(scalars):
+            if not np.all(np.isfinite(arrays[name]) & (arrays[name] > 0)):
+                raise ConfigError(f"{label}.{name}" if label == "initial" else label, f"{name} must be finite and > 0")
+        if len(np.unique(ids)) != n:
+            raise ConfigError(label, "particle ids must be distinct")
+    if state.dark_matter is not None and np.intersect1d(state.ids, state.dark_matter.ids).size:
+        raise ConfigError("initial", "gas and dark-matter ids must be distinct")
 
 
 def scene_config_from_values(scene, values, overrides):

@@ -17,6 +17,7 @@ from ..core.config import ConfigError
 from ..core.units import UnitSystem
 
 SWIFT_ETA = 1.2348          # SWIFT's h = eta (m / rho)^(1/D): the IC's h over it is the spacing
+MAX_DATASET_BYTES = 4 * 2 ** 30    # one dataset as float64, read whole on every rank
 
 
 @dataclass
@@ -50,7 +51,8 @@ def read_header(path):
 def read_units(path):
     """The file's code units (its Units group), or None."""
     with _open(path) as fh:
-        return _units(fh)
+        units = _units(fh)
+    return units
 
 
 def _open(path):
@@ -67,27 +69,41 @@ def _header(fh, path):
     if header is None or "BoxSize" not in header.attrs:
         raise ConfigError("initial.file", f"{path}: Header/BoxSize is missing")
     dim = np.ravel(header.attrs.get("Dimension", 3))
-    if dim.size != 1 or int(dim[0]) not in (1, 2, 3) or dim[0] != int(dim[0]):
-        raise ConfigError("initial.file", f"{path}: Header/Dimension must be 1, 2 or 3 (got {dim.tolist()})")
+    if dim.size != 1 or not np.issubdtype(dim.dtype, np.integer) or int(dim[0]) not in (1, 2, 3):
+        raise ConfigError("initial.file", f"{path}: Header/Dimension must be the integer 1, 2 or 3 "
+                          f"(got {dim.tolist()})")
     dim = int(dim[0])
-    box = np.ravel(np.asarray(header.attrs["BoxSize"], dtype=float))
+    raw = np.asarray(header.attrs["BoxSize"])
+    if not (np.issubdtype(raw.dtype, np.integer) or np.issubdtype(raw.dtype, np.floating)) or raw.ndim > 1:
+        raise ConfigError("initial.file", f"{path}: Header/BoxSize must be one real number or one per dimension")
+    box = np.ravel(raw.astype(float))
     if box.size == 1:
         box = np.full(dim, box[0])
     elif box.size >= dim:
         box = box[:dim]
     else:
         raise ConfigError("initial.file", f"{path}: Header/BoxSize has {box.size} entries for {dim} dimensions")
-    if not np.all(np.isfinite(box) & (box > 0)):
-        raise ConfigError("initial.file", f"{path}: Header/BoxSize must be finite and > 0 (got {box.tolist()})")
+    if not np.all(np.isfinite(box) & (box > 0) & (box < 1e100)):
+        raise ConfigError("initial.file", f"{path}: Header/BoxSize must be > 0 and < 1e100 (got {box.tolist()})")
     return dim, box
 
 
-def _dataset(gas, path, names, required=True):
+def _dataset(gas, path, names, required=True, integer=False):
     for name in names:
         if name in gas:
-            obj = gas[name]           # h5py follows soft links
+            try:
+                obj = gas[name]           # h5py follows soft links
+            except KeyError:
+                raise ConfigError("initial.file", f"{path}: PartType0/{name} links to a missing dataset") from None
             if not isinstance(obj, h5py.Dataset):
                 raise ConfigError("initial.file", f"{path}: PartType0/{name} is not a dataset")
+            kinds = (np.integer,) if integer else (np.integer, np.floating)
+            if obj.dtype == np.bool_ or not any(np.issubdtype(obj.dtype, k) for k in kinds):
+                raise ConfigError("initial.file", f"{path}: PartType0/{name} must hold "
+                                  f"{'integers' if integer else 'real numbers'} (its dtype is {obj.dtype})")
+            if obj.size * 8 > MAX_DATASET_BYTES:
+                raise ConfigError("initial.file", f"{path}: PartType0/{name} has {obj.size:.3g} values, more than "
+                                  f"this reader takes ({MAX_DATASET_BYTES / 2 ** 30:.0f} GiB)")
             return name, obj[()]
     if required:
         raise ConfigError("initial.file", f"{path}: PartType0/{' or '.join(names)} is missing")
@@ -103,11 +119,22 @@ def _units(fh):
                   for key, tag in (("length", "L"), ("mass", "M"), ("time", "t"))}
     except KeyError:
         return None
+    except (TypeError, ValueError, IndexError):
+        values = {}
+    if len(values) != 3 or not all(np.isfinite(v) and v > 0 for v in values.values()):
+        raise ConfigError("initial.file", "its Units group must give finite cgs values > 0 for length, mass, time")
     return UnitSystem(length_cgs=values["length"], mass_cgs=values["mass"], time_cgs=values["time"])
 
 
 def read_initial_conditions(path):
     """The gas of an IC file, checked (see the module docstring)."""
+    try:
+        return _read(path)
+    except (OSError, KeyError, RuntimeError) as exc:
+        raise ConfigError("initial.file", f"{path}: unreadable ({type(exc).__name__}: {exc})") from None
+
+
+def _read(path):
     with _open(path) as fh:
         dim, box = _header(fh, path)
         gas = fh.get("PartType0")
@@ -129,14 +156,14 @@ def read_initial_conditions(path):
                                   f"expected {expected}")
             fields[key] = np.asarray(values, dtype=float)
         h_name, h = _dataset(gas, path, ("SmoothingLengths", "SmoothingLength"), required=False)
-        id_name, ids = _dataset(gas, path, ("ParticleIDs",), required=False)
+        id_name, ids = _dataset(gas, path, ("ParticleIDs",), required=False, integer=True)
         units = _units(fh)
     for name, values in (("Coordinates", pos), ("Velocities", fields["vel"])):
         if not np.all(np.isfinite(values)):
             raise ConfigError("initial.file", f"{path}: PartType0/{name} has non-finite values")
     for name, key in (("Masses", "mass"), ("InternalEnergy", "u")):
-        if not np.all(np.isfinite(fields[key]) & (fields[key] > 0)):
-            raise ConfigError("initial.file", f"{path}: PartType0/{name} must be finite and > 0")
+        if not np.all(np.isfinite(fields[key]) & (fields[key] > np.finfo(float).tiny)):
+            raise ConfigError("initial.file", f"{path}: PartType0/{name} must be finite and > 0 (and normal)")
     pos, vel = pos[:, :dim].copy(), fields["vel"][:, :dim].copy()      # a 1D/2D file's extra columns: unused
     outside = np.any((pos < 0) | (pos >= box), axis=1)
     if outside.any():
@@ -148,6 +175,8 @@ def read_initial_conditions(path):
     else:
         if np.shape(ids) != (n,) or not np.issubdtype(np.asarray(ids).dtype, np.integer):
             raise ConfigError("initial.file", f"{path}: PartType0/{id_name} must be {n} integers")
+        if np.asarray(ids).max(initial=0) > np.iinfo(np.int64).max or np.asarray(ids).min(initial=0) < 0:
+            raise ConfigError("initial.file", f"{path}: PartType0/{id_name} must lie in 0 .. 2^63 - 1")
         ids = np.asarray(ids).astype(np.int64)
         if len(np.unique(ids)) != n:
             raise ConfigError("initial.file", f"{path}: PartType0/{id_name} has duplicate ids")

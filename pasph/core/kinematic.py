@@ -28,7 +28,7 @@ from .boundaries import Boundaries
 from .config import ConfigError
 from .neighbour_list import find_neighbours
 from .particles import Particles
-from .simulation import Geometry, write_json_atomic
+from .simulation import Geometry, check_memory, write_json_atomic
 from .units import UnitSystem
 
 for _name, _desc in (("DensitySPH", "smoothed density, SPH"), ("DensityASPH", "smoothed density, ASPH"),
@@ -55,6 +55,9 @@ class KinematicRun:
         self.kid = kernel_id(cfg.kernel.name)
         self.kappa = float(KAPPA[self.kid])
         self.asph = ASPHSmoothing(cfg, self.dim, self.kid, cfg.smoothing.h_max or math.inf)
+        # the exact states at every sub-step between two outputs: position, velocity, gradient, rho, P
+        sub_step_bytes = 8.0 * scene.steps_per_output(cfg) * (2 * self.dim + self.dim ** 2 + 2)
+        check_memory(scene, cfg, comm, per_particle=sub_step_bytes, extra_parameter="initial.steps")
         state = scene.initial_conditions(cfg)
         n = len(state.ids)
         self.p = Particles(self.dim, n)

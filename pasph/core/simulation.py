@@ -851,21 +851,24 @@ def node_memory_bytes():
     return total
 
 
-def check_memory(scene, cfg, comm):
-    """Refuse, before building anything, a run whose particles and mesh would not fit in 80% of the node's
-    memory (every rank on the node counted), naming the parameter that sets the particle count."""
+def check_memory(scene, cfg, comm, per_particle=0.0, extra_parameter=None):
+    """Refuse, before building anything, a run whose particles and mesh (and `per_particle` more bytes per
+    particle: a kinematic run's states at every sub-step) would not fit in 80% of the node's memory (every
+    rank on the node counted), naming the parameter that sets the particle count (or `extra_parameter`)."""
     estimate = scene.particle_count(cfg)
     if estimate is None:
         return
     count, parameter = estimate
     mesh = cfg.gravity.mesh ** scene.dimension if "gravity" in scene.physics else 0
-    per_rank = (count * BYTES_PER_INITIAL_PARTICLE + count / comm.size * BYTES_PER_PARTICLE
+    per_rank = (count * BYTES_PER_INITIAL_PARTICLE + count / comm.size * (BYTES_PER_PARTICLE + per_particle)
                 + mesh / comm.size * BYTES_PER_MESH_CELL)
     on_node = comm.ranks_on_node()
     need, have = per_rank * on_node, node_memory_bytes()
     if need > 0.8 * have:
-        what = f"{count:.3g} particles" + (f" and a {mesh:.3g}-cell mesh" if mesh else "")
-        raise ConfigError(parameter, f"{what} need about {need / 2 ** 30:.1f} GiB on this node ({on_node} rank{'s' * (on_node > 1)}), more "
+        what = f"{count:.3g} particles" + (f" and a {mesh:.3g}-cell mesh" if mesh else "") + (
+            f" with their states at every sub-step ({extra_parameter})" if extra_parameter and per_particle else "")
+        ranks = f"{on_node} rank{'s' * (on_node > 1)}"
+        raise ConfigError(parameter, f"{what} need about {need / 2 ** 30:.1f} GiB on this node ({ranks}), more "
                           f"than 80% of its {have / 2 ** 30:.1f} GiB")
 
 

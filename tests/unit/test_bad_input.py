@@ -43,7 +43,9 @@ def run_cli(args, tmp_path, capsys):
     ("sod1d", ["time.t_end=0.3"], "time.t_end"),                # the two interfaces' waves meet at 0.285
     ("sod1d", ["initial.n_dense=1e9"], "initial.n_dense"),      # refused before anything is allocated
     ("sedov2d", ["initial.n_side=100000"], "initial.n_side"),
-    ("pancake3d", ["initial.n_side=2000"], "initial.n_side"),                # the two interfaces' waves meet at 0.285
+    ("pancake3d", ["initial.n_side=2000"], "initial.n_side"),
+    ("rotational_flow2d", ["initial.steps=1000000000"], "initial.n_side"),   # with its sub-step states
+    ("plane_wave3d", ["initial.n_cross=5000"], "initial.n_per_wavelength"),                # the two interfaces' waves meet at 0.285
     ("hdm2d_small", ["initial.k_max=1e6"], "initial.k_max"),
     ("hdm2d_small", ["initial.gas_stride=1"], "initial.gas_stride"),
     ("hdm2d_small", ["initial.omega_b=0.2"], "initial.omega_b"),

@@ -28,7 +28,8 @@ from .boundaries import Boundaries
 from .config import ConfigError
 from .neighbour_list import find_neighbours
 from .particles import Particles
-from .simulation import Geometry, check_memory, write_json_atomic
+from .preflight import check_memory
+from .simulation import Geometry, write_json_atomic
 from .units import UnitSystem
 
 for _name, _desc in (("DensitySPH", "smoothed density, SPH"), ("DensityASPH", "smoothed density, ASPH"),

@@ -34,7 +34,7 @@ from .boundaries import Boundaries
 from .config import ConfigError
 from .neighbour_list import NeighbourList
 from .particles import COLLISIONLESS_FIELDS, GHOST_SCALARS, GHOST_TENSORS, Particles
-from .units import UnitSystem
+from .preflight import check_initial_state, check_memory, check_restart, check_restart_geometry
 
 # Snapshot dataset <- particle field.  Everything a restart needs to continue bit for bit.
 SNAPSHOT_FIELDS = {
@@ -180,7 +180,6 @@ class Simulation:
         check_memory(scene, cfg, comm)
         state = scene.initial_conditions(cfg)
         check_initial_state(state, scene.dimension)      # every rank holds all of it: all refuse alike
-        n_global = len(state.ids)
         mine = owned(scene, cfg, comm, state.pos)
         p = Particles(scene.dimension, int(mine.sum()))
         n = p.n_local
@@ -504,7 +503,7 @@ class Simulation:
         values (rank 0 writes the report); returns the two paths."""
         path = os.path.join(out_dir, f"failed_step_{self.step:08d}.h5")
         self.write_state(path, self.next_output)
-        p, n = self.p, self.p.n_local
+        p = self.p
         rows = []
         for name, mask in self.unhealthy().items():
             for k in np.nonzero(mask)[0][:20]:
@@ -756,159 +755,9 @@ def remove_state_files(path, ranks):
             pass
 
 
-def check_restart_geometry(path, snap, scene, cfg):
-    """A snapshot's dimension and box against the scene's (before anything reads its particles)."""
-    if snap.dimension != scene.dimension:
-        raise ConfigError("restart", f"{path}: a {snap.dimension}D snapshot, but {scene.name} is {scene.dimension}D")
-    lo, hi = scene.box(cfg)
-    if not np.allclose(np.asarray(snap.box_size)[: scene.dimension], hi - lo, rtol=1e-12):
-        raise ConfigError("restart", f"{path}: box {np.asarray(snap.box_size)[: scene.dimension].tolist()} is not "
-                          f"{scene.name}'s {(hi - lo).tolist()} with these parameters")
-
-
-def check_restart(path, snap, scene, cfg):
-    """What a restart reads, checked against the scene before the first step: the time and step (finite,
-    not before the start, not past the end: a restart never runs backwards), and each restart field's
-    length, finiteness and sign, ids distinct."""
-    meta = snap.metadata
-    time, step, next_output = meta.get("time"), meta.get("step"), meta.get("next_output")
-    if not (isinstance(time, (int, float)) and math.isfinite(time)):
-        raise ConfigError("restart", f"{path}: its time {time!r} is not a finite number")
-    if not (isinstance(step, int) and step >= 0 and isinstance(next_output, int) and next_output >= 1):
-        raise ConfigError("restart", f"{path}: its step {step!r} / next output {next_output!r} are not valid")
-    cosmo = make_cosmology(cfg, scene)
-    if cosmo.comoving:
-        start, end = cosmo.t_of_a(cfg.cosmology.a_start), cosmo.t_of_a(cfg.cosmology.a_end)
-        a = cosmo.a(time) if time > 0 else float("nan")
-        if not (start * (1 - 1e-12) <= time < end * (1 - 1e-12)):
-            raise ConfigError("cosmology.a_end", f"{path} is at a = {a:.6g}: a restart runs forward, from there to "
-                              f"cosmology.a_end = {cfg.cosmology.a_end:g} (raise it, and output.snapshots, to go on)")
-    elif not (0.0 <= time < cfg.time.t_end * (1 - 1e-12)):
-        raise ConfigError("time.t_end", f"{path} is at t = {time:.6g}: a restart runs forward, from there to "
-                          f"time.t_end = {cfg.time.t_end:g} (raise it, and output.snapshots, to go on)")
-    if next_output >= cfg.output.snapshots:
-        raise ConfigError("output.snapshots", f"{path} is snapshot {next_output - 1} of {cfg.output.snapshots}: "
-                          f"raise output.snapshots to write more")
-    last = cfg.output.snapshots - 1
-    if cosmo.comoving:
-        c = cfg.cosmology
-        next_time = cosmo.t_of_a(c.a_start + (c.a_end - c.a_start) * next_output / last)
-    else:
-        next_time = cfg.time.t_end * next_output / last
-    if not next_time > time:
-        raise ConfigError("output.snapshots", f"{path}: with these settings its next output ({next_output}) falls "
-                          f"at or before its own time: a restart keeps the output schedule of the run (change "
-                          f"the end time and output.snapshots together so that output {next_output} comes later)")
-    tot = meta.get("initial_totals")
-    if not (isinstance(tot, dict) and all(isinstance(tot.get(k), (int, float)) and math.isfinite(tot[k])
-                                          for k in ("mass", "energy"))
-            and isinstance(tot.get("momentum"), (list, int, float))):
-        raise ConfigError("restart", f"{path}: its metadata's initial_totals are missing or not numbers")
-    loss = meta.get("viscous_loss", 0.0)
-    if not (isinstance(loss, (int, float)) and math.isfinite(loss)):
-        raise ConfigError("restart", f"{path}: its metadata's viscous_loss is not a finite number")
-    for species, checks in (("PartType0", RESTART_CHECKS), ("PartType1", RESTART_CHECKS)):
-        fields = snap.species.get(species)
-        if fields is None:
-            continue
-        n = len(fields.get("ParticleIDs", ()))
-        for dataset, rule in checks.items():
-            if dataset not in fields:
-                continue
-            values = fields[dataset]
-            if len(values) != n:
-                raise ConfigError("restart", f"{path}: {species}/{dataset} has {len(values)} rows for {n} particles")
-            if not np.all(np.isfinite(values)) or (rule == "positive" and not np.all(values > 0)):
-                what = "finite and > 0" if rule == "positive" else "finite"
-                raise ConfigError("restart", f"{path}: {species}/{dataset} must be {what}")
-        if n and len(np.unique(fields["ParticleIDs"])) != n:
-            raise ConfigError("restart", f"{path}: {species}/ParticleIDs has duplicate ids")
-
-
-# restart datasets checked before the first step: finite, or finite and > 0
-RESTART_CHECKS = {"Coordinates": "finite", "Velocities": "finite", "Masses": "positive",
-                  "InternalEnergies": "positive", "Densities": "positive", "SmoothingLengths": "positive",
-                  "Pressures": "positive", "Accelerations": "finite", "HTensor": "finite"}
-
-
-# The pre-flight memory estimate: a run's arrays per particle (docs/benchmarks.md measures ~1.4 kB), the
-# initial conditions as a scene builds them (every rank builds all of them), and the PM mesh per cell.
-BYTES_PER_PARTICLE = 1600
-BYTES_PER_INITIAL_PARTICLE = 200
-BYTES_PER_MESH_CELL = 64
-
-
-def node_memory_bytes():
-    """Physical memory of this node, or the container's limit when lower."""
-    total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    try:
-        with open("/sys/fs/cgroup/memory.max") as fh:
-            limit = fh.read().strip()
-        if limit.isdigit():
-            total = min(total, int(limit))
-    except OSError:
-        pass
-    return total
-
-
-def check_memory(scene, cfg, comm, per_particle=0.0, extra_parameter=None):
-    """Refuse, before building anything, a run whose particles and mesh (and `per_particle` more bytes per
-    particle: a kinematic run's states at every sub-step) would not fit in 80% of the node's memory (every
-    rank on the node counted), naming the parameter that sets the particle count (or `extra_parameter`)."""
-    estimate = scene.particle_count(cfg)
-    if estimate is None:
-        return
-    count, parameter = estimate
-    mesh = cfg.gravity.mesh ** scene.dimension if "gravity" in scene.physics else 0
-    per_rank = (count * BYTES_PER_INITIAL_PARTICLE + count / comm.size * (BYTES_PER_PARTICLE + per_particle)
-                + mesh / comm.size * BYTES_PER_MESH_CELL)
-    on_node = comm.ranks_on_node()
-    need, have = per_rank * on_node, node_memory_bytes()
-    if need > 0.8 * have:
-        what = f"{count:.3g} particles" + (f" and a {mesh:.3g}-cell mesh" if mesh else "") + (
-            f" with their states at every sub-step ({extra_parameter})" if extra_parameter and per_particle else "")
-        ranks = f"{on_node} rank{'s' * (on_node > 1)}"
-        raise ConfigError(parameter, f"{what} need about {need / 2 ** 30:.1f} GiB on this node ({ranks}), more "
-                          f"than 80% of its {have / 2 ** 30:.1f} GiB")
-
-
 def peak_memory_mb():
     """This process's peak resident memory so far, MiB (Linux reports ru_maxrss in KiB)."""
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-
-
-def check_initial_state(state, dimension):
-    """A scene's initial conditions (all particles, identical on every rank, so every rank refuses alike):
-    real arrays of the right shapes, finite positions and velocities, masses, energies and spacings
-    finite and > 0, distinct integer ids; the dark matter likewise."""
-    species = [("initial", state.pos, state.vel, state.mass, state.ids,
-                {"u": state.u, "spacing": state.spacing})]
-    if state.dark_matter is not None:
-        cold = state.dark_matter
-        species.append(("initial (dark matter)", cold.pos, cold.vel, cold.mass, cold.ids, {}))
-    for label, pos, vel, mass, ids, scalars in species:
-        arrays = dict(pos=pos, vel=vel, mass=mass, ids=ids, **scalars)
-        for name, values in arrays.items():
-            if not isinstance(values, np.ndarray) or not (np.issubdtype(values.dtype, np.integer) if name == "ids"
-                                                          else np.issubdtype(values.dtype, np.floating)):
-                raise ConfigError(label, f"{name} must be a numpy array of {'integers' if name == 'ids' else 'reals'}"
-                                  f" (got {type(values).__name__} {getattr(values, 'dtype', '')})")
-        n = len(ids)
-        if n == 0:
-            raise ConfigError(label, "the scene has zero particles")
-        for name, values in arrays.items():
-            expected = (n, dimension) if name in ("pos", "vel") else (n,)
-            if values.shape != expected:
-                raise ConfigError(label, f"{name} has shape {values.shape}, expected {expected}")
-        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))):
-            raise ConfigError(label, "positions and velocities must be finite")
-        for name in ["mass"] + list(scalars):
-            if not np.all(np.isfinite(arrays[name]) & (arrays[name] > 0)):
-                raise ConfigError(f"{label}.{name}" if label == "initial" else label, f"{name} must be finite and > 0")
-        if len(np.unique(ids)) != n:
-            raise ConfigError(label, "particle ids must be distinct")
-    if state.dark_matter is not None and np.intersect1d(state.ids, state.dark_matter.ids).size:
-        raise ConfigError("initial", "gas and dark-matter ids must be distinct")
 
 
 def scene_config_from_values(scene, values, overrides):

@@ -5,7 +5,6 @@ import os
 
 import numpy as np
 
-from ..physics.cosmology import make_cosmology
 from .config import ConfigError
 
 
@@ -20,38 +19,15 @@ def check_restart_geometry(path, snap, scene, cfg):
 
 
 def check_restart(path, snap, scene, cfg):
-    """What a restart reads, checked against the scene before the first step: the time and step (finite,
-    not before the start, not past the end: a restart never runs backwards), and each restart field's
-    length, finiteness and sign, ids distinct."""
+    """What a restart reads, checked against the scene before the first step: the time and step finite and
+    valid (`Simulation.check_schedule` then checks them against the run's clock), the metadata's totals,
+    and each restart field's length, finiteness and sign, ids distinct."""
     meta = snap.metadata
     time, step, next_output = meta.get("time"), meta.get("step"), meta.get("next_output")
     if not (isinstance(time, (int, float)) and math.isfinite(time)):
         raise ConfigError("restart", f"{path}: its time {time!r} is not a finite number")
     if not (isinstance(step, int) and step >= 0 and isinstance(next_output, int) and next_output >= 1):
         raise ConfigError("restart", f"{path}: its step {step!r} / next output {next_output!r} are not valid")
-    cosmo = make_cosmology(cfg, scene)
-    if cosmo.comoving:
-        start, end = cosmo.t_of_a(cfg.cosmology.a_start), cosmo.t_of_a(cfg.cosmology.a_end)
-        a = cosmo.a(time) if time > 0 else float("nan")
-        if not (start * (1 - 1e-12) <= time < end * (1 - 1e-12)):
-            raise ConfigError("cosmology.a_end", f"{path} is at a = {a:.6g}: a restart runs forward, from there to "
-                              f"cosmology.a_end = {cfg.cosmology.a_end:g} (raise it, and output.snapshots, to go on)")
-    elif not (0.0 <= time < cfg.time.t_end * (1 - 1e-12)):
-        raise ConfigError("time.t_end", f"{path} is at t = {time:.6g}: a restart runs forward, from there to "
-                          f"time.t_end = {cfg.time.t_end:g} (raise it, and output.snapshots, to go on)")
-    if next_output >= cfg.output.snapshots:
-        raise ConfigError("output.snapshots", f"{path} is snapshot {next_output - 1} of {cfg.output.snapshots}: "
-                          f"raise output.snapshots to write more")
-    last = cfg.output.snapshots - 1
-    if cosmo.comoving:
-        c = cfg.cosmology
-        next_time = cosmo.t_of_a(c.a_start + (c.a_end - c.a_start) * next_output / last)
-    else:
-        next_time = cfg.time.t_end * next_output / last
-    if not next_time > time:
-        raise ConfigError("output.snapshots", f"{path}: with these settings its next output ({next_output}) falls "
-                          f"at or before its own time: a restart keeps the output schedule of the run (change "
-                          f"the end time and output.snapshots together so that output {next_output} comes later)")
     tot = meta.get("initial_totals")
     if not (isinstance(tot, dict) and all(isinstance(tot.get(k), (int, float)) and math.isfinite(tot[k])
                                           for k in ("mass", "energy"))

@@ -253,12 +253,33 @@ class Simulation:
         sim = cls(scene, cfg, comm, p, t=meta["time"], step=meta["step"],
                   next_output=meta["next_output"], initial_totals=totals0,
                   x_extent=(x.min(), x.max()) if len(x) else None, dark_matter=dm)
+        sim.check_schedule(path)
         sim.units = snap.units            # the run keeps the units it was written in
         if comm.is_root:
             sim.viscous_loss = float(meta.get("viscous_loss", 0.0))
         if sim.smoothing.method == "asph" and "LargestHAxes" not in gas:
             sim.smoothing.refresh_axes(p)
         return sim
+
+    def check_schedule(self, path):
+        """A restart runs forward: its time lies before the end, and its next output after its time."""
+        cfg, t = self.cfg, self.t
+        if not (self.t_start * (1 - 1e-12) <= t < self.t_end * (1 - 1e-12)):
+            if self.cosmology.comoving:
+                a = self.cosmology.a(t) if t > 0 else float("nan")
+                raise ConfigError("cosmology.a_end", f"{path} is at a = {a:.6g}: a restart runs forward, from "
+                                  f"there to cosmology.a_end = {cfg.cosmology.a_end:g} (raise it, and "
+                                  "output.snapshots, to go on)")
+            raise ConfigError("time.t_end", f"{path} is at t = {t:.6g}: a restart runs forward, from there to "
+                              f"time.t_end = {cfg.time.t_end:g} (raise it, and output.snapshots, to go on)")
+        if self.next_output >= cfg.output.snapshots:
+            raise ConfigError("output.snapshots", f"{path} is snapshot {self.next_output - 1} of "
+                              f"{cfg.output.snapshots}: raise output.snapshots to write more")
+        if not self.output_time(self.next_output) > t:
+            raise ConfigError("output.snapshots", f"{path}: with these settings its next output ({self.next_output}) "
+                              "falls at or before its own time: a restart keeps the output schedule of the run "
+                              f"(change the end time and output.snapshots together so that output "
+                              f"{self.next_output} comes later)")
 
     def preflight(self):
         """Before any file is written: the first timestep must be possible and the scene's exact solution

@@ -23,10 +23,6 @@ class ExternalGravity(PhysicsModule):
         n = sim.p.n_local
         sim.p.acc[:n, self.axis] += self.g
 
-    def dt_limit(self, sim):
-        """The acceleration limit sqrt(h / |g|) is in the driver's; nothing more."""
-        return np.inf
-
     def potential_energy(self, sim):
         n = sim.p.n_local
         return float(-self.g * np.dot(sim.p.mass[:n], sim.p.pos[:n, self.axis]))

@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test test-mpiio bench bench-switches bench-hdm bench-hdm-transfer bench-extremes clean
+.PHONY: setup setup-parallel-hdf5 run test test-mpiio bench bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory clean
 
 setup: $(STAMP)
 
@@ -54,6 +54,7 @@ test: setup
 
 bench: setup
 	$(BIN)/python bench/run_bench.py
+	$(BIN)/python bench/memory.py
 
 # Every viscosity switch, SPH and ASPH, on Noh and Gresho (several minutes).
 bench-switches: setup
@@ -62,6 +63,10 @@ bench-switches: setup
 # The paper's 2D HDM universe on $(RANKS) ranks: ASPH and SPH, both viscosity forms, Fig. 4 and Fig. 5 (~4 min).
 bench-hdm: setup
 	RANKS=$(RANKS) $(BIN)/python bench/hdm.py
+
+# Memory per particle of 3D SPH and ASPH runs (marginal, two sizes) and per rank on 2 ranks (~1 min).
+bench-memory: setup
+	$(BIN)/python bench/memory.py
 
 # Toro's tests 1-5 and Sod tubes at pressure ratios 1e3-1e10, SPH and ASPH (tests/extremes runs them smaller).
 bench-extremes: setup
@@ -73,4 +78,4 @@ bench-hdm-transfer:
 	.venv-camb/bin/python bench/hdm_transfer.py
 
 clean:
-	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md bench/hdm.json bench/hdm.md bench/extremes.json bench/extremes.md .pytest_cache
+	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md bench/hdm.json bench/hdm.md bench/extremes.json bench/extremes.md bench/memory.json bench/memory.md .pytest_cache

@@ -116,5 +116,5 @@ class Simulation:
     @property
     def dark_matter(self):
         """This rank's dark-matter particles, or None."""
-        dm = getattr(self._driver, "dm", None)
-        return None if dm is None else self._fields(dm)
+        module = self._driver.module("dark_matter") if hasattr(self._driver, "module") else None
+        return None if module is None else self._fields(module.collisionless)

@@ -207,23 +207,9 @@ BASE_SCHEMA = {
 
 
 # Sections a scene gets only when it declares that physics (Scene.physics): a scene without
-# gravity has no [gravity] section, and setting one is an error.
+# gravity has no [gravity] section, and setting one is an error.  Physics modules add theirs
+# (physics/modules.py: physics/gravity.py owns [gravity]).
 PHYSICS_SCHEMA = {
-    "gravity": {
-        "mesh": Param(int, 128, "PM mesh cells per side (periodic)", check=lambda v: v >= 4, requirement=">= 4"),
-        "deconvolve": P(bool, True, "Hockney-Eastwood optimal influence function for CIC (aliasing and the "
-                                    "CIC window corrected towards the force of S2 spheres 3 cells across); "
-                                    "false: the S2-softened -4 pi G S^2 / k^2 alone"),
-        "assignment": P(str, "cic", "mass assignment and force interpolation (the same both ways): "
-                        "cloud-in-cell or triangular-shaped cloud", choices=("cic", "tsc")),
-        "interlace": P(bool, False, "average with a second solve on the mesh shifted by half a cell "
-                       "(cancels the odd aliases; twice the cost)"),
-        "softening_cells": pos_float(3.0, "diameter of the S2 target shape of the force, in mesh cells "
-                                     "(Newtonian beyond it)"),
-        "fft_threads": pos_int(1, "threads of each pyFFTW plan"),
-        "fft_planner": P(str, "estimate", "pyFFTW planner effort (plans are built once per run)",
-                         choices=("estimate", "measure", "patient")),
-    },
     "cosmology": {
         "H0": pos_float(1.0, "Hubble constant in code units (Einstein-de Sitter, Omega_m = 1)"),
         "a_start": pos_float(1.0 / 28.0, "scale factor at the start"),

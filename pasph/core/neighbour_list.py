@@ -62,6 +62,7 @@ class NeighbourList:
         n = particles.n_total
         self.radius = (1.0 + self.skin) * self.support(particles, n)
         hint = 0 if self.neighbours is None else int(1.1 * len(self.neighbours))
+        self.offsets = self.neighbours = None        # the old list goes before the new one is built
         self.offsets, self.neighbours = find_neighbours(particles.pos[:n], n_loc, self.radius, particles.dim,
                                                         geometry, hint)
         self.pos_at_build = particles.pos[:n].copy()

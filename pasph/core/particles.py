@@ -58,6 +58,18 @@ GAS_FIELDS = {
     "L0": (lambda D: (D, D), np.float64),
 }
 
+# Fields a run carries only when it reads them (`gas_fields`): ASPH's tensors and axes, the velocity
+# gradient (ASPH and the switches that read it), its correction matrix, and the physics modules' fields.
+# Plain SPH in 3D carries 31 numbers per particle instead of 94.
+ASPH_FIELDS = ("H", "G", "det_g", "h_lo", "h_hi", "moment", "M0", "L0")
+OPTIONAL_GAS_FIELDS = frozenset(ASPH_FIELDS + ("vgrad", "vcorr", "rho0", "u0", "shocked", "shock_a"))
+
+
+def gas_fields(wanted=()):
+    """GAS_FIELDS without the optional fields that are not `wanted`."""
+    return {name: spec for name, spec in GAS_FIELDS.items() if name not in OPTIONAL_GAS_FIELDS or name in wanted}
+
+
 # Collisionless (dark-matter) particles: gravity only, no hydro arrays.
 COLLISIONLESS_FIELDS = {name: GAS_FIELDS[name] for name in ("pos", "vel", "acc", "mass", "ids", "vel_half")}
 
@@ -120,6 +132,21 @@ class Particles:
         self.ghost_sign = sign
         self.ghost_offset = grown(self.ghost_offset)
 
+    def optional(self, name):
+        """The field, or, where this run does not carry it, an empty array of its shape: the argument of a
+        kernel that takes it but in this run never reads it."""
+        if name in self.arrays:
+            return self.arrays[name]
+        shape, dtype = GAS_FIELDS[name]
+        return np.zeros((0,) + shape(self.dim), dtype=dtype)
+
+    def carried(self, names):
+        """The fields of `names` this store holds (an optional field it does not carry is left out)."""
+        missing = [name for name in names if name not in self.arrays and name not in OPTIONAL_GAS_FIELDS]
+        if missing:
+            raise KeyError(f"no particle field {missing[0]!r}")
+        return [name for name in names if name in self.arrays]
+
     def local(self, name):
         """View of a field over the local particles only."""
         return self.arrays[name][: self.n_local]
@@ -156,7 +183,7 @@ class Particles:
             return
         src = self.ghost_src[start:stop]
         sign = self.ghost_sign[start:stop]
-        for name in names:
+        for name in self.carried(names):
             a = self.arrays[name]
             if name == "pos":
                 a[start:stop] = sign * a[src] + self.ghost_offset[start:stop]

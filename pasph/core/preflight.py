@@ -60,9 +60,10 @@ RESTART_CHECKS = {"Coordinates": "finite", "Velocities": "finite", "Masses": "po
                   "Pressures": "positive", "Accelerations": "finite", "HTensor": "finite"}
 
 
-# The pre-flight memory estimate: a run's arrays per particle (docs/benchmarks.md measures ~1.4 kB), the
-# initial conditions as a scene builds them (every rank builds all of them), and the PM mesh per cell.
-BYTES_PER_PARTICLE = 1600
+# The pre-flight memory estimate: a run's peak per particle by scheme (`make bench-memory` measures 1.6 kB
+# for 3D SPH, 3.4 kB for 3D ASPH), the initial conditions as a scene builds them (every rank builds all of
+# them), and the PM mesh per cell.
+BYTES_PER_PARTICLE = {"sph": 1600, "asph": 3500}
 BYTES_PER_INITIAL_PARTICLE = 200
 BYTES_PER_MESH_CELL = 64
 
@@ -89,7 +90,7 @@ def check_memory(scene, cfg, comm, per_particle=0.0, extra_parameter=None):
         return
     count, parameter = estimate
     mesh = cfg.gravity.mesh ** scene.dimension if "gravity" in scene.physics else 0
-    per_rank = (count * BYTES_PER_INITIAL_PARTICLE + count / comm.size * (BYTES_PER_PARTICLE + per_particle)
+    per_rank = (count * BYTES_PER_INITIAL_PARTICLE + count / comm.size * (BYTES_PER_PARTICLE[cfg.smoothing.method] + per_particle)
                 + mesh / comm.size * BYTES_PER_MESH_CELL)
     on_node = comm.ranks_on_node()
     need, have = per_rank * on_node, node_memory_bytes()

@@ -22,9 +22,7 @@ from ..analysis.norms import l1_errors, relative_change, totals
 from ..io.log import RunLog, get_logger, progress_bar
 from ..io.snapshot import read_snapshot, register_field, write_snapshot
 from ..kernels.sph_kernel import KAPPA, kernel_id
-from ..parallel.decomposition import SlabDecomposition
 from ..physics.cosmology import make_cosmology
-from ..physics.gravity import PMGravity
 from ..physics.hydro import compute_forces, equation_of_state
 from ..physics.modules import PHYSICS_MODULES
 from ..physics.smoothing import SPHSmoothing, make_smoothing
@@ -33,7 +31,8 @@ from . import stop
 from .boundaries import Boundaries
 from .config import ConfigError
 from .neighbour_list import NeighbourList
-from .particles import COLLISIONLESS_FIELDS, GHOST_SCALARS, GHOST_TENSORS, Particles
+from .ownership import make_decomposition, owned
+from .particles import ASPH_FIELDS, GHOST_SCALARS, GHOST_TENSORS, Particles, gas_fields
 from .preflight import check_initial_state, check_memory, check_restart, check_restart_geometry
 
 # Snapshot dataset <- particle field.  Everything a restart needs to continue bit for bit.
@@ -67,16 +66,11 @@ register_field("ViscousHeatLossRates", length=2, time=-3,
 register_field("SmallestHAxes", length=1, a_scale=1, description="Smallest axis of H (ASPH; restart state)")
 register_field("LargestHAxes", length=1, a_scale=1, description="Largest axis of H (ASPH; restart state)")
 
-# Dark matter (PartType1) <- collisionless particle field.
-DARK_MATTER_FIELDS = {"Coordinates": "pos", "Velocities": "vel", "Masses": "mass", "ParticleIDs": "ids",
-                      "Accelerations": "acc"}
-
-# What a scene may declare in `Scene.physics`; the driver builds only what is declared.
-IMPLEMENTED_PHYSICS = {"hydro", "gravity", "cosmology", "dark_matter"}
-# run.log: one line per step (io/log.py RunLog); a is 1 without cosmology, the totals are gas + dark matter
+# What a scene may declare in `Scene.physics` besides the physics modules (physics/modules.py).
+IMPLEMENTED_PHYSICS = {"hydro", "cosmology"}
+# run.log: one line per step (io/log.py RunLog); a is 1 without cosmology, the totals include every species
 RUN_LOG_COLUMNS = ("step", "time", "scale_factor", "dt", "caustic_flagged", "neighbour_list_rebuilds", "imbalance",
                    "mass", "momentum", "energy")
-FFT_PLANNERS = {"estimate": "FFTW_ESTIMATE", "measure": "FFTW_MEASURE", "patient": "FFTW_PATIENT"}
 
 
 class SimulationError(Exception):
@@ -108,24 +102,17 @@ class Geometry:
 
 class Simulation:
     def __init__(self, scene, cfg, comm, particles, t=None, step=0, next_output=0, initial_totals=None,
-                 x_extent=None, dark_matter=None):
+                 x_extent=None):
         unknown = set(scene.physics) - IMPLEMENTED_PHYSICS - set(PHYSICS_MODULES)
         if unknown:
             raise ConfigError("scene.name", f"{scene.name} needs physics this release lacks: {sorted(unknown)}")
-        if "dark_matter" in scene.physics and "gravity" not in scene.physics:
-            raise ConfigError("scene.name", f"{scene.name} has dark matter but no gravity to move it")
         self.scene = scene
         self.cfg = cfg
         self.comm = comm
         self.p = particles
-        self.dm = dark_matter          # collisionless particles (Particles with COLLISIONLESS_FIELDS) or None
         self.dim = scene.dimension
         self.cosmology = make_cosmology(cfg, scene)
-        if self.cosmology.comoving:
-            self.t_start = self.cosmology.t_of_a(cfg.cosmology.a_start)
-            self.t_end = self.cosmology.t_of_a(cfg.cosmology.a_end)
-        else:
-            self.t_start, self.t_end = 0.0, cfg.time.t_end
+        self.t_start, self.t_end = self.cosmology.span()
         self.t = self.t_start if t is None else t
         self.step = step
         self.next_output = next_output
@@ -146,20 +133,10 @@ class Simulation:
         self.smoothing = make_smoothing(cfg, self.dim, self.kid, self._h_max())
         self.viscosity = Viscosity(cfg, self.dim)
         # the full velocity gradient costs ~1.5x in the SPH force loop: only where something reads it
-        self.needs_gradient = int(self.smoothing.method == "asph" or self.viscosity.needs_gradient)
-        if self.needs_gradient and cfg.smoothing.velocity_gradient == "corrected":
-            self.needs_gradient = 2           # and its linear-correction matrix
+        self.needs_gradient = gradient_level(cfg, self.viscosity)
         self.nlist = NeighbourList(cfg.neighbours.skin, cfg.neighbours.rebuild_every, self.smoothing.support,
                                    self.decomposition, cfg.parallel.balance_threshold)
         self.units = scene.unit_system(cfg)
-        self.gravity = None
-        if "gravity" in scene.physics:
-            g = cfg.gravity
-            self.gravity = PMGravity(comm, self.dim, g.mesh, self.boundaries.lo, self.boundaries.box,
-                                     scene.gravitational_constant(cfg), deconvolve=g.deconvolve,
-                                     fft_threads=g.fft_threads, planner=FFT_PLANNERS[g.fft_planner],
-                                     assignment=g.assignment, interlace=g.interlace,
-                                     softening_cells=g.softening_cells)
         self.initial_totals = initial_totals
         self.snapshots_written = []
         self.collective_hdf5 = comm.size > 1 and use_collective_hdf5(cfg.output.parallel_hdf5)
@@ -171,7 +148,13 @@ class Simulation:
         self.viscous_loss = 0.0   # this rank's share of the viscous heat the caustic gate dropped so far
         self.last_checkpoint = None   # the newest complete checkpoint file of this run
         self.modules = [PHYSICS_MODULES[name](cfg, self.dim) for name in scene.physics if name in PHYSICS_MODULES]
-        self.snapshot_fields = snapshot_fields(scene)
+        for module in self.modules:
+            module.attach(self)
+        self.snapshot_fields = snapshot_fields(scene, particles.arrays)
+
+    def module(self, name):
+        """The physics module `name` of this run, or None."""
+        return next((m for m in self.modules if m.name == name), None)
 
     # ---- set-up -------------------------------------------------------------------------
     @classmethod
@@ -181,7 +164,7 @@ class Simulation:
         state = scene.initial_conditions(cfg)
         check_initial_state(state, scene.dimension)      # every rank holds all of it: all refuse alike
         mine = owned(scene, cfg, comm, state.pos)
-        p = Particles(scene.dimension, int(mine.sum()))
+        p = Particles(scene.dimension, int(mine.sum()), fields=run_gas_fields(scene, cfg))
         n = p.n_local
         p.pos[:n] = state.pos[mine]
         p.vel[:n] = state.vel[mine]
@@ -190,17 +173,10 @@ class Simulation:
         p.ids[:n] = state.ids[mine]
         kappa = float(KAPPA[kernel_id(cfg.kernel.name)])
         p.h[:n] = 2.0 * cfg.kernel.eta / kappa * state.spacing[mine]
-        dm = None
-        if "dark_matter" in scene.physics:
-            cold = state.dark_matter
-            mine_dm = owned(scene, cfg, comm, cold.pos, state.pos)
-            dm = Particles(scene.dimension, int(mine_dm.sum()), fields=COLLISIONLESS_FIELDS)
-            for name in ("pos", "vel", "mass", "ids"):
-                dm.arrays[name][: dm.n_local] = getattr(cold, name)[mine_dm]
-        sim = cls(scene, cfg, comm, p, x_extent=(state.pos[:, 0].min(), state.pos[:, 0].max()), dark_matter=dm)
+        sim = cls(scene, cfg, comm, p, x_extent=(state.pos[:, 0].min(), state.pos[:, 0].max()))
         sim.boundaries.apply(p.pos[:n], p.vel[:n])
-        if dm is not None:
-            sim.boundaries.apply(dm.pos[: dm.n_local], dm.vel[: dm.n_local])
+        for module in sim.modules:
+            module.initial_state(sim, state)
         sim.viscosity.initialise(p)
         if sim.smoothing.method == "asph":
             sim.start_asph()
@@ -228,31 +204,21 @@ class Simulation:
         check_restart_geometry(path, snap, scene, cfg)
         gas = snap.species["PartType0"]
         mine = owned(scene, cfg, comm, gas["Coordinates"])
-        p = Particles(scene.dimension, int(mine.sum()))
-        fields = snapshot_fields(scene)
+        p = Particles(scene.dimension, int(mine.sum()), fields=run_gas_fields(scene, cfg))
+        fields = snapshot_fields(scene, p.arrays)
         for dataset, name in fields.items():
             if dataset in gas:
                 p.arrays[name][: p.n_local] = gas[dataset][mine]
             elif dataset not in OPTIONAL_RESTART_FIELDS:
                 raise ConfigError("restart", f"{path}: dataset PartType0/{dataset} is missing")
-        dm = None
-        if "dark_matter" in scene.physics:
-            cold = snap.species.get("PartType1")
-            if cold is None:
-                raise ConfigError("restart", f"{path}: the scene has dark matter but PartType1 is missing")
-            mine_dm = owned(scene, cfg, comm, cold["Coordinates"], gas["Coordinates"])
-            dm = Particles(scene.dimension, int(mine_dm.sum()), fields=COLLISIONLESS_FIELDS)
-            for dataset, name in DARK_MATTER_FIELDS.items():
-                if dataset not in cold:
-                    raise ConfigError("restart", f"{path}: dataset PartType1/{dataset} is missing")
-                dm.arrays[name][: dm.n_local] = cold[dataset][mine_dm]
         check_restart(path, snap, scene, cfg)
-        totals0 = meta["initial_totals"]
-        totals0["momentum"] = np.asarray(totals0["momentum"])
+        totals0 = dict(meta["initial_totals"], momentum=np.asarray(meta["initial_totals"]["momentum"]))
         x = gas["Coordinates"][:, 0]
         sim = cls(scene, cfg, comm, p, t=meta["time"], step=meta["step"],
                   next_output=meta["next_output"], initial_totals=totals0,
-                  x_extent=(x.min(), x.max()) if len(x) else None, dark_matter=dm)
+                  x_extent=(x.min(), x.max()) if len(x) else None)
+        for module in sim.modules:
+            module.restart_state(sim, snap, path)
         sim.check_schedule(path)
         sim.units = snap.units            # the run keeps the units it was written in
         if comm.is_root:
@@ -265,13 +231,8 @@ class Simulation:
         """A restart runs forward: its time lies before the end, and its next output after its time."""
         cfg, t = self.cfg, self.t
         if not (self.t_start * (1 - 1e-12) <= t < self.t_end * (1 - 1e-12)):
-            if self.cosmology.comoving:
-                a = self.cosmology.a(t) if t > 0 else float("nan")
-                raise ConfigError("cosmology.a_end", f"{path} is at a = {a:.6g}: a restart runs forward, from "
-                                  f"there to cosmology.a_end = {cfg.cosmology.a_end:g} (raise it, and "
-                                  "output.snapshots, to go on)")
-            raise ConfigError("time.t_end", f"{path} is at t = {t:.6g}: a restart runs forward, from there to "
-                              f"time.t_end = {cfg.time.t_end:g} (raise it, and output.snapshots, to go on)")
+            raise ConfigError(self.cosmology.end_key, f"{path} is at {self.cosmology.describe(t)} (raise it, "
+                              "and output.snapshots, to go on)")
         if self.next_output >= cfg.output.snapshots:
             raise ConfigError("output.snapshots", f"{path} is snapshot {self.next_output - 1} of "
                               f"{cfg.output.snapshots}: raise output.snapshots to write more")
@@ -288,12 +249,12 @@ class Simulation:
             self.timestep()
         except SimulationError as exc:
             raise ConfigError(exc.field, str(exc).split(": ", 1)[1]) from None
-        if not self.cosmology.comoving:
-            try:
-                self.scene.reference(self.cfg, self.t_end, self.p.pos[: min(self.p.n_local, 1)])
-            except (ValueError, RuntimeError) as exc:
-                raise ConfigError("time.t_end", f"the exact solution does not hold at t_end = {self.t_end:g}: "
-                                  f"{exc}") from None
+        try:
+            self.scene.reference(self.cfg, self.t_end, self.p.pos[: min(self.p.n_local, 1)])
+        except (ValueError, RuntimeError) as exc:
+            raise ConfigError(self.cosmology.end_key, f"the exact solution does not hold at the end "
+                              f"({self.cosmology.clock_unit} = {self.cosmology.clock(self.t_end):g}): "
+                              f"{exc}") from None
 
     def _h_max(self):
         h_max = self.cfg.smoothing.h_max or math.inf
@@ -320,40 +281,23 @@ class Simulation:
         self.refresh_ghosts(["pos"] + list(GHOST_TENSORS) + ["h", "det_g", "h_lo", "h_hi"])
         if nlist.is_stale(p, self.geometry, comm):
             nlist.build(p, self.geometry, self.boundaries, comm)
-            if self.dm is not None and self.decomposition is not None:
-                self.decomposition.migrate(self.dm, count_empty=False)
+            for module in self.modules:
+                module.after_rebuild(self)
         n = p.n_local
         self.smoothing.density(self)
         equation_of_state(self.cfg.hydro.gamma, p.rho[:n], p.u[:n], p.pressure[:n], p.cs[:n])
         self.viscosity.update(p, self.smoothing, self.last_dt)
         self.refresh_ghosts(["vel"] + list(GHOST_SCALARS + GHOST_TENSORS))
         box3, per3 = self.geometry3
-        cosmo, a, H = self.cosmology, self.cosmology.a(self.t), self.cosmology.hubble(self.t)
-        hubble = a * H if cosmo.comoving and self.cfg.cosmology.viscous_hubble_flow else 0.0
         compute_forces(p, nlist, box3, per3, self.kid, self.smoothing.method == "asph",
                        self.cfg.smoothing.pair_average == "tensor", self.viscosity,
-                       self.cfg.hydro.energy_equation == "symmetric", self.needs_gradient, hubble)
-        if cosmo.comoving:
-            # du/dt = (SPH pdV and heating, per comoving length) / a - 3 H (gamma - 1) u
-            p.dudt[:n] = p.dudt[:n] / a - 3.0 * H * (self.cfg.hydro.gamma - 1.0) * p.u[:n]
-            p.dudt_lost[:n] /= a
-        if self.gravity is not None:
-            self.add_gravity(a)
+                       self.cfg.hydro.energy_equation == "symmetric", self.needs_gradient,
+                       self.cosmology.viscous_hubble(self.t))
+        self.cosmology.expansion_rates(p, n, self.t, self.cfg.hydro.gamma)
         for module in self.modules:
             module.accelerations(self)
         self.viscosity.after_forces(p, self.smoothing, self.last_dt)
         nlist.steps_since_build += 1
-
-    def add_gravity(self, a):
-        """PM accelerations g = -grad phi~ of gas and dark matter together; the canonical kick takes g / a."""
-        p, n = self.p, self.p.n_local
-        species = [(p.pos[:n], p.mass[:n])]
-        if self.dm is not None:
-            species.append((self.dm.pos[: self.dm.n_local], self.dm.mass[: self.dm.n_local]))
-        accs = self.gravity.accelerations(species)
-        p.acc[:n] += accs[0] / a
-        if self.dm is not None:
-            self.dm.acc[: self.dm.n_local] = accs[1] / a
 
     def refresh_ghosts(self, names):
         """Remote ghosts first (their values come from other ranks), then the wall mirrors after
@@ -370,11 +314,8 @@ class Simulation:
         p, tc, cosmo = self.p, self.cfg.time, self.cosmology
         n = p.n_local
         dt = cosmo.dt_limit(self.t)
-        a_now = cosmo.a(self.t)
         if n:
-            h_eff = self.smoothing.smallest_h(p, n)
-            if cosmo.comoving:
-                h_eff = h_eff * a_now
+            h_eff = cosmo.physical_length(self.smoothing.smallest_h(p, n), self.t)
             dt = min(dt, tc.courant * float(np.min(h_eff / p.vsig[:n])))
             a = np.sqrt((p.acc[:n] ** 2).sum(axis=1))
             if a.max() > 0:
@@ -382,16 +323,6 @@ class Simulation:
             cooling = p.dudt[:n] < 0
             if cooling.any():
                 dt = min(dt, tc.energy_factor * float(np.min(p.u[:n][cooling] / -p.dudt[:n][cooling])))
-        if self.dm is not None and self.dm.n_local:
-            # a dark-matter particle moves at most a fraction of a mesh cell per step
-            m = self.dm.n_local
-            cell = float(np.min(self.boundaries.box)) / self.cfg.gravity.mesh
-            speed = np.sqrt((self.dm.vel[:m] ** 2).sum(axis=1)).max() / a_now
-            acc = np.sqrt((self.dm.acc[:m] ** 2).sum(axis=1)).max() / a_now ** 2
-            if speed > 0:
-                dt = min(dt, tc.courant * cell / speed)
-            if acc > 0:
-                dt = min(dt, tc.accel_factor * math.sqrt(cell / acc))
         for module in self.modules:
             dt = min(dt, module.dt_limit(self))
         dt = self.comm.min(dt)
@@ -411,8 +342,7 @@ class Simulation:
         drift = cosmo.drift(self.t, dt)
         rate_dt = cosmo.rate_dt(self.t, dt)       # int dt / a: the step of comoving shape changes
         vel, u = p.vel[:n], p.u[:n]
-        if cosmo.comoving:
-            vel *= a0
+        cosmo.to_canonical(vel, a0)
         vel += half * p.acc[:n]
         u += half * p.dudt[:n]
         self.count_viscous_loss(half)
@@ -421,24 +351,21 @@ class Simulation:
         p.vel_half[:n] = vel
         p.u_half[:n] = u
         vel += half * p.acc[:n]
-        if cosmo.comoving:
-            vel /= a1
+        cosmo.to_peculiar(vel, a1)
         u += half * p.dudt[:n]
-        if self.dm is not None:
-            self.kick_drift_dark_matter(a0, half, drift)
+        for module in self.modules:
+            module.first_kick_drift(self, a0, half, drift)
         self.smoothing.predict(p, rate_dt)
         self.last_dt = rate_dt
         self.t += dt
         self.compute_forces()           # may migrate particles between ranks: n changes
         n = p.n_local
         np.add(p.vel_half[:n], half * p.acc[:n], out=p.vel[:n])
-        if cosmo.comoving:
-            p.vel[:n] /= a1
+        cosmo.to_peculiar(p.vel[:n], a1)
         np.add(p.u_half[:n], half * p.dudt[:n], out=p.u[:n])
         self.count_viscous_loss(half)
-        if self.dm is not None:
-            m = self.dm.n_local
-            self.dm.vel[:m] = (self.dm.vel_half[:m] + half * self.dm.acc[:m]) / a1
+        for module in self.modules:
+            module.closing_kick(self, a1, half)
         self.smoothing.finish(p, rate_dt)
         for module in self.modules:
             module.after_step(self)
@@ -461,15 +388,6 @@ class Simulation:
         n = self.p.n_local
         if self.viscosity.switch == "caustic" and n:
             self.viscous_loss += half * float(np.dot(self.p.mass[:n], self.p.dudt_lost[:n]))
-
-    def kick_drift_dark_matter(self, a0, half, drift):
-        """The first half kick and the drift of the collisionless particles (p = a v, as the gas); nothing
-        reads their velocity before the closing kick, so none is predicted."""
-        dm = self.dm
-        m = dm.n_local
-        dm.vel_half[:m] = a0 * dm.vel[:m] + half * dm.acc[:m]
-        dm.pos[:m] += drift * dm.vel_half[:m]
-        self.boundaries.apply(dm.pos[:m], dm.vel_half[:m])
 
     def step_statistics(self):
         """(caustic-flagged particles, work imbalance) of this step in one collective: the work of a
@@ -547,20 +465,16 @@ class Simulation:
         p = self.p
         n = p.n_local
         tot = totals(p.mass[:n], p.vel[:n], p.u[:n])
-        if self.dm is not None:
-            m = self.dm.n_local
-            cold = totals(self.dm.mass[:m], self.dm.vel[:m], np.zeros(m))
-            tot = {k: tot[k] + cold[k] for k in tot}
+        for module in self.modules:
+            other = module.totals(self)
+            if other is not None:
+                tot = {k: tot[k] + other[k] for k in tot}
         tot["energy"] += sum(module.potential_energy(self) for module in self.modules)
         return {k: self.comm.sum(v) for k, v in tot.items()}
 
     def output_time(self, k):
         """Snapshots evenly spaced in t (comoving runs: in a)."""
-        last = self.cfg.output.snapshots - 1
-        if self.cosmology.comoving:
-            c = self.cfg.cosmology
-            return self.cosmology.t_of_a(c.a_start + (c.a_end - c.a_start) * k / last)
-        return self.cfg.time.t_end * k / last
+        return self.cosmology.output_time(k, self.cfg.output.snapshots - 1)
 
     def snapshot_path(self, out_dir, k):
         return os.path.join(out_dir, f"snapshot_{k:04d}.h5")
@@ -599,15 +513,14 @@ class Simulation:
         complete is complete.  A restart from it continues with output `next_output`."""
         p = self.p
         n = p.n_local
-        self.smoothing.sync_tensor(p)
         gas = {ds: p.arrays[name][:n] for ds, name in self.snapshot_fields.items()}
+        gas.update(self.smoothing.tensor_datasets(p, n))
         temperature = self.scene.temperature(self.cfg, p.u[:n])
         if temperature is not None:
             gas["Temperatures"] = temperature
         species = {"PartType0": gas}
-        if self.dm is not None:
-            species["PartType1"] = {ds: self.dm.arrays[name][: self.dm.n_local]
-                                    for ds, name in DARK_MATTER_FIELDS.items()}
+        for module in self.modules:
+            species.update(module.particle_types(self))
         tot0 = dict(self.initial_totals)
         tot0["momentum"] = np.asarray(tot0["momentum"]).tolist()
         meta = {"pasph_version": __version__, "scene": self.scene.name, "config": self.cfg.to_dict(),
@@ -654,12 +567,9 @@ class Simulation:
             self.write_snapshot(out_dir)
         start_step = self.step
         t0 = wallclock.perf_counter()
-        cosmo = self.cosmology
-        if cosmo.comoving:
-            bar = progress_bar(self.comm, self.cfg.output.progress, cosmo.a(self.t_end), cosmo.a(self.t),
-                               self.scene.name, unit="a")
-        else:
-            bar = progress_bar(self.comm, self.cfg.output.progress, self.t_end, self.t, self.scene.name)
+        clock = self.cosmology.clock
+        bar = progress_bar(self.comm, self.cfg.output.progress, clock(self.t_end), clock(self.t), self.scene.name,
+                           unit=self.cosmology.clock_unit)
         self.run_log = RunLog(os.path.join(out_dir, "run.log"), self.comm, RUN_LOG_COLUMNS)
         every = self.cfg.output.checkpoint_every
         try:
@@ -680,7 +590,7 @@ class Simulation:
                         raise SimulationError("hydro", f"{str(exc).split(': ', 1)[1]}; see {report} and "
                                               f"{os.path.basename(snapshot)}") from None
                     raise
-                bar.update(cosmo.a(self.t) if cosmo.comoving else self.t, self.step, dt)
+                bar.update(clock(self.t), self.step, dt)
                 if self.t >= self.output_time(self.next_output) * (1 - 1e-12):
                     self.t = self.output_time(self.next_output)
                     self.write_snapshot(out_dir)
@@ -705,18 +615,17 @@ class Simulation:
     def final_diagnostics(self):
         """The scene's end-of-run numbers, computed on rank 0 over all particles."""
         fields = self.gathered(list(self.p.arrays))
-        cold = self.gathered(list(self.dm.arrays), self.dm) if self.dm is not None else None
+        extra = {}
+        for module in self.modules:
+            extra.update(module.diagnostic_inputs(self))
         if fields is None:
             return {}
         everyone = Particles(self.dim, len(fields["ids"]))
         for name, values in fields.items():
             everyone.arrays[name][: everyone.n_local] = values
-        if cold is None:
-            return self.scene.diagnostics(self.cfg, self.t, everyone)
-        dark = Particles(self.dim, len(cold["ids"]), fields=COLLISIONLESS_FIELDS)
-        for name, values in cold.items():
-            dark.arrays[name][: dark.n_local] = values
-        return self.scene.diagnostics(self.cfg, self.t, everyone, dark_matter=dark)
+        for dataset, values in self.smoothing.tensor_datasets(everyone, everyone.n_local).items():
+            everyone.arrays[SNAPSHOT_FIELDS[dataset]][:] = values
+        return self.scene.diagnostics(self.cfg, self.t, everyone, **extra)
 
     def summary(self, n_global, steps, wall):
         p = self.p
@@ -757,13 +666,35 @@ class Simulation:
         }
 
 
-def snapshot_fields(scene):
-    """Dataset <- particle field of a scene's snapshots: the driver's, and those of its physics modules."""
+def snapshot_fields(scene, carried):
+    """Dataset <- particle field of a run's snapshots: the driver's and its physics modules', of the fields
+    the run carries (`carried`; SPH adds H from h as it writes, `SPHSmoothing.tensor_datasets`)."""
     fields = dict(SNAPSHOT_FIELDS)
     for name in scene.physics:
         if name in PHYSICS_MODULES:
             fields.update(PHYSICS_MODULES[name].snapshot_fields)
-    return fields
+    return {dataset: name for dataset, name in fields.items() if name in carried}
+
+
+def gradient_level(cfg, viscosity):
+    """What the force pass computes of the velocity gradient: 0 (div v and |curl v| only), 1 the full
+    gradient (ASPH, and the switches that read it: ~1.5x in the SPH force loop), 2 also its
+    linear-correction matrix."""
+    level = int(cfg.smoothing.method == "asph" or viscosity.needs_gradient)
+    return 2 if level and cfg.smoothing.velocity_gradient == "corrected" else level
+
+
+def run_gas_fields(scene, cfg):
+    """The gas fields this run carries: ASPH's tensors only in ASPH, the velocity gradient only where
+    something reads it, a physics module's fields only with the module (core/particles.py)."""
+    wanted = set(ASPH_FIELDS) if cfg.smoothing.method == "asph" else set()
+    level = gradient_level(cfg, Viscosity(cfg, scene.dimension))
+    wanted |= {"vgrad"} if level else set()
+    wanted |= {"vcorr"} if level == 2 else set()
+    for name in scene.physics:
+        if name in PHYSICS_MODULES:
+            wanted |= set(PHYSICS_MODULES[name].snapshot_fields.values())
+    return gas_fields(wanted)
 
 
 def remove_state_files(path, ranks):
@@ -821,23 +752,3 @@ def use_collective_hdf5(choice):
         raise ConfigError("output.parallel_hdf5", "collective needs h5py built with MPI "
                                                   "(make setup-parallel-hdf5); use per_rank or auto")
     return available and choice != "per_rank"
-
-
-def make_decomposition(comm, boundaries, x_range):
-    """Slabs along x over the box (periodic) or over the particles' initial x range (walls, open)."""
-    return SlabDecomposition(comm, boundaries.lo[0], boundaries.hi[0], boundaries.kinds[0] == "periodic",
-                             x_range[0], x_range[1])
-
-
-def owned(scene, cfg, comm, pos, gas_pos=None):
-    """Mask of the particles at `pos` this rank owns at the start: by slab, as the decomposition will
-    (whose x range on open boundaries is the gas's: `gas_pos` when `pos` is another species)."""
-    if comm.size == 1:
-        return np.ones(len(pos), dtype=bool)
-    lo, hi = scene.box(cfg)
-    boundaries = Boundaries(scene.boundaries(cfg), lo, hi)
-    ref = pos if gas_pos is None else gas_pos
-    decomposition = make_decomposition(comm, boundaries, (ref[:, 0].min(), ref[:, 0].max()))
-    inside = pos.copy()
-    boundaries.apply(inside, np.zeros_like(inside))      # the positions the run will start from
-    return decomposition.owner(inside[:, 0]) == comm.rank

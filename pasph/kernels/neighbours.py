@@ -137,7 +137,7 @@ def pairs_to_csr(owner, other, count, n_local):
     for i in range(n_local):
         offsets[i + 1] += offsets[i]
     fill = offsets[:-1].copy()
-    neighbours = np.empty(count, dtype=np.int64)
+    neighbours = np.empty(count, dtype=np.int32)
     for k in range(count):
         i = owner[k]
         neighbours[fill[i]] = other[k]
@@ -177,7 +177,8 @@ class CellGrid:
 def neighbour_pairs(pos, n_local, radius, dim, box_lo, box, periodic, capacity_hint=0):
     """CSR neighbour list of the local particles for search radii `radius` (local + ghosts).
 
-    Returns (offsets, neighbours).
+    Returns (offsets, neighbours): int64 row offsets, int32 slot indices (half the memory of int64; a
+    rank holds far fewer than 2^31 slots long before its memory runs out).
     """
     n_total = pos.shape[0]
     periodic3 = np.zeros(3, dtype=np.bool_)
@@ -185,7 +186,7 @@ def neighbour_pairs(pos, n_local, radius, dim, box_lo, box, periodic, capacity_h
     box3 = np.ones(3)
     box3[:dim] = box
     if n_total == 0:
-        return np.zeros(n_local + 1, dtype=np.int64), np.empty(0, dtype=np.int64)
+        return np.zeros(n_local + 1, dtype=np.int64), np.empty(0, dtype=np.int32)
     for d in range(dim):
         if periodic[d] and radius.max() >= 0.5 * box[d]:
             raise ValueError(
@@ -195,8 +196,8 @@ def neighbour_pairs(pos, n_local, radius, dim, box_lo, box, periodic, capacity_h
     cell_start, cell_particles = assign_cells(pos, n_total, dim, grid.lo, grid.cs, grid.ncell)
     cap = max(int(capacity_hint), 32 * n_total)
     while True:
-        owner = np.empty(cap, dtype=np.int64)
-        other = np.empty(cap, dtype=np.int64)
+        owner = np.empty(cap, dtype=np.int32)
+        other = np.empty(cap, dtype=np.int32)
         count = find_pairs(pos, n_total, n_local, radius, dim, box3, periodic3,
                            grid.lo, grid.cs, grid.ncell, cell_start, cell_particles, owner, other)
         if count <= cap:

@@ -131,7 +131,7 @@ class SlabDecomposition:
         buffer Alltoallv with the sizes the exchange fixed; ids and other integer fields are exact
         below 2^53."""
         comm = self.comm
-        layout = [(name, p.arrays[name].shape[1:], p.arrays[name].dtype) for name in names]
+        layout = [(name, p.arrays[name].shape[1:], p.arrays[name].dtype) for name in p.carried(names)]
         width = sum(int(np.prod(shape)) if shape else 1 for _, shape, _ in layout)
         outgoing = [[] for _ in range(comm.size)]
         for r, idx, shift in self.sends:

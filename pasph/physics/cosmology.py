@@ -11,13 +11,54 @@ change (the velocity gradient over a) enter the smoothing and the switches
 through int dt / a.  The energy equation gains -3 H (gamma - 1) u, the
 expansion of all three physical dimensions.  `Static` is the same interface
 for scenes without cosmology: a = 1, and every factor is exactly dt.
+
+The driver calls the same methods either way (it holds no comoving branch): the run's clock (span, output
+times, what the progress bar counts), the change to and from the canonical momentum, the expansion terms
+of the energy equation, and the physical length of a comoving one.
 """
 import math
 
 
 class Static:
-    """No expansion: a = 1, H = 0 (the factors return dt itself, so non-cosmological runs are untouched)."""
+    """No expansion: a = 1, H = 0 (the factors return dt itself and the conversions do nothing, so
+    non-cosmological runs are untouched)."""
     comoving = False
+    clock_unit = "t"             # the progress bar counts t
+    end_key = "time.t_end"
+
+    def __init__(self, t_end):
+        self.t_end = float(t_end)
+
+    def span(self):
+        """(t_start, t_end) of the run."""
+        return 0.0, self.t_end
+
+    def output_time(self, k, last):
+        """Output k of last + 1, evenly spaced in t."""
+        return self.t_end * k / last
+
+    def clock(self, t):
+        """What the progress bar and the restart messages count: t."""
+        return t
+
+    def describe(self, t):
+        return f"t = {t:.6g}: a restart runs forward, from there to time.t_end = {self.t_end:g}"
+
+    def to_canonical(self, vel, a):
+        """v -> p = a v in place (a = 1: nothing)."""
+
+    def to_peculiar(self, vel, a):
+        """p -> v = p / a in place (a = 1: nothing)."""
+
+    def expansion_rates(self, p, n, t, gamma):
+        """Comoving du/dt and the dropped viscous heating (none without expansion)."""
+
+    def viscous_hubble(self, t):
+        """The Hubble-flow velocity per comoving length the viscosity adds to pair velocities (none)."""
+        return 0.0
+
+    def physical_length(self, length, t):
+        return length
 
     def a(self, t):
         return 1.0
@@ -38,14 +79,50 @@ class Static:
 class EinsteinDeSitter:
     """Omega_m = 1: a(t) = (1.5 H0 t)^(2/3)."""
     comoving = True
+    clock_unit = "a"             # the progress bar counts the scale factor
+    end_key = "cosmology.a_end"
 
-    def __init__(self, H0, a_start, a_end, max_dlna):
+    def __init__(self, H0, a_start, a_end, max_dlna, viscous_hubble_flow=True):
         if not (H0 > 0 and 0 < a_start < a_end and max_dlna > 0):
             raise ValueError("need H0 > 0, 0 < a_start < a_end and max_dlna > 0")
         self.H0 = float(H0)
         self.a_start = float(a_start)
         self.a_end = float(a_end)
         self.max_dlna = float(max_dlna)
+        self.viscous_hubble_flow = bool(viscous_hubble_flow)
+
+    def span(self):
+        return self.t_of_a(self.a_start), self.t_of_a(self.a_end)
+
+    def output_time(self, k, last):
+        """Output k of last + 1, evenly spaced in a."""
+        return self.t_of_a(self.a_start + (self.a_end - self.a_start) * k / last)
+
+    def clock(self, t):
+        return self.a(t)
+
+    def describe(self, t):
+        a = self.a(t) if t > 0 else float("nan")
+        return f"a = {a:.6g}: a restart runs forward, from there to cosmology.a_end = {self.a_end:g}"
+
+    def to_canonical(self, vel, a):
+        vel *= a
+
+    def to_peculiar(self, vel, a):
+        vel /= a
+
+    def expansion_rates(self, p, n, t, gamma):
+        """du/dt = (SPH pdV and heating, per comoving length) / a - 3 H (gamma - 1) u."""
+        a, H = self.a(t), self.hubble(t)
+        p.dudt[:n] = p.dudt[:n] / a - 3.0 * H * (gamma - 1.0) * p.u[:n]
+        p.dudt_lost[:n] /= a
+
+    def viscous_hubble(self, t):
+        """a H when the viscosity sees the Hubble flow (cosmology.viscous_hubble_flow), else 0."""
+        return self.a(t) * self.hubble(t) if self.viscous_hubble_flow else 0.0
+
+    def physical_length(self, length, t):
+        return length * self.a(t)
 
     def t_of_a(self, a):
         return 2.0 / (3.0 * self.H0) * a ** 1.5
@@ -73,6 +150,6 @@ class EinsteinDeSitter:
 def make_cosmology(cfg, scene):
     """EdS when the scene declares cosmology, else Static."""
     if "cosmology" not in scene.physics:
-        return Static()
+        return Static(cfg.time.t_end)
     c = cfg.cosmology
-    return EinsteinDeSitter(c.H0, c.a_start, c.a_end, c.max_dlna)
+    return EinsteinDeSitter(c.H0, c.a_start, c.a_end, c.max_dlna, c.viscous_hubble_flow)

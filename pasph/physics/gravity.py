@@ -40,8 +40,10 @@ import math
 
 import numpy as np
 
+from pasph.core.config import P, Param, pos_float, pos_int
 from pasph.kernels.pm import deposit, interpolate, plane_range
 from pasph.parallel.slab_fft import PLANNERS, PlaneExchange, SlabFFT
+from pasph.physics.modules import PhysicsModule, physics_module
 
 ORDERS = {"cic": 2, "tsc": 3}      # assignment scheme -> stencil points per axis
 
@@ -203,3 +205,44 @@ class PMGravity:
                              f"got shape {mass.shape}")
         wrapped = self.box_lo + np.mod(pos - self.box_lo, self.box_size)
         return np.ascontiguousarray(wrapped), np.ascontiguousarray(mass)
+
+
+SCHEMA = {
+    "mesh": Param(int, 128, "PM mesh cells per side (periodic)", check=lambda v: v >= 4, requirement=">= 4"),
+    "deconvolve": P(bool, True, "Hockney-Eastwood optimal influence function for CIC (aliasing and the "
+                                "CIC window corrected towards the force of S2 spheres 3 cells across); "
+                                "false: the S2-softened -4 pi G S^2 / k^2 alone"),
+    "assignment": P(str, "cic", "mass assignment and force interpolation (the same both ways): "
+                    "cloud-in-cell or triangular-shaped cloud", choices=("cic", "tsc")),
+    "interlace": P(bool, False, "average with a second solve on the mesh shifted by half a cell "
+                   "(cancels the odd aliases; twice the cost)"),
+    "softening_cells": pos_float(3.0, "diameter of the S2 target shape of the force, in mesh cells "
+                                 "(Newtonian beyond it)"),
+    "fft_threads": pos_int(1, "threads of each pyFFTW plan"),
+    "fft_planner": P(str, "estimate", "pyFFTW planner effort (plans are built once per run)",
+                     choices=("estimate", "measure", "patient")),
+}
+FFT_PLANNERS = {"estimate": "FFTW_ESTIMATE", "measure": "FFTW_MEASURE", "patient": "FFTW_PATIENT"}
+
+
+@physics_module("gravity", SCHEMA)
+class SelfGravity(PhysicsModule):
+    """The physics module `gravity`: PM self-gravity of the gas and of every collisionless species another
+    module holds (`PhysicsModule.collisionless`), solved together on one mesh.  The accelerations are
+    g = -grad phi~; the canonical kick takes g / a (a = 1 without cosmology)."""
+
+    def attach(self, sim):
+        g = self.cfg.gravity
+        self.solver = PMGravity(sim.comm, self.dimension, g.mesh, sim.boundaries.lo, sim.boundaries.box,
+                                sim.scene.gravitational_constant(self.cfg), deconvolve=g.deconvolve,
+                                fft_threads=g.fft_threads, planner=FFT_PLANNERS[g.fft_planner],
+                                assignment=g.assignment, interlace=g.interlace, softening_cells=g.softening_cells)
+
+    def accelerations(self, sim):
+        p, n, a = sim.p, sim.p.n_local, sim.cosmology.a(sim.t)
+        others = [m.collisionless for m in sim.modules if m.collisionless is not None]
+        species = [(p.pos[:n], p.mass[:n])] + [(q.pos[: q.n_local], q.mass[: q.n_local]) for q in others]
+        accs = self.solver.accelerations(species)
+        p.acc[:n] += accs[0] / a
+        for q, acc in zip(others, accs[1:]):
+            q.acc[: q.n_local] = acc / a

@@ -16,12 +16,13 @@ def compute_forces(p, nlist, box3, periodic3, kid, aniso, tensor_average, viscos
     |curl v| and signal speeds of the local particles,
     and the rate at which the caustic switch's gate drops viscous heat (`dudt_lost`); comoving runs:
     `hubble` = a H adds the Hubble flow to the viscosity's velocity differences."""
-    metric = p.G                       # SPH reads no tensor
+    H, G, det_g = p.optional("H"), p.optional("G"), p.optional("det_g")   # SPH carries and reads no tensor
+    metric = G
     if aniso:
         metric = np.empty((p.n_total, p.dim, p.dim))
-        metric_squares(p.G, p.n_total, p.dim, metric)
-    hydro_forces(p.pos, p.vel, p.mass, p.u, p.h, p.H, p.G, metric, p.det_g, p.rho, p.pressure, p.cs,
+        metric_squares(G, p.n_total, p.dim, metric)
+    hydro_forces(p.pos, p.vel, p.mass, p.u, p.h, H, G, metric, det_g, p.rho, p.pressure, p.cs,
                  p.alpha, p.balsara, p.heat, p.inversion, p.n_local, nlist.offsets, nlist.neighbours, p.dim, box3,
                  periodic3, kid, aniso, tensor_average, viscosity.beta_over_alpha, viscosity.eps2, symmetric_energy,
                  viscosity.conductivity, want_gradient, hubble, viscosity.unheated,
-                 p.acc, p.dudt, p.divv, p.curlv, p.vsig, p.vgrad, p.vcorr, p.dudt_lost)
+                 p.acc, p.dudt, p.divv, p.curlv, p.vsig, p.optional("vgrad"), p.optional("vcorr"), p.dudt_lost)

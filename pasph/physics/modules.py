@@ -27,13 +27,46 @@ class PhysicsModule:
     """The hooks, each optional.  They see the Simulation (its particles `sim.p`, `sim.cfg`, `sim.comm`,
     its clock `sim.t` and `sim.cosmology`) and act only on local particles.  `snapshot_fields` ({dataset:
     particle field}) are written to every snapshot and read back by restarts (fields the module adds to
-    core/particles.py); `summary_key` names its entry in summary.json."""
+    core/particles.py); `summary_key` names its entry in summary.json.  A module may hold particles of its
+    own (`collisionless`, e.g. dark matter): it then also sets them up, migrates, kicks and drifts them,
+    writes them as their own particle type and adds them to the totals, through the hooks below."""
     snapshot_fields = {}
     summary_key = ""
+    collisionless = None          # this rank's Particles of a gravity-only species the module owns, or None
 
     def __init__(self, cfg, dimension):
         self.cfg = cfg
         self.dimension = dimension
+
+    def attach(self, sim):
+        """Once, when the Simulation is built (fresh start or restart): objects that need the run."""
+
+    def initial_state(self, sim, state):
+        """Fresh start: take this rank's share of the scene's initial state (before the first forces)."""
+
+    def restart_state(self, sim, snapshot, path):
+        """Restart: take this rank's share of the snapshot's particles (ConfigError if any is missing)."""
+
+    def after_rebuild(self, sim):
+        """After every neighbour-list build (which may have moved the slab boundaries)."""
+
+    def first_kick_drift(self, sim, a0, half, drift):
+        """The opening half kick and the drift of the module's own particles (canonical p = a v)."""
+
+    def closing_kick(self, sim, a1, half):
+        """The closing half kick of the module's own particles."""
+
+    def totals(self, sim):
+        """This rank's mass, momentum and kinetic energy of the module's own particles, or None."""
+        return None
+
+    def particle_types(self, sim):
+        """{"PartTypeN": {dataset: array}} of the module's own particles, for snapshots."""
+        return {}
+
+    def diagnostic_inputs(self, sim):
+        """Keyword arguments of `Scene.diagnostics` from this module (collective; rank 0's count)."""
+        return {}
 
     def start(self, sim):
         """Once, after the first forces of a fresh start (not on a restart)."""

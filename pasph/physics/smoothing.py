@@ -52,13 +52,12 @@ class SPHSmoothing:
     def initialise(self, p):
         """h is set by the first density pass."""
 
-    def sync_tensor(self, p):
-        """H = h I, G = I / h for output (SPH keeps only h)."""
-        n = p.n_local
+    def tensor_datasets(self, p, n):
+        """HTensor = h I, InverseHTensor = I / h and InverseHDeterminants = h^-D of slots [0, n), for
+        snapshots and diagnostics (SPH carries only h)."""
         eye = np.eye(self.dim)
-        p.H[:n] = p.h[:n, None, None] * eye
-        p.G[:n] = eye / p.h[:n, None, None]
-        p.det_g[:n] = p.h[:n] ** -self.dim
+        return {"HTensor": p.h[:n, None, None] * eye, "InverseHTensor": eye / p.h[:n, None, None],
+                "InverseHDeterminants": p.h[:n] ** -self.dim}
 
     def support(self, p, n):
         """Search radius of slots [0, n): kappa h."""
@@ -131,8 +130,9 @@ class ASPHSmoothing(SPHSmoothing):
             metric = (p.h[:n] ** -2.0)[:, None, None] * (inverse @ inverse)
         self.set_metric(p, metric, limit=False)
 
-    def sync_tensor(self, p):
-        """H is the state already."""
+    def tensor_datasets(self, p, n):
+        """None: H is the state already, and snapshots write it as it is."""
+        return {}
 
     def axis_extremes(self, p, n):
         """Smallest and largest axes of slots [0, n): kept by `set_metric` and copied to ghosts with H."""

@@ -85,7 +85,7 @@ class Viscosity:
             p.inversion[:n] = 0.0
             return np.zeros(n, dtype=np.int8)
         rates = np.empty(n)
-        collapse_rates(p.vgrad, p.H, n, self.dim, smoothing.method == "asph", rates)
+        collapse_rates(p.vgrad, p.optional("H"), n, self.dim, smoothing.method == "asph", rates)
         np.maximum(-rates, 0.0, out=p.inversion[:n])
         return (rates * self.caustic_steps * dt < -1.0).astype(np.int8)
 

@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from ..core.units import CM_PER_KM, CM_PER_MPC, G_NEWTON_CGS, UnitSystem
+from ..physics import dark_matter, gravity  # noqa: F401  (register the modules these scenes declare)
 from ..physics.cosmology import make_cosmology
 from .base import require
 

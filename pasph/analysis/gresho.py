@@ -41,19 +41,23 @@ def pressure_exact(r):
     return np.where(r < R_PEAK, P_CENTRE + 12.5 * r ** 2, np.where(r < R_EDGE, ring, P_OUTSIDE))
 
 
-def azimuthal_velocity(pos, vel):
-    """v_phi = (x v_y - y v_x) / r of particles about the origin (0 at r = 0)."""
-    r = np.hypot(pos[:, 0], pos[:, 1])
-    return (pos[:, 0] * vel[:, 1] - pos[:, 1] * vel[:, 0]) / np.maximum(r, 1e-300)
+def azimuthal_velocity(pos, vel, centre):
+    """v_phi = (x v_y - y v_x) / r of particles about the vortex centre (x, y from it; 0 at r = 0)."""
+    d = pos - centre
+    r = np.hypot(d[:, 0], d[:, 1])
+    return (d[:, 0] * vel[:, 1] - d[:, 1] * vel[:, 0]) / np.maximum(r, 1e-300)
 
 
-def vphi_l1_error(pos, vel, r_max=R_EDGE):
-    """L1 error of the azimuthal velocity: mean over particles with r < r_max (0.4) of |v_phi - v_phi_exact|."""
-    r = np.hypot(pos[:, 0], pos[:, 1])
+def vphi_l1_error(pos, vel, centre, r_max=R_EDGE):
+    """L1 error of the azimuthal velocity about the vortex centre: mean over particles with r < r_max (0.4)
+    of |v_phi - v_phi_exact|."""
+    d = pos - centre
+    r = np.hypot(d[:, 0], d[:, 1])
     inside = r < r_max
     if not inside.any():
         raise ValueError(f"no particle within r < {r_max}")
-    return float(np.mean(np.abs(azimuthal_velocity(pos[inside], vel[inside]) - azimuthal_velocity_exact(r[inside]))))
+    return float(np.mean(np.abs(azimuthal_velocity(pos[inside], vel[inside], centre)
+                                - azimuthal_velocity_exact(r[inside]))))
 
 
 class GreshoSolution:

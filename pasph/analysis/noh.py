@@ -92,14 +92,14 @@ class NohSolution:
 
 
 def origin_density_deficit(rho, r, spacing, inner_density):
-    """Density deficit at the origin: 1 - mean(rho over r < 2 spacings) / inner_density.
+    """Density deficit at the centre r = 0: 1 - mean(rho over r < 2 spacings) / inner_density.
 
     The standard "wall heating" measure of the Noh test (0 when exact; SPH with
     artificial viscosity gives a positive deficit with a hot, light core).
     """
     near = r < 2.0 * spacing
     if not near.any():
-        raise ValueError(f"no particle within 2 spacings ({2.0 * spacing:.3g}) of the origin")
+        raise ValueError(f"no particle within 2 spacings ({2.0 * spacing:.3g}) of the centre")
     return 1.0 - float(np.mean(rho[near])) / inner_density
 
 

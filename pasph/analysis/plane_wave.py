@@ -6,7 +6,8 @@ A mass element with Lagrangian (unperturbed, comoving) coordinate q sits at
 
 where A = delta(t) = a / a_c is the growth variable of the growing mode in an
 Einstein-de Sitter universe.  The map q -> x is monotonic for A < 1; at A = 1
-a caustic forms at x = q = 0.  Everything follows from dx/dq = 1 - A cos(kq):
+a caustic forms at x = q = 0 (q and x are measured from there: the `plane_wave1d` scenes
+put it at their box centre).  Everything follows from dx/dq = 1 - A cos(kq):
 density from mass conservation, pressure from the adiabatic law, the pressure
 force and the velocity gradient by the chain rule d/dx = (1 / (dx/dq)) d/dq.
 The solution is exact until the caustic, however nonlinear the amplitude.

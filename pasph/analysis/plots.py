@@ -117,9 +117,10 @@ def plot_profile(scene, cfg, paths, snap, output):
 
 
 def plot_plane_wave(scene, cfg, paths, snap, output):
-    """Paper Fig. 1: rho and F_p against the Lagrangian coordinate q, ASPH, SPH and exact."""
+    """Paper Fig. 1: rho and F_p against the Lagrangian coordinate q from the box centre (the caustic),
+    ASPH, SPH and exact."""
     gas = snap.gas
-    q = scene.lagrangian(cfg)[gas["ParticleIDs"], 0]
+    q = scene.lagrangian(cfg)[gas["ParticleIDs"], 0] - scene.centre(cfg)[0]
     order = np.argsort(q)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for ax, key, label in ((axes[0], "Density", r"$\rho / \bar\rho$"), (axes[1], "PressureForce", r"$F_p$")):
@@ -127,7 +128,7 @@ def plot_plane_wave(scene, cfg, paths, snap, output):
         ax.plot(q[order], pick(gas[f"{key}Exact"])[order], "-", color="k", lw=1.2, label="exact")
         ax.plot(q, pick(gas[f"{key}ASPH"]), "o", mfc="none", color="C0", ms=5, label="ASPH")
         ax.plot(q, pick(gas[f"{key}SPH"]), "x", color="C3", ms=5, label=f"SPH (h ~ rho^-{scene.sph_h_exponent(cfg):.3g})")
-        ax.set_xlabel("q")
+        ax.set_xlabel("q (from the centre)")
         ax.set_ylabel(label)
     axes[0].legend(fontsize=8)
     m = snap.metadata["metrics"]
@@ -140,8 +141,8 @@ def plot_plane_wave(scene, cfg, paths, snap, output):
 
 
 def plot_rotational_flow(scene, cfg, paths, snap, output):
-    """Paper Fig. 2: the ASPH ellipse and the SPH circle of the origin particle, with its initial
-    neighbours, at each snapshot."""
+    """Paper Fig. 2: the ASPH ellipse and the SPH circle of the centre particle (the paper's origin), with
+    its initial neighbours, at each snapshot."""
     from matplotlib.patches import Circle, Ellipse
 
     snaps = [read_snapshot(p) for p in paths]
@@ -174,7 +175,7 @@ def plot_rotational_flow(scene, cfg, paths, snap, output):
         ax.set_title(f"t = {s.time:.2f}: kept {m['neighbours_kept_asph']:.0%} / {m['neighbours_kept_sph']:.0%}",
                      fontsize=9)
     axes[0, 0].legend(fontsize=7, loc="upper left")
-    fig.suptitle("rotational_flow2d: origin particle's ASPH ellipse (blue) and SPH circle (red), "
+    fig.suptitle("rotational_flow2d: centre particle's ASPH ellipse (blue) and SPH circle (red), "
                  "initial neighbours in black; kept ASPH / SPH")
     fig.tight_layout()
     fig.savefig(output, dpi=100)

@@ -7,7 +7,8 @@ c2 = 0.5, c3 = 3).  The particle at the origin never moves and sees the
 constant gradient [[0, c1], [c3, 0]], so its density stays constant while its
 neighbourhood is sheared and rotated.  Trajectories and deformation gradients
 F = dx / dx0 are integrated to round-off accuracy; from F follow the exact
-density and the exact smoothing tensor that an ASPH H must reproduce.
+density and the exact smoothing tensor that an ASPH H must reproduce.  x and y are measured from the
+flow's fixed point (the `rotational_flow2d` scene puts it at its box centre).
 """
 
 import numpy as np

@@ -50,8 +50,14 @@ class Scene:
         """Cross-field checks beyond the schema; raise ConfigError naming the field."""
 
     def box(self, cfg):
-        """(lo, hi) arrays of length D."""
+        """(lo, hi) arrays of length D; the built-in scenes take lo = 0, so that coordinates lie in
+        [0, BoxSize) as SWIFT's do."""
         raise NotImplementedError
+
+    def centre(self, cfg):
+        """The box centre (lo + hi) / 2, where the centred scenes put their blast, vortex, implosion or wave."""
+        lo, hi = self.box(cfg)
+        return 0.5 * (lo + hi)
 
     def boundaries(self, cfg):
         """Boundary kind per dimension: 'periodic', 'reflecting' or 'open'."""
@@ -149,8 +155,19 @@ class PlanarScene(Scene):
 
 def lattice(n_per_dim, lo, hi):
     """Cell-centred lattice of n_per_dim[d] points over [lo, hi) in each dimension, x fastest-varying last."""
-    axes = [lo[d] + (np.arange(n_per_dim[d]) + 0.5) * (hi[d] - lo[d]) / n_per_dim[d]
-            for d in range(len(n_per_dim))]
+    return _grid([lo[d] + (np.arange(n_per_dim[d]) + 0.5) * (hi[d] - lo[d]) / n_per_dim[d]
+                  for d in range(len(n_per_dim))])
+
+
+def centred_lattice(n_per_dim, lo, hi):
+    """The same lattice built outwards from the box centre, so that with an odd count per side the centre
+    is a lattice point exactly (for scenes whose particle there must see r = 0)."""
+    mid = 0.5 * (np.asarray(lo) + np.asarray(hi))
+    return _grid([mid[d] + (np.arange(n_per_dim[d]) - 0.5 * (n_per_dim[d] - 1)) * (hi[d] - lo[d]) / n_per_dim[d]
+                  for d in range(len(n_per_dim))])
+
+
+def _grid(axes):
     grids = np.meshgrid(*axes, indexing="ij")
     return np.stack([g.ravel() for g in grids], axis=1)
 

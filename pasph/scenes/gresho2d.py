@@ -1,7 +1,7 @@
-"""Gresho-Chan (1990) vortex: a stationary rotating equilibrium, periodic box [-0.5, 0.5)^2.
+"""Gresho-Chan (1990) vortex: a stationary rotating equilibrium at the centre of the periodic box [0, 1)^2.
 
 Uniform density 1 on a square lattice, the azimuthal velocity and the
-pressure of analysis/gresho.py (u = P / ((gamma - 1) rho)).  The exact
+pressure of analysis/gresho.py about the box centre (u = P / ((gamma - 1) rho)).  The exact
 solution is the initial state at every t, so the test measures how well the
 scheme keeps a pure rotation still: the L1 error of v_phi over r < 0.4
 (`velocity_error`), and whether a shock switch stays quiet in the rigidly
@@ -31,7 +31,7 @@ class Gresho2D(Scene):
         require(n >= 8, "initial.n_side", f"needs at least 8 particles per side (got {n})")
 
     def box(self, cfg):
-        return np.array([-0.5, -0.5]), np.array([0.5, 0.5])
+        return np.zeros(2), np.ones(2)
 
     def initial_conditions(self, cfg):
         n_side = cfg.initial.n_side
@@ -49,10 +49,12 @@ class Gresho2D(Scene):
         return GreshoSolution()
 
     def profile_coordinate(self, cfg, pos):
-        return np.hypot(pos[:, 0], pos[:, 1])
+        """r from the vortex centre (the box centre)."""
+        d = pos - self.centre(cfg)
+        return np.hypot(d[:, 0], d[:, 1])
 
     def profile_velocity(self, cfg, pos, vel):
-        return azimuthal_velocity(pos, vel)
+        return azimuthal_velocity(pos, vel, self.centre(cfg))
 
     def reference_profile(self, cfg, t, coord):
         rho, v, p = self.solution(cfg).profile(np.asarray(coord, dtype=float), t)
@@ -61,7 +63,8 @@ class Gresho2D(Scene):
     def reference(self, cfg, t, pos):
         r = self.profile_coordinate(cfg, pos)
         rho, v_phi, p = self.solution(cfg).profile(r, t)
-        phi_hat = np.stack([-pos[:, 1], pos[:, 0]], axis=1) / np.maximum(r, 1e-300)[:, None]
+        d = pos - self.centre(cfg)
+        phi_hat = np.stack([-d[:, 1], d[:, 0]], axis=1) / np.maximum(r, 1e-300)[:, None]
         return {"rho": rho, "vel": v_phi[:, None] * phi_hat, "P": p}
 
     def core_mask(self, cfg, pos):
@@ -70,7 +73,7 @@ class Gresho2D(Scene):
 
     def velocity_error(self, cfg, pos, vel):
         """L1 error of v_phi over r < 0.4: mean |v_phi - v_phi_exact|."""
-        return vphi_l1_error(pos, vel)
+        return vphi_l1_error(pos, vel, self.centre(cfg))
 
     def step_counts(self, cfg, p):
         n = p.n_local

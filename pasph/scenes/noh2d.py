@@ -1,8 +1,9 @@
 """Noh (1987) implosion in 2D (cylindrical), square lattice with open edges.
 
-Uniform gas of density rho0 on a square lattice over [-L, L)^2, nearly cold
-(pressure P_ambient), every particle moving towards the origin at speed v0
-(a particle exactly at the origin, which exists for odd n_side, is at rest).
+Uniform gas of density rho0 on a square lattice over [0, 2L)^2, nearly cold
+(pressure P_ambient), every particle moving towards the box centre (L, L) at
+speed v0 (a particle exactly at the centre, which exists for odd n_side, is at
+rest); r below is the distance from the centre.
 A shock moves out at (gamma - 1) v0 / 2 (t / 3 for gamma = 5/3), leaving gas at
 rest with density 16 rho0 and u = v0^2 / 2 (analysis/noh.py derives it).
 
@@ -28,7 +29,7 @@ import numpy as np
 
 from ..analysis.noh import NohSolution, origin_density_deficit, preshock_heated
 from ..core.config import pos_float, pos_int
-from .base import InitialState, Scene, lattice, require
+from .base import InitialState, Scene, centred_lattice, require
 
 # The shock must stay within this fraction of r_valid at t_end, so a band of
 # undisturbed pre-shock gas is left to compare with.
@@ -43,9 +44,9 @@ class Noh2D(Scene):
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.6}}
     initial = {
         "n_side": pos_int(64, "particles per side of the box"),
-        "half_width": pos_float(1.0, "half-width L of the box [-L, L)^2"),
+        "half_width": pos_float(1.0, "half-width L of the box [0, 2L)^2, the implosion at its centre"),
         "rho0": pos_float(1.0, "ambient density"),
-        "v0": pos_float(1.0, "inflow speed towards the origin"),
+        "v0": pos_float(1.0, "inflow speed towards the centre"),
         "P_ambient": pos_float(1e-6, "ambient pressure"),
     }
 
@@ -80,8 +81,7 @@ class Noh2D(Scene):
                 f"lower t_end or raise initial.half_width")
 
     def box(self, cfg):
-        half = cfg.initial.half_width
-        return np.array([-half, -half]), np.array([half, half])
+        return np.zeros(2), np.full(2, 2.0 * cfg.initial.half_width)
 
     def boundaries(self, cfg):
         return ("open", "open")
@@ -90,12 +90,12 @@ class Noh2D(Scene):
     def initial_conditions(self, cfg):
         i = cfg.initial
         lo, hi = self.box(cfg)
-        pos = lattice((i.n_side, i.n_side), lo, hi)
+        pos = centred_lattice((i.n_side, i.n_side), lo, hi)
         dx = self.spacing(cfg)
         n = len(pos)
         r = self.profile_coordinate(cfg, pos)
-        # On the lattice the origin is a lattice point exactly (odd n_side) or not at all.
-        rhat = np.where(r[:, None] > 0, pos / np.where(r > 0, r, 1.0)[:, None], 0.0)
+        # The centred lattice holds the centre exactly (odd n_side; r = 0 there) or not at all.
+        rhat = np.where(r[:, None] > 0, (pos - self.centre(cfg)) / np.where(r > 0, r, 1.0)[:, None], 0.0)
         mass = np.full(n, i.rho0 * dx * dx)
         u = np.full(n, self.initial_energy(cfg))
         return InitialState(pos=pos, vel=-i.v0 * rhat, mass=mass, u=u,
@@ -112,11 +112,13 @@ class Noh2D(Scene):
         return NohSolution(cfg.hydro.gamma, 2, rho0=i.rho0, v0=i.v0)
 
     def profile_coordinate(self, cfg, pos):
-        return np.hypot(pos[:, 0], pos[:, 1])
+        """r from the implosion centre (the box centre)."""
+        d = pos - self.centre(cfg)
+        return np.hypot(d[:, 0], d[:, 1])
 
     def profile_velocity(self, cfg, pos, vel):
         r = self.profile_coordinate(cfg, pos)
-        return (pos * vel).sum(axis=1) / np.maximum(r, 1e-300)
+        return ((pos - self.centre(cfg)) * vel).sum(axis=1) / np.maximum(r, 1e-300)
 
     def _exact(self, cfg, t, r):
         """(rho, v_r, P); the cold pre-shock P = 0 replaced by the ambient gas compressed adiabatically."""
@@ -132,12 +134,12 @@ class Noh2D(Scene):
     def reference(self, cfg, t, pos):
         r = self.profile_coordinate(cfg, pos)
         rho, v, p = self._exact(cfg, t, r)
-        rhat = pos / np.maximum(r, 1e-300)[:, None]
+        rhat = (pos - self.centre(cfg)) / np.maximum(r, 1e-300)[:, None]
         return {"rho": rho, "vel": v[:, None] * rhat, "P": p}
 
     # ---- diagnostics -----------------------------------------------------------------
     def origin_density_deficit(self, cfg, t, pos, rho):
-        """1 - mean(rho within 2 lattice spacings of the origin) / rho_inner (16 rho0 for gamma = 5/3)."""
+        """1 - mean(rho within 2 lattice spacings of the centre) / rho_inner (16 rho0 for gamma = 5/3)."""
         return origin_density_deficit(rho, self.profile_coordinate(cfg, pos), self.spacing(cfg),
                             self.solution(cfg).inner_density)
 

@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from ..analysis.pancake import shock_profile
+from ..core.boundaries import Boundaries
 from ..core.config import Param, merge, pos_float, pos_int
 from .base import CollisionlessState, InitialState, Scene, lattice, require
 from .comoving import ComovingScene
@@ -64,8 +65,7 @@ class Pancake1D(ComovingScene, Scene):
 
     def plane(self, cfg):
         """s0: the pancake plane's k_hat . x (the box centre's, shifted by plane_offset)."""
-        centre = np.full(self.dimension, 0.5 * self.box_side(cfg))
-        return float(self.direction(cfg) @ centre) + cfg.initial.plane_offset
+        return float(self.direction(cfg) @ self.centre(cfg)) + cfg.initial.plane_offset
 
     def validate(self, cfg):
         i, c = cfg.initial, cfg.cosmology
@@ -119,6 +119,7 @@ class Pancake1D(ComovingScene, Scene):
         n = len(q)
         volume = self.box_side(cfg) ** self.dimension
         x, v, over = self.zeldovich(cfg, q, a0)
+        Boundaries(self.boundaries(cfg), *self.box(cfg)).apply(x, v)    # those displaced out: wrapped, as a run does
         u = i.T_i * self.u_per_kelvin(cfg) * over ** (2.0 / 3.0)
         spacing = self.box_side(cfg) / i.n_side * over ** (-1.0 / self.dimension)
         dark = CollisionlessState(pos=x.copy(), vel=v.copy(), mass=np.full(n, (1.0 - i.omega_b) * volume / n),

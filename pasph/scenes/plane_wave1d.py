@@ -1,8 +1,8 @@
 """Paper test 4.1: the 1D plane-wave collapse, kinematic (Shapiro et al. 1996, Fig. 1).
 
-A growing-mode plane wave in the growth variable A = a / a_c: particles at Lagrangian
-q_i = -1/2 + i/N (one at the centre q = 0) follow x = q - A sin(kq)/k exactly from
-A_i = a_i / a_c = 1/4 to A = 0.975, where the central density is 40 rho_mean.  ASPH evolves
+A growing-mode plane wave in the growth variable A = a / a_c about the centre x_c = 1/2 of the box
+[0, 1): particles at Lagrangian q_i = i/N (one at the centre) follow x = q - A sin(k(q - x_c))/k
+exactly from A_i = a_i / a_c = 1/4 to A = 0.975, where the central density is 40 rho_mean.  ASPH evolves
 H with the exact dv/dx (so h_x follows 1/rho); SPH uses h ~ rho^-1/3 as in the paper
 (`initial.sph_h_exponent`).  The smoothed rho and the pressure force F_p = -grad P / rho
 (adiabatic P = P_mean (rho/rho_mean)^gamma, exact values fed to the SPH sums) are compared
@@ -50,13 +50,13 @@ class PlaneWave1D(Scene):
         return cfg.initial.steps
 
     def box(self, cfg):
-        return np.full(self.dimension, -0.5), np.full(self.dimension, 0.5)
+        return np.zeros(self.dimension), np.ones(self.dimension)
 
     def lagrangian(self, cfg):
-        """Lagrangian lattice: N per wavelength along x (q = 0 included), the same spacing across."""
+        """Lagrangian lattice over the box: N per wavelength along x (the centre, where the caustic forms,
+        included), the same spacing across."""
         n = cfg.initial.n_per_wavelength
-        axes = [-0.5 + np.arange(n) / n] + [(np.arange(self.cross(cfg)) + 0.5) / n - 0.5 * self.cross(cfg) / n
-                                             for _ in range(self.dimension - 1)]
+        axes = [np.arange(n) / n] + [(np.arange(self.cross(cfg)) + 0.5) / n for _ in range(self.dimension - 1)]
         grids = np.meshgrid(*axes, indexing="ij")
         return np.stack([g.ravel() for g in grids], axis=1)
 
@@ -78,13 +78,15 @@ class PlaneWave1D(Scene):
                             spacing=(mass / state["rho"][0]) ** (1.0 / self.dimension))
 
     def kinematics(self, cfg, times):
+        """Exact states; the wave's q and x (analysis/plane_wave.py) are measured from the box centre."""
         i = cfg.initial
         q = self.lagrangian(cfg)
-        qx = q[None, :, 0]
+        centre = self.centre(cfg)[0]
+        qx = q[None, :, 0] - centre
         A = np.asarray(times)[:, None]
         t, n, dim = len(times), len(q), self.dimension
         pos = np.broadcast_to(q, (t, n, dim)).copy()
-        pos[..., 0] = wave.positions(qx, A)
+        pos[..., 0] = centre + wave.positions(qx, A)
         vel = np.zeros((t, n, dim))
         vel[..., 0] = wave.velocity(qx, A)
         vgrad = np.zeros((t, n, dim, dim))
@@ -96,7 +98,8 @@ class PlaneWave1D(Scene):
                 "P": wave.pressure(qx, A, i.rho_mean, i.P_mean, cfg.hydro.gamma) * np.ones((t, n))}
 
     def kinematic_metrics(self, cfg, t, run, state, smoothed):
-        centre = np.isclose(self.lagrangian(cfg)[:, 0], 0.0, atol=1e-12)    # the particles at q = 0
+        # the particles at the centre, where the caustic forms
+        centre = np.isclose(self.lagrangian(cfg)[:, 0], self.centre(cfg)[0], rtol=0.0, atol=1e-12)
         rho_exact = state["rho"][0]
         out = {"central_density_exact": float(rho_exact[centre].mean())}
         for method, (rho, _) in smoothed.items():

@@ -22,6 +22,5 @@ class PlaneWave2D(PlaneWave1D):
 
     def box(self, cfg):
         lo, hi = super().box(cfg)
-        width = cfg.initial.n_cross / cfg.initial.n_per_wavelength
-        lo[1:], hi[1:] = -0.5 * width, 0.5 * width
+        hi[1:] = cfg.initial.n_cross / cfg.initial.n_per_wavelength
         return lo, hi

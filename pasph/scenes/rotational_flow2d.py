@@ -1,18 +1,18 @@
 """Paper test 4.2: the 2D rotational kinematic flow (Shapiro et al. 1996, Fig. 2).
 
-v_x = c1 y + c2 x^2 / 2, v_y = c3 x (c1, c2, c3 = 1, 0.5, 3): deformation with vorticity.
-Particles on a square lattice of spacing dx follow their exact (high-order ODE) trajectories;
-ASPH evolves H with the exact velocity gradient along each path, SPH takes h ~ rho^-1/2.
-The particle at the origin stays there at constant density; we follow its H against the
-exact G(t) = [F^-T G0^2 F^-1]^(1/2), and the fraction of its initial neighbours (within
-3h = 6 dx at t = 0; Gaussian kernel, h = 2 dx) still inside the ASPH ellipse |G r| < 3 and
-inside the SPH circle r < 3h.  Its axis ratio reaches 10 at t = 0.598.
+v_x = c1 y + c2 x^2 / 2, v_y = c3 x (c1, c2, c3 = 1, 0.5, 3; x, y from the box centre, the flow's
+fixed point): deformation with vorticity.  Particles on a square lattice of spacing dx follow their
+exact (high-order ODE) trajectories; ASPH evolves H with the exact velocity gradient along each path,
+SPH takes h ~ rho^-1/2.  The particle at the centre (the paper's origin) stays there at constant
+density; we follow its H against the exact G(t) = [F^-T G0^2 F^-1]^(1/2), and the fraction of its
+initial neighbours (within 3h = 6 dx at t = 0; Gaussian kernel, h = 2 dx) still inside the ASPH
+ellipse |G r| < 3 and inside the SPH circle r < 3h.  Its axis ratio reaches 10 at t = 0.598.
 """
 import numpy as np
 
 from ..analysis import rotational_flow as flow
 from ..core.config import Param, pos_float, pos_int
-from .base import InitialState, Scene, lattice, require
+from .base import InitialState, Scene, centred_lattice, require
 
 
 class RotationalFlow2D(Scene):
@@ -24,7 +24,7 @@ class RotationalFlow2D(Scene):
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.6},
                 "kernel": {"name": "gaussian", "eta": 3.0}, "output": {"snapshots": 7}}
     initial = {
-        "n_side": pos_int(31, "lattice particles per side (odd: one sits at the origin)"),
+        "n_side": pos_int(31, "lattice particles per side (odd: one sits at the centre)"),
         "dx": pos_float(0.05, "lattice spacing"),
         "c1": Param(float, 1.0, "v_x = c1 y + c2 x^2 / 2"),
         "c2": Param(float, 0.5, "v_x = c1 y + c2 x^2 / 2"),
@@ -33,7 +33,7 @@ class RotationalFlow2D(Scene):
     }
 
     def validate(self, cfg):
-        require(cfg.initial.n_side % 2 == 1, "initial.n_side", "must be odd so that a particle sits at the origin")
+        require(cfg.initial.n_side % 2 == 1, "initial.n_side", "must be odd so that a particle sits at the centre")
         require(cfg.initial.n_side >= 15, "initial.n_side", "needs >= 15 so the initial neighbours (6 dx) fit")
 
     def coefficients(self, cfg):
@@ -46,38 +46,41 @@ class RotationalFlow2D(Scene):
         return ("open", "open")
 
     def box(self, cfg):
-        half = 0.5 * cfg.initial.n_side * cfg.initial.dx
-        return np.array([-half, -half]), np.array([half, half])
+        return np.zeros(2), np.full(2, cfg.initial.n_side * cfg.initial.dx)
 
     def initial_conditions(self, cfg):
         i = cfg.initial
         lo, hi = self.box(cfg)
-        pos = lattice((i.n_side, i.n_side), lo, hi)
+        pos = centred_lattice((i.n_side, i.n_side), lo, hi)
         n = len(pos)
         mass = np.full(n, i.dx * i.dx)
         rho = np.ones(n)
-        return InitialState(pos=pos, vel=flow.velocity(pos, self.coefficients(cfg)), mass=mass,
+        vel = flow.velocity(pos - self.centre(cfg), self.coefficients(cfg))
+        return InitialState(pos=pos, vel=vel, mass=mass,
                             u=rho ** (cfg.hydro.gamma - 1) / (cfg.hydro.gamma - 1),
                             ids=np.arange(n, dtype=np.int64), spacing=np.full(n, i.dx))
 
     def kinematics(self, cfg, times):
+        """Exact states; the flow's x, y (analysis/rotational_flow.py) are measured from the box centre."""
         c = self.coefficients(cfg)
-        pos0 = self.initial_conditions(cfg).pos
+        centre = self.centre(cfg)
+        rel0 = self.initial_conditions(cfg).pos - centre
         times = np.asarray(times, dtype=float)
         if times.max() <= 0.0:
-            pos = np.broadcast_to(pos0, (len(times),) + pos0.shape).copy()
-            deform = np.broadcast_to(np.eye(2), (len(times), len(pos0), 2, 2)).copy()
+            rel = np.broadcast_to(rel0, (len(times),) + rel0.shape).copy()
+            deform = np.broadcast_to(np.eye(2), (len(times), len(rel0), 2, 2)).copy()
         else:
-            pos, deform = flow.trajectories(pos0, times, c)
+            rel, deform = flow.trajectories(rel0, times, c)
         rho = flow.density(deform, 1.0)
-        return {"pos": pos, "vel": flow.velocity(pos, c), "vgrad": flow.velocity_gradient(pos, c),
+        return {"pos": centre + rel, "vel": flow.velocity(rel, c), "vgrad": flow.velocity_gradient(rel, c),
                 "rho": rho, "P": rho ** cfg.hydro.gamma, "F": deform}
 
     def origin(self, cfg):
+        """Index of the particle at the centre, the flow's fixed point (the paper's origin particle)."""
         return (cfg.initial.n_side ** 2) // 2
 
     def initial_neighbours(self, cfg, run):
-        """Ids within 3h = 6 dx of the origin particle at t = 0 (excluding it)."""
+        """Ids within 3h = 6 dx of the centre particle at t = 0 (excluding it)."""
         pos0 = run.pos0
         r = np.linalg.norm(pos0 - pos0[self.origin(cfg)], axis=1)
         return np.nonzero((r < run.kappa * run.h0[self.origin(cfg)]) & (r > 0))[0]

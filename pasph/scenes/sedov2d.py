@@ -1,4 +1,4 @@
-"""Sedov–Taylor point blast in 2D (cylindrical symmetry), periodic square box.
+"""Sedov–Taylor point blast in 2D (cylindrical symmetry) at the centre of a periodic square box [0, L)^2.
 
 Uniform density rho0 on a square lattice, a cold ambient gas (pressure
 P_ambient, negligible against the blast), and energy E deposited at t = 0 in
@@ -40,8 +40,7 @@ class Sedov2D(Scene):
                 f"lower t_end or raise initial.box_size")
 
     def box(self, cfg):
-        half = 0.5 * cfg.initial.box_size
-        return np.array([-half, -half]), np.array([half, half])
+        return np.zeros(2), np.full(2, cfg.initial.box_size)
 
     def initial_conditions(self, cfg):
         i = cfg.initial
@@ -51,8 +50,7 @@ class Sedov2D(Scene):
         n = len(pos)
         mass = np.full(n, i.rho0 * dx * dx)
         u = np.full(n, i.P_ambient / (i.rho0 * (cfg.hydro.gamma - 1)))
-        r = np.hypot(pos[:, 0], pos[:, 1])
-        q = r / (0.5 * i.r_inject * dx)
+        q = self.profile_coordinate(cfg, pos) / (0.5 * i.r_inject * dx)
         weight = np.where(q < 1, 1 - 1.5 * q**2 + 0.75 * q**3, np.where(q < 2, 0.25 * (2 - q) ** 3, 0.0))
         u += i.energy * weight / (weight.sum() * mass)
         return InitialState(pos=pos, vel=np.zeros_like(pos), mass=mass, u=u,
@@ -63,11 +61,13 @@ class Sedov2D(Scene):
         return SedovSolution(i.energy, i.rho0, cfg.hydro.gamma, 2)
 
     def profile_coordinate(self, cfg, pos):
-        return np.hypot(pos[:, 0], pos[:, 1])
+        """r from the blast centre (the box centre)."""
+        d = pos - self.centre(cfg)
+        return np.hypot(d[:, 0], d[:, 1])
 
     def profile_velocity(self, cfg, pos, vel):
         r = self.profile_coordinate(cfg, pos)
-        return (pos * vel).sum(axis=1) / np.maximum(r, 1e-300)
+        return ((pos - self.centre(cfg)) * vel).sum(axis=1) / np.maximum(r, 1e-300)
 
     def reference_profile(self, cfg, t, coord):
         rho, v, p = self.solution(cfg).profile(coord, t)
@@ -77,5 +77,5 @@ class Sedov2D(Scene):
         r = self.profile_coordinate(cfg, pos)
         rho, v, p = self.solution(cfg).profile(r, t)
         p = np.maximum(p, cfg.initial.P_ambient)
-        rhat = pos / np.maximum(r, 1e-300)[:, None]
+        rhat = (pos - self.centre(cfg)) / np.maximum(r, 1e-300)[:, None]
         return {"rho": rho, "vel": v[:, None] * rhat, "P": p}

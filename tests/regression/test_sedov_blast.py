@@ -6,9 +6,10 @@ from pasph.io.snapshot import read_snapshot
 
 
 def shock_radius_of(snapshot):
-    """Radius of the density peak, averaged over the densest 1% of particles."""
+    """Radius of the density peak from the box centre, averaged over the densest 1% of particles."""
     gas = snapshot.gas
-    r = np.hypot(gas["Coordinates"][:, 0], gas["Coordinates"][:, 1])
+    d = gas["Coordinates"][:, :2] - 0.5 * np.asarray(snapshot.box_size)[:2]
+    r = np.hypot(d[:, 0], d[:, 1])
     top = np.argsort(gas["Densities"])[-max(len(r) // 100, 4):]
     return r[top].mean()
 

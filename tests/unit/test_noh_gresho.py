@@ -120,9 +120,10 @@ def test_gresho_l1_error_of_the_exact_field_is_zero_and_measures_a_perturbation(
     scene, cfg = load_scene("gresho2d", ["initial.n_side=32"])
     assert isinstance(scene, Gresho2D)
     state = scene.initial_conditions(cfg)
-    assert vphi_l1_error(state.pos, state.vel) < 1e-14
+    assert vphi_l1_error(state.pos, state.vel, scene.centre(cfg)) < 1e-14
+    r = np.hypot(*(state.pos - 0.5).T)
     assert scene.velocity_error(cfg, state.pos, 1.1 * state.vel) == pytest.approx(
-        0.1 * np.mean(azimuthal_velocity_exact(np.hypot(*state.pos.T))[np.hypot(*state.pos.T) < 0.4]), rel=1e-12)
+        0.1 * np.mean(azimuthal_velocity_exact(r)[r < 0.4]), rel=1e-12)
 
 
 # ---- scenes -------------------------------------------------------------------------------------
@@ -135,19 +136,24 @@ def test_noh_scene_builds_a_radial_inflow():
     assert len(state.pos) == 64 * 64
     assert state.mass.sum() == pytest.approx(4.0, rel=1e-12)          # rho0 (2L)^2
     lo, hi = scene.box(cfg)
+    np.testing.assert_array_equal(lo, 0.0)
+    np.testing.assert_array_equal(hi, 2.0)
     assert np.all(state.pos >= lo) and np.all(state.pos < hi)
-    r = np.hypot(*state.pos.T)
+    d = state.pos - 1.0                                                         # from the centre (L, L)
+    r = np.hypot(*d.T)
     speed = np.hypot(*state.vel.T)
     np.testing.assert_allclose(speed, 1.0, rtol=1e-14)
-    np.testing.assert_allclose((state.pos * state.vel).sum(axis=1), -r, rtol=1e-12)     # along -r_hat
+    np.testing.assert_allclose((d * state.vel).sum(axis=1), -r, rtol=1e-12)     # along -r_hat
     np.testing.assert_allclose(state.u, 1e-6 / (2.0 / 3.0), rtol=1e-14)
     np.testing.assert_allclose(state.vel.sum(axis=0), 0.0, atol=1e-10)
-    # Odd n_side: the particle exactly at the origin is at rest.
-    scene, cfg = load_scene("noh2d", ["initial.n_side=9", "initial.v0=2.0", "initial.P_ambient=1e-4", "time.t_end=0.1"])
-    state = scene.initial_conditions(cfg)
-    at_origin = np.hypot(*state.pos.T) == 0.0
-    assert at_origin.sum() == 1 and np.all(state.vel[at_origin] == 0.0)
-    np.testing.assert_allclose(np.hypot(*state.vel[~at_origin].T), 2.0, rtol=1e-14)
+    # Odd n_side: a particle sits exactly at the centre, at rest (49: the plain lattice misses it by an ulp).
+    for n_side in (9, 49):
+        scene, cfg = load_scene("noh2d", [f"initial.n_side={n_side}", "initial.v0=2.0", "initial.P_ambient=1e-4",
+                                          "time.t_end=0.1"])
+        state = scene.initial_conditions(cfg)
+        at_centre = np.all(state.pos == scene.centre(cfg), axis=1)
+        assert at_centre.sum() == 1 and np.all(state.vel[at_centre] == 0.0)
+        np.testing.assert_allclose(np.hypot(*state.vel[~at_centre].T), 2.0, rtol=1e-14)
 
 
 def test_noh_reference_mask_and_diagnostics():
@@ -160,7 +166,7 @@ def test_noh_reference_mask_and_diagnostics():
     assert scene.comparison_radius(cfg) == pytest.approx(r_valid, rel=1e-14)
     assert scene.comparison_radius(cfg, 0.01) == 0.5
     mask = scene.comparison_mask(cfg, pos)
-    r = np.hypot(*pos.T)
+    r = np.hypot(*(pos - 1.0).T)
     np.testing.assert_array_equal(mask, r < r_valid)
     ref = scene.reference(cfg, t, pos)
     assert ref["rho"].shape == (len(pos),) and ref["vel"].shape == pos.shape
@@ -207,8 +213,9 @@ def test_gresho_scene_builds_the_vortex():
     assert state.mass.sum() == pytest.approx(1.0, rel=1e-12)
     momentum = (state.mass[:, None] * state.vel).sum(axis=0)
     assert np.all(np.abs(momentum) < 1e-14 * (state.mass * np.hypot(*state.vel.T)).sum())
-    r = np.hypot(*state.pos.T)
-    np.testing.assert_allclose((state.pos * state.vel).sum(axis=1), 0.0, atol=1e-15)   # purely azimuthal
+    d = state.pos - 0.5                                                         # from the centre
+    r = np.hypot(*d.T)
+    np.testing.assert_allclose((d * state.vel).sum(axis=1), 0.0, atol=1e-15)   # purely azimuthal
     np.testing.assert_allclose(scene.profile_velocity(cfg, state.pos, state.vel), azimuthal_velocity_exact(r),
                                atol=1e-14)
     np.testing.assert_allclose(state.u, pressure_exact(r) / (2.0 / 3.0), rtol=1e-14)

@@ -20,6 +20,7 @@ from .core.config import (ConfigError, build_schema, check_cross_fields, merge, 
                           schema_table, toml_template)
 from .core import stop
 from .core.kinematic import KinematicRun
+from .core.preflight import user_scene_frame
 from .core.stop import Interrupted
 from .core.simulation import Simulation, SimulationError
 from .io.initial_conditions import is_initial_conditions
@@ -280,17 +281,6 @@ def build_parser():
     export.add_argument("--output", help="descriptor path (default DIR/run.xdmf)")
     export.set_defaults(func=cmd_export)
     return parser
-
-
-def user_scene_frame(exc):
-    """'file:line' of the innermost frame of a user's scene file in the exception's traceback, or None."""
-    found = None
-    tb = exc.__traceback__
-    while tb is not None:
-        if tb.tb_frame.f_globals.get("__name__", "").startswith("pasph_user_scene_"):
-            found = f"{tb.tb_frame.f_code.co_filename}:{tb.tb_lineno}"
-        tb = tb.tb_next
-    return found
 
 
 def main(argv=None):

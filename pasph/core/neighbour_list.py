@@ -10,6 +10,7 @@ the same list and continues bit for bit).
 import numpy as np
 
 from ..kernels.neighbours import neighbour_pairs
+from .particles import release_freed_memory
 from .config import ConfigError
 
 
@@ -63,6 +64,7 @@ class NeighbourList:
         self.radius = (1.0 + self.skin) * self.support(particles, n)
         hint = 0 if self.neighbours is None else int(1.1 * len(self.neighbours))
         self.offsets = self.neighbours = None        # the old list goes before the new one is built
+        release_freed_memory()
         self.offsets, self.neighbours = find_neighbours(particles.pos[:n], n_loc, self.radius, particles.dim,
                                                         geometry, hint)
         self.pos_at_build = particles.pos[:n].copy()

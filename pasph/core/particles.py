@@ -8,6 +8,9 @@ came from (`ghost_src`) and the affine map it went through
 (x_g = sign * x_src + offset, v_g = sign * v_src), so refreshing ghost fields
 between passes is one vectorised copy.
 """
+import ctypes
+import ctypes.util
+
 import numpy as np
 
 # name -> (trailing shape as a function of D, dtype)
@@ -78,6 +81,31 @@ GHOST_SCALARS = ("mass", "u", "rho", "pressure", "cs", "h", "alpha", "balsara", 
                  "det_g", "h_lo", "h_hi")
 GHOST_VECTORS = ("vel",)
 GHOST_TENSORS = ("H", "G")      # mapped as S T S with S = diag(sign)
+
+
+def _malloc_trim():
+    """glibc's malloc_trim, or None elsewhere."""
+    try:
+        return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim
+    except (OSError, AttributeError):
+        return None
+
+
+MALLOC_TRIM = _malloc_trim()
+
+
+def release_freed_memory():
+    """Hand the heap pages that freed arrays left behind back to the system.  glibc keeps freed arrays below
+    its mmap threshold (up to 32 MB) in the heap: the old store of a resize, the migration and ghost
+    buffers and the passes' temporaries would stay resident and add to the list build's peak."""
+    if MALLOC_TRIM is not None:
+        MALLOC_TRIM(0)
+
+
+def grown_capacity(needed):
+    """Capacity for `needed` slots when the store must grow: 5% headroom (ghost counts move a little from
+    build to build; every slot costs all fields, so a larger margin is memory held for nothing)."""
+    return int(1.05 * needed) + 64
 
 
 class Particles:
@@ -161,7 +189,7 @@ class Particles:
             return
         start = self.n_total
         if start + n_new > self.capacity:
-            self.resize(int(1.25 * (start + n_new)) + 8)
+            self.resize(grown_capacity(start + n_new))
         stop = start + n_new
         # A ghost of a ghost maps to the original local source, composing the maps.
         root = self.ghost_src[src].copy()

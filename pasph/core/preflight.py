@@ -61,8 +61,8 @@ RESTART_CHECKS = {"Coordinates": "finite", "Velocities": "finite", "Masses": "po
 
 
 # The pre-flight memory estimate: a run's peak per particle by scheme (`make bench-memory` measures 1.6 kB
-# for 3D SPH, 3.4 kB for 3D ASPH), the initial conditions as a scene builds them (every rank builds all of
-# them), and the PM mesh per cell.
+# for 3D SPH, 3.4 kB for 3D ASPH), the initial conditions as a scene builds them (its share on each rank,
+# or all of them: `Scene.builds_parts`), and the PM mesh per cell.
 BYTES_PER_PARTICLE = {"sph": 1600, "asph": 3500}
 BYTES_PER_INITIAL_PARTICLE = 200
 BYTES_PER_MESH_CELL = 64
@@ -90,7 +90,8 @@ def check_memory(scene, cfg, comm, per_particle=0.0, extra_parameter=None):
         return
     count, parameter = estimate
     mesh = cfg.gravity.mesh ** scene.dimension if "gravity" in scene.physics else 0
-    per_rank = (count * BYTES_PER_INITIAL_PARTICLE + count / comm.size * (BYTES_PER_PARTICLE[cfg.smoothing.method] + per_particle)
+    building = count / comm.size if scene.builds_parts else count     # the scene builds only its share, or all
+    per_rank = (building * BYTES_PER_INITIAL_PARTICLE + count / comm.size * (BYTES_PER_PARTICLE[cfg.smoothing.method] + per_particle)
                 + mesh / comm.size * BYTES_PER_MESH_CELL)
     on_node = comm.ranks_on_node()
     need, have = per_rank * on_node, node_memory_bytes()
@@ -102,10 +103,70 @@ def check_memory(scene, cfg, comm, per_particle=0.0, extra_parameter=None):
                           f"than 80% of its {have / 2 ** 30:.1f} GiB")
 
 
+def agreed(comm, fn, *args):
+    """fn(*args) on every rank with one outcome: bad input found on any rank (a ConfigError, or an exception
+    raised in a user's scene file) ends every rank with the error of the lowest rank that found it, so
+    none waits for the others in a collective.  Anything else is a bug: it propagates (its traceback ends
+    that rank, and mpiexec the rest)."""
+    failure = None
+    try:
+        result = fn(*args)
+    except ConfigError as exc:
+        text = str(exc)
+        failure = (exc.field, text[len(exc.field) + 2:] if exc.field and text.startswith(f"{exc.field}: ") else text)
+        result = None
+    except Exception as exc:
+        where = user_scene_frame(exc)
+        if where is None:
+            raise
+        failure = ("scene", f"{where}: {type(exc).__name__}: {exc}")
+        result = None
+    failures = [f for f in comm.allgather(failure) if f is not None]
+    if failures:
+        raise ConfigError(*failures[0])
+    return result
+
+
+def user_scene_frame(exc):
+    """'file:line' of the innermost frame of a user's scene file in the exception's traceback, or None."""
+    found = None
+    tb = exc.__traceback__
+    while tb is not None:
+        if tb.tb_frame.f_globals.get("__name__", "").startswith("pasph_user_scene_"):
+            found = f"{tb.tb_frame.f_code.co_filename}:{tb.tb_lineno}"
+        tb = tb.tb_next
+    return found
+
+
+def check_initial_parts(comm, state, dimension):
+    """Every rank's share of the initial conditions (`Scene.initial_part`), checked with one outcome:
+    `check_initial_state` on each share, then what needs them all: some particles, and ids distinct
+    across the shares (gas and dark matter together)."""
+    agreed(comm, check_initial_state, state, dimension)
+    count = len(state.ids) + (len(state.dark_matter.ids) if state.dark_matter is not None else 0)
+    if comm.sum(len(state.ids)) == 0:
+        raise ConfigError("initial", "the scene has zero particles")
+    ids = state.ids if state.dark_matter is None else np.concatenate([state.ids, state.dark_matter.ids])
+    if comm.size > 1 and not distinct_everywhere(comm, ids.astype(np.int64)):
+        raise ConfigError("initial", f"duplicate ids: particle ids (gas and dark matter) must be distinct "
+                          f"over all {int(comm.sum(count))} particles")
+
+
+def distinct_everywhere(comm, ids):
+    """Whether this rank's `ids` are distinct from each other and from every other rank's (collective):
+    each id goes to rank id mod size, which checks its share."""
+    dest = ids % comm.size
+    order = np.argsort(dest, kind="stable")
+    counts = np.bincount(dest, minlength=comm.size)
+    blocks = np.split(ids[order].view(np.float64), np.cumsum(counts)[:-1])
+    mine = np.concatenate(comm.alltoallv(blocks, comm.exchange_counts(counts))).view(np.int64)
+    return comm.all(len(np.unique(mine)) == len(mine))
+
+
 def check_initial_state(state, dimension):
-    """A scene's initial conditions (all particles, identical on every rank, so every rank refuses alike):
-    real arrays of the right shapes, finite positions and velocities, masses, energies and spacings
-    finite and > 0, distinct integer ids; the dark matter likewise."""
+    """A scene's initial conditions (all particles, or one rank's share of them): real arrays of the right
+    shapes, finite positions and velocities, masses, energies and spacings finite and > 0, distinct
+    integer ids; the dark matter likewise (`check_initial_parts` adds what needs every share)."""
     species = [("initial", state.pos, state.vel, state.mass, state.ids,
                 {"u": state.u, "spacing": state.spacing})]
     if state.dark_matter is not None:
@@ -119,8 +180,6 @@ def check_initial_state(state, dimension):
                 raise ConfigError(label, f"{name} must be a numpy array of {'integers' if name == 'ids' else 'reals'}"
                                   f" (got {type(values).__name__} {getattr(values, 'dtype', '')})")
         n = len(ids)
-        if n == 0:
-            raise ConfigError(label, "the scene has zero particles")
         for name, values in arrays.items():
             expected = (n, dimension) if name in ("pos", "vel") else (n,)
             if values.shape != expected:

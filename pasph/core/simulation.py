@@ -33,7 +33,7 @@ from .config import ConfigError
 from .neighbour_list import NeighbourList
 from .ownership import make_decomposition, owned
 from .particles import ASPH_FIELDS, GHOST_SCALARS, GHOST_TENSORS, Particles, gas_fields
-from .preflight import check_initial_state, check_memory, check_restart, check_restart_geometry
+from .preflight import agreed, check_initial_parts, check_memory, check_restart, check_restart_geometry
 
 # Snapshot dataset <- particle field.  Everything a restart needs to continue bit for bit.
 SNAPSHOT_FIELDS = {
@@ -159,22 +159,26 @@ class Simulation:
     # ---- set-up -------------------------------------------------------------------------
     @classmethod
     def from_scene(cls, scene, cfg, comm):
-        """Fresh start: initial conditions for this rank's share of the global ids."""
+        """Fresh start: every rank builds its share of the initial conditions (by global index), and the
+        particles then move to the ranks whose slabs hold them."""
         check_memory(scene, cfg, comm)
-        state = scene.initial_conditions(cfg)
-        check_initial_state(state, scene.dimension)      # every rank holds all of it: all refuse alike
-        mine = owned(scene, cfg, comm, state.pos)
-        p = Particles(scene.dimension, int(mine.sum()), fields=run_gas_fields(scene, cfg))
+        state = agreed(comm, scene.initial_part, cfg, comm.rank, comm.size)
+        check_initial_parts(comm, state, scene.dimension)
+        p = Particles(scene.dimension, len(state.ids), fields=run_gas_fields(scene, cfg))
         n = p.n_local
-        p.pos[:n] = state.pos[mine]
-        p.vel[:n] = state.vel[mine]
-        p.mass[:n] = state.mass[mine]
-        p.u[:n] = state.u[mine]
-        p.ids[:n] = state.ids[mine]
+        p.pos[:n] = state.pos
+        p.vel[:n] = state.vel
+        p.mass[:n] = state.mass
+        p.u[:n] = state.u
+        p.ids[:n] = state.ids
         kappa = float(KAPPA[kernel_id(cfg.kernel.name)])
-        p.h[:n] = 2.0 * cfg.kernel.eta / kappa * state.spacing[mine]
-        sim = cls(scene, cfg, comm, p, x_extent=(state.pos[:, 0].min(), state.pos[:, 0].max()))
+        p.h[:n] = 2.0 * cfg.kernel.eta / kappa * state.spacing
+        x = state.pos[:, 0]
+        x_extent = (comm.min(float(x.min()) if n else math.inf), comm.max(float(x.max()) if n else -math.inf))
+        sim = cls(scene, cfg, comm, p, x_extent=x_extent)
         sim.boundaries.apply(p.pos[:n], p.vel[:n])
+        if sim.decomposition is not None:
+            sim.decomposition.migrate(p)
         for module in sim.modules:
             module.initial_state(sim, state)
         sim.viscosity.initialise(p)

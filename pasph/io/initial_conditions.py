@@ -104,10 +104,21 @@ def _dataset(gas, path, names, required=True, integer=False):
             if obj.size * 8 > MAX_DATASET_BYTES:
                 raise ConfigError("initial.file", f"{path}: PartType0/{name} has {obj.size:.3g} values, more than "
                                   f"this reader takes ({MAX_DATASET_BYTES / 2 ** 30:.0f} GiB)")
-            return name, obj[()]
+            return name, obj
     if required:
         raise ConfigError("initial.file", f"{path}: PartType0/{' or '.join(names)} is missing")
     return None, None
+
+
+def _rows(gas, path, names, n_all, start, stop, integer=False):
+    """(name, rows [start, stop)) of an optional per-particle dataset, its length checked, or (None, None)."""
+    name, values = _dataset(gas, path, names, required=False, integer=integer)
+    if values is None:
+        return None, None
+    if values.shape != (n_all,):
+        raise ConfigError("initial.file", f"{path}: PartType0/{name} must be {n_all} values (its shape is "
+                          f"{values.shape})")
+    return name, values[start:stop]
 
 
 def _units(fh):
@@ -126,37 +137,41 @@ def _units(fh):
     return UnitSystem(length_cgs=values["length"], mass_cgs=values["mass"], time_cgs=values["time"])
 
 
-def read_initial_conditions(path):
-    """The gas of an IC file, checked (see the module docstring)."""
+def read_initial_conditions(path, part=0, parts=1):
+    """The gas of an IC file, checked (see the module docstring): all of it, or share `part` of `parts`
+    (rows split in near-equal shares; only those rows are read, and the duplicate-id check then covers
+    the share: the driver checks across shares)."""
     try:
-        return _read(path)
+        return _read(path, part, parts)
     except (OSError, KeyError, RuntimeError) as exc:
         raise ConfigError("initial.file", f"{path}: unreadable ({type(exc).__name__}: {exc})") from None
 
 
-def _read(path):
+def _read(path, part, parts):
     with _open(path) as fh:
         dim, box = _header(fh, path)
         gas = fh.get("PartType0")
         if gas is None:
             raise ConfigError("initial.file", f"{path}: no PartType0 group (gas particles)")
-        _, pos = _dataset(gas, path, ("Coordinates",))
-        pos = np.asarray(pos, dtype=float)
-        if pos.ndim != 2 or pos.shape[1] not in (dim, 3) or len(pos) == 0:
+        _, coordinates = _dataset(gas, path, ("Coordinates",))
+        if len(coordinates.shape) != 2 or coordinates.shape[1] not in (dim, 3) or coordinates.shape[0] == 0:
             raise ConfigError("initial.file", f"{path}: PartType0/Coordinates must be N x {dim} or N x 3 "
-                              f"with N > 0 (got {pos.shape})")
+                              f"with N > 0 (got {coordinates.shape})")
+        n_all = coordinates.shape[0]
+        start, stop = n_all * part // parts, n_all * (part + 1) // parts
+        pos = np.asarray(coordinates[start:stop], dtype=float)
         n = len(pos)
         fields = {}
-        for key, names, width in (("vel", ("Velocities",), pos.shape[1]), ("mass", ("Masses",), None),
+        for key, names, width in (("vel", ("Velocities",), coordinates.shape[1]), ("mass", ("Masses",), None),
                                   ("u", ("InternalEnergy", "InternalEnergies"), None)):
             name, values = _dataset(gas, path, names)
-            expected = (n, width) if width else (n,)
-            if np.shape(values) != expected:
-                raise ConfigError("initial.file", f"{path}: PartType0/{name} has shape {np.shape(values)}, "
+            expected = (n_all, width) if width else (n_all,)
+            if values.shape != expected:
+                raise ConfigError("initial.file", f"{path}: PartType0/{name} has shape {values.shape}, "
                                   f"expected {expected}")
-            fields[key] = np.asarray(values, dtype=float)
-        h_name, h = _dataset(gas, path, ("SmoothingLengths", "SmoothingLength"), required=False)
-        id_name, ids = _dataset(gas, path, ("ParticleIDs",), required=False, integer=True)
+            fields[key] = np.asarray(values[start:stop], dtype=float)
+        h_name, h = _rows(gas, path, ("SmoothingLengths", "SmoothingLength"), n_all, start, stop)
+        id_name, ids = _rows(gas, path, ("ParticleIDs",), n_all, start, stop, integer=True)
         units = _units(fh)
     for name, values in (("Coordinates", pos), ("Velocities", fields["vel"])):
         if not np.all(np.isfinite(values)):
@@ -169,21 +184,21 @@ def _read(path):
     if outside.any():
         first = int(np.nonzero(outside)[0][0])
         raise ConfigError("initial.file", f"{path}: {int(outside.sum())} particles lie outside [0, BoxSize) "
-                          f"(the first, index {first}, at {pos[first].tolist()})")
+                          f"(the first, index {start + first}, at {pos[first].tolist()})")
     if ids is None:
-        ids = np.arange(n, dtype=np.int64)
+        ids = np.arange(start, stop, dtype=np.int64)
     else:
-        if np.shape(ids) != (n,) or not np.issubdtype(np.asarray(ids).dtype, np.integer):
-            raise ConfigError("initial.file", f"{path}: PartType0/{id_name} must be {n} integers")
+        if not np.issubdtype(np.asarray(ids).dtype, np.integer):
+            raise ConfigError("initial.file", f"{path}: PartType0/{id_name} must be {n_all} integers")
         if np.asarray(ids).max(initial=0) > np.iinfo(np.int64).max or np.asarray(ids).min(initial=0) < 0:
             raise ConfigError("initial.file", f"{path}: PartType0/{id_name} must lie in 0 .. 2^63 - 1")
         ids = np.asarray(ids).astype(np.int64)
         if len(np.unique(ids)) != n:
             raise ConfigError("initial.file", f"{path}: PartType0/{id_name} has duplicate ids")
     if h is not None:
-        if np.shape(h) != (n,) or not np.all(np.isfinite(h) & (np.asarray(h) > 0)):
-            raise ConfigError("initial.file", f"{path}: PartType0/{h_name} must be {n} finite values > 0")
+        if not np.all(np.isfinite(h) & (np.asarray(h) > 0)):
+            raise ConfigError("initial.file", f"{path}: PartType0/{h_name} must be {n_all} finite values > 0")
         spacing = np.asarray(h, dtype=float) / SWIFT_ETA
     else:
-        spacing = np.full(n, float(np.prod(box) / n) ** (1.0 / dim))
+        spacing = np.full(n, float(np.prod(box) / n_all) ** (1.0 / dim))
     return InitialConditionFile(dim, box, pos, vel, fields["mass"], fields["u"], ids, spacing, units)

@@ -202,5 +202,5 @@ def neighbour_pairs(pos, n_local, radius, dim, box_lo, box, periodic, capacity_h
                            grid.lo, grid.cs, grid.ncell, cell_start, cell_particles, owner, other)
         if count <= cap:
             break
-        cap = int(count * 1.2) + 16
+        cap = count                  # the same search again finds exactly `count` pairs
     return pairs_to_csr(owner, other, count, n_local)

@@ -24,6 +24,8 @@ same particles in the same order (`refresh`).
 """
 import numpy as np
 
+from ..core.particles import grown_capacity
+
 
 class SlabDecomposition:
     def __init__(self, comm, box_lo, box_hi, periodic_x, lo_estimate, hi_estimate):
@@ -66,9 +68,10 @@ class SlabDecomposition:
         n_new = n_keep + int(sum(counts))
         p.clear_ghosts()
         if n_new > p.capacity:
-            p.resize(int(1.25 * n_new) + 8)
-        for name, arr in p.arrays.items():
-            arr[:n_keep] = arr[keep]
+            p.resize(grown_capacity(n_new))
+        if n_keep < n:
+            for name, arr in p.arrays.items():
+                arr[:n_keep] = arr[keep]
         unpack_rows(np.concatenate(incoming).reshape(-1, width), layout, p, n_keep)
         p.n_local = n_new
         if count_empty and self.comm.min(n_new) == 0:
@@ -114,7 +117,7 @@ class SlabDecomposition:
         start = p.n_total
         total = sum(self.recv_counts)
         if start + total > p.capacity:
-            p.resize(int(1.25 * (start + total)) + 8)
+            p.resize(grown_capacity(start + total))
         unpack_rows(np.concatenate(incoming).reshape(-1, width), layout, p, start)
         slots = np.arange(start, start + total)
         p.ghost_src[slots] = slots         # remote ghosts are their own source (refreshed by MPI)

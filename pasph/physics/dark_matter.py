@@ -29,12 +29,13 @@ class DarkMatter(PhysicsModule):
         self.collisionless = Particles(dimension, 0, fields=COLLISIONLESS_FIELDS)
 
     def initial_state(self, sim, state):
+        """This rank's share of the scene's dark matter, moved to the ranks whose slabs hold it."""
         cold = state.dark_matter
-        mine = owned(sim.scene, sim.cfg, sim.comm, cold.pos, state.pos)
-        dm = self.collisionless = Particles(self.dimension, int(mine.sum()), fields=COLLISIONLESS_FIELDS)
+        dm = self.collisionless = Particles(self.dimension, len(cold.ids), fields=COLLISIONLESS_FIELDS)
         for name in ("pos", "vel", "mass", "ids"):
-            dm.arrays[name][: dm.n_local] = getattr(cold, name)[mine]
+            dm.arrays[name][: dm.n_local] = getattr(cold, name)
         sim.boundaries.apply(dm.pos[: dm.n_local], dm.vel[: dm.n_local])
+        self.after_rebuild(sim)
 
     def restart_state(self, sim, snapshot, path):
         cold = snapshot.species.get("PartType1")

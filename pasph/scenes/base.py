@@ -13,9 +13,15 @@ from ..core.config import ConfigError
 from ..core.units import UnitSystem
 
 
+def part_range(n, part, parts):
+    """[start, stop) of share `part` of `parts` near-equal shares of n global indices."""
+    return n * part // parts, n * (part + 1) // parts
+
+
 @dataclass
 class InitialState:
-    """Particles as a scene makes them: arrays over all particles of the scene, ids global."""
+    """Particles as a scene makes them: arrays over all particles of the scene (or over one part of them,
+    `Scene.initial_part`), ids global."""
     pos: np.ndarray
     vel: np.ndarray
     mass: np.ndarray
@@ -23,6 +29,14 @@ class InitialState:
     ids: np.ndarray
     spacing: np.ndarray             # local particle spacing: the first guess of h (density iteration fixes h)
     dark_matter: "CollisionlessState | None" = None     # scenes that declare dark_matter
+
+    def part(self, part, parts):
+        """Share `part` of `parts` by index (gas and dark matter each split alike)."""
+        start, stop = part_range(len(self.ids), part, parts)
+        dark = self.dark_matter.part(part, parts) if self.dark_matter is not None else None
+        return InitialState(pos=self.pos[start:stop], vel=self.vel[start:stop], mass=self.mass[start:stop],
+                            u=self.u[start:stop], ids=self.ids[start:stop], spacing=self.spacing[start:stop],
+                            dark_matter=dark)
 
 
 @dataclass
@@ -32,6 +46,11 @@ class CollisionlessState:
     vel: np.ndarray
     mass: np.ndarray
     ids: np.ndarray
+
+    def part(self, part, parts):
+        start, stop = part_range(len(self.ids), part, parts)
+        return CollisionlessState(pos=self.pos[start:stop], vel=self.vel[start:stop], mass=self.mass[start:stop],
+                                  ids=self.ids[start:stop])
 
 
 class Scene:
@@ -95,6 +114,19 @@ class Scene:
         n = cfg.initial.n_side ** self.dimension
         return (2 * n if "dark_matter" in self.physics else n), "initial.n_side"
 
+    def initial_part(self, cfg, part, parts):
+        """Share `part` of `parts` of the initial conditions, split by global index (each rank builds one;
+        the first migration then takes every particle to its slab).  The values depend only on the global
+        ids and seeds, never on the split.  The default builds them all and keeps the share; a scene that
+        can build a share alone overrides this (`builds_parts`), so that memory per rank falls as ranks
+        are added."""
+        return self.initial_conditions(cfg).part(part, parts)
+
+    @property
+    def builds_parts(self):
+        """Whether `initial_part` builds only its share (a scene overrides it), not all and keeps a share."""
+        return type(self).initial_part is not Scene.initial_part
+
     def initial_shape(self, cfg, ids):
         """ASPH: the shape of each particle's initial H (any scale; None: isotropic), from global ids:
         scenes whose initial conditions are a known deformation of a lattice give its Jacobian."""
@@ -151,6 +183,14 @@ class PlanarScene(Scene):
         vel = np.zeros_like(pos)
         vel[:, 0] = v
         return {"rho": rho, "vel": vel, "P": p}
+
+
+def lattice_at(n_per_dim, lo, hi, index):
+    """Points `index` (flat, in `lattice` order) of the lattice, without building the rest: the same
+    numbers as lattice(n_per_dim, lo, hi)[index]."""
+    cell = np.unravel_index(np.asarray(index), tuple(int(n) for n in n_per_dim))
+    return np.stack([lo[d] + (cell[d] + 0.5) * (hi[d] - lo[d]) / n_per_dim[d] for d in range(len(n_per_dim))],
+                    axis=1)
 
 
 def lattice(n_per_dim, lo, hi):

@@ -69,7 +69,11 @@ class FromFile(Scene):
         return units or UnitSystem.from_name(cfg.units.system)
 
     def initial_conditions(self, cfg):
-        ic = read_initial_conditions(cfg.initial.file)
+        return self.initial_part(cfg, 0, 1)
+
+    def initial_part(self, cfg, part, parts):
+        """Rows [start, stop) of the file's share `part` of `parts`: only those are read."""
+        ic = read_initial_conditions(cfg.initial.file, part, parts)
         if ic.dimension != self.dimension or not np.array_equal(ic.box, self.box_size):
             raise ConfigError("initial.file", f"{cfg.initial.file}: changed since the run was set up")
         return InitialState(pos=ic.pos, vel=ic.vel, mass=ic.mass, u=ic.u, ids=ic.ids, spacing=ic.spacing)

@@ -16,7 +16,7 @@ import numpy as np
 from ..analysis.pancake import shock_profile
 from ..core.boundaries import Boundaries
 from ..core.config import Param, merge, pos_float, pos_int
-from .base import CollisionlessState, InitialState, Scene, lattice, require
+from .base import CollisionlessState, InitialState, Scene, lattice, lattice_at, part_range, require
 from .comoving import ComovingScene
 
 
@@ -100,8 +100,10 @@ class Pancake1D(ComovingScene, Scene):
 
     def lagrangian_of_ids(self, cfg, ids):
         """q of particles from their ids (gas 0..N-1, dark matter N..2N-1, the same lattice)."""
-        q = self.lagrangian(cfg)
-        return q[np.asarray(ids) % len(q)]
+        n_lattice = self.n_lattice(cfg)
+        side = self.box_side(cfg)
+        return lattice_at(n_lattice, np.zeros(self.dimension), np.full(self.dimension, side),
+                          np.asarray(ids) % int(np.prod(n_lattice)))
 
     def initial_shape(self, cfg, ids):
         """The Zel'dovich map's Jacobian dx/dq = I - A cos(phase) k_hat k_hat^T at a_start: the lattice's
@@ -114,18 +116,26 @@ class Pancake1D(ComovingScene, Scene):
         return np.eye(self.dimension) - squeeze[:, None, None] * np.outer(k_hat, k_hat)
 
     def initial_conditions(self, cfg):
+        return self.initial_part(cfg, 0, 1)
+
+    def initial_part(self, cfg, part, parts):
+        """Lattice sites [start, stop) of this share: gas ids start..stop-1, dark matter n + the same, both
+        displaced by the Zel'dovich map (only the share's sites are built)."""
         i, a0 = cfg.initial, cfg.cosmology.a_start
-        q = self.lagrangian(cfg)
-        n = len(q)
+        n = int(np.prod(self.n_lattice(cfg)))
+        start, stop = part_range(n, part, parts)
+        ids = np.arange(start, stop, dtype=np.int64)
+        q = self.lagrangian_of_ids(cfg, ids)
+        m = len(q)
         volume = self.box_side(cfg) ** self.dimension
         x, v, over = self.zeldovich(cfg, q, a0)
         Boundaries(self.boundaries(cfg), *self.box(cfg)).apply(x, v)    # those displaced out: wrapped, as a run does
         u = i.T_i * self.u_per_kelvin(cfg) * over ** (2.0 / 3.0)
         spacing = self.box_side(cfg) / i.n_side * over ** (-1.0 / self.dimension)
-        dark = CollisionlessState(pos=x.copy(), vel=v.copy(), mass=np.full(n, (1.0 - i.omega_b) * volume / n),
-                                  ids=np.arange(n, 2 * n, dtype=np.int64))
-        return InitialState(pos=x, vel=v, mass=np.full(n, i.omega_b * volume / n), u=u,
-                            ids=np.arange(n, dtype=np.int64), spacing=spacing, dark_matter=dark)
+        dark = CollisionlessState(pos=x.copy(), vel=v.copy(), mass=np.full(m, (1.0 - i.omega_b) * volume / n),
+                                  ids=ids + n)
+        return InitialState(pos=x, vel=v, mass=np.full(m, i.omega_b * volume / n), u=u, ids=ids,
+                            spacing=spacing, dark_matter=dark)
 
     def distance(self, cfg, pos):
         """Signed distance from the nearest pancake plane along k_hat (periodic: plane spacing lambda = 1)."""

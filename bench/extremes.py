@@ -3,11 +3,21 @@ with standard SPH and ASPH, in the periodic two-interface tube of `sod1d` agains
 For each: it must run to its end (no non-finite or non-positive state: the health check would stop it),
 conserve energy within a stated bound, and its L1(rho) against the exact solution is reported.
 `make bench-extremes` runs them at 400 particles per unit length and writes bench/extremes.{md,json};
-tests/extremes runs them at 200 with the same bounds.
+tests/extremes runs them at 200 with the same bounds.  It then runs the fuzzing of tests/unit/test_fuzz.py
+at five times the suite's counts (500 generated --set cases, 125 damaged snapshots, 40 cases on 2 ranks:
+zero tracebacks, zero hangs, or the run fails) and a loop of SIGKILLs at random moments of a checkpointing
+run: no earlier snapshot or checkpoint corrupted, every run resumed from its newest complete file ending
+equal, bit for bit, to the uninterrupted run.
 """
+import glob
 import json
 import os
+import random
+import signal
+import subprocess
 import sys
+import tempfile
+import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
@@ -39,6 +49,83 @@ def run_case(name, method, n_dense, out_root):
             "rho_min": float(sim.gas["rho"].min())}
 
 
+KILLS = 20
+KILL_SETS = ["initial.n_side=48", "time.t_end=0.03", "output.checkpoint_every=10", "output.snapshots=4"]
+FINAL_FIELDS = ("Coordinates", "Velocities", "InternalEnergies", "Densities", "SmoothingLengths")
+
+
+def fuzz():
+    """tests/unit/test_fuzz.py at PASPH_FUZZ_SCALE=5; its pytest summary line."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    env = dict(os.environ, PASPH_FUZZ_SCALE="5")
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                           os.path.join(here, "..", "tests", "unit", "test_fuzz.py")],
+                          capture_output=True, text=True, env=env, timeout=3600)
+    summary = done.stdout.strip().splitlines()[-1] if done.stdout.strip() else done.stderr[-500:]
+    return {"cases": {"set_values": 500, "damaged_snapshots": 125, "two_ranks": 40}, "passed": done.returncode == 0,
+            "pytest": summary}
+
+
+def kill_loop(kills=KILLS, seed=12):
+    """sedov2d 48^2 with a checkpoint every 10 steps, killed `kills` times at random moments; each resumed
+    from its newest complete snapshot or checkpoint.  Returns one row per kill."""
+    from pasph.io.snapshot import SnapshotError, read_snapshot
+
+    def command(out, *extra):
+        cmd = [sys.executable, "-m", "pasph", "run", *extra, "--out", out, "--quiet"]
+        for entry in KILL_SETS:
+            cmd += ["--set", entry]
+        return cmd
+
+    def final(path):
+        snap = read_snapshot(path)
+        order = snap.gas["ParticleIDs"].argsort()
+        return {name: snap.gas[name][order] for name in FINAL_FIELDS}
+
+    def step_of(path):
+        try:
+            return read_snapshot(path).metadata["step"]
+        except SnapshotError:
+            return None
+
+    rng = random.Random(seed)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        whole = os.path.join(tmp, "whole")
+        t0 = time.perf_counter()
+        subprocess.run(command(whole, "sedov2d"), check=True, capture_output=True, timeout=600)
+        length = time.perf_counter() - t0
+        expected = final(os.path.join(whole, "snapshot_0003.h5"))
+        for k in range(kills):
+            out = os.path.join(tmp, f"killed{k}")
+            proc = subprocess.Popen(command(out, "sedov2d"), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            started = time.perf_counter()
+            while proc.poll() is None and not os.path.exists(os.path.join(out, "run.log")):
+                time.sleep(0.01)              # the first snapshot is written: the steps have begun
+            time.sleep(rng.uniform(0.0, 1.0) * (length - (time.perf_counter() - started)))
+            at = time.perf_counter() - started
+            proc.send_signal(signal.SIGKILL)
+            proc.wait()
+            files = glob.glob(os.path.join(out, "snapshot_[0-9][0-9][0-9][0-9].h5"))
+            corrupt = [os.path.basename(f) for f in files if step_of(f) is None]
+            candidates = [(step_of(f), f) for f in glob.glob(os.path.join(out, "checkpoint_*.h5")) + files]
+            candidates = sorted((s, f) for s, f in candidates if s is not None)
+            row = {"kill": k, "after_s": at, "corrupt_snapshots": corrupt, "resumed_from": None, "equal": False}
+            if candidates:
+                start = candidates[-1][1]
+                row["resumed_from"] = os.path.basename(start)
+                if os.path.basename(start) == "snapshot_0003.h5":
+                    result = final(start)
+                else:
+                    again = os.path.join(tmp, f"resumed{k}")
+                    subprocess.run([sys.executable, "-m", "pasph", "run", start, "--out", again, "--quiet"],
+                                   check=True, capture_output=True, timeout=600)
+                    result = final(os.path.join(again, "snapshot_0003.h5"))
+                row["equal"] = all((result[n] == expected[n]).all() for n in FINAL_FIELDS)
+            rows.append(row)
+    return rows
+
+
 def main():
     root = os.path.join("out", "extremes")
     rows = [run_case(name, method, 400, root) for name in CASES for method in ("sph", "asph")]
@@ -46,11 +133,19 @@ def main():
     for r in rows:
         lines.append(f"| {r['case']} | {r['method']} | {r['steps']} | {r['l1_rho']:.3g} | {r['energy']:.2g} | "
                      f"{r['rho_min']:.3g} | {r['u_min']:.3g} |")
+    fuzzed = fuzz()
+    lines += ["", f"Fuzzing ({fuzzed['cases']}): {'passed' if fuzzed['passed'] else 'FAILED'} ({fuzzed['pytest']})"]
+    kills = kill_loop()
+    good = sum(r["equal"] and not r["corrupt_snapshots"] for r in kills)
+    lines += ["", f"SIGKILL loop: {good} of {len(kills)} kills left no corrupt snapshot and resumed to the "
+              "uninterrupted run's final state bit for bit", "", "| kill | after [s] | resumed from | equal |",
+              "|---|---|---|---|"]
+    lines += [f"| {r['kill']} | {r['after_s']:.2f} | {r['resumed_from']} | {r['equal']} |" for r in kills]
     text = "\n".join(lines)
     print(text)
     here = os.path.dirname(os.path.abspath(__file__))
     with open(os.path.join(here, "extremes.json"), "w") as fh:
-        json.dump(rows, fh, indent=2)
+        json.dump({"cases": rows, "fuzz": fuzzed, "sigkill": kills}, fh, indent=2)
     with open(os.path.join(here, "extremes.md"), "w") as fh:
         fh.write(text + "\n")
 

@@ -4,8 +4,9 @@ A 3D periodic lattice of gas with a small random velocity field (written as an i
 run through `from_file`) for a few steps, at two sizes, each run in its own process.  The peak resident
 memory of each (the run's own `summary.json` `peak_memory_mb_per_rank`) gives the marginal cost per
 particle, (M_large - M_small) / (N_large - N_small), which leaves out the interpreter, Numba and the
-libraries; the larger size also runs on 2 ranks (memory per rank).  Results go to bench/memory.json and
-bench/memory.md; nothing here asserts a figure.
+libraries; then 10^6 particles (100^3) on 1 and on 2 ranks give the memory per rank of a 2-rank run against the
+1-rank run's (issue 12's figure).  Results go to bench/memory.json and bench/memory.md; nothing here
+asserts a figure.
 """
 import json
 import os
@@ -19,6 +20,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 BIN = os.path.dirname(sys.executable)
 SIDES = tuple(int(s) for s in os.environ.get("MEMORY_SIDES", "24,48").split(","))
+PER_RANK_SIDE = int(os.environ.get("MEMORY_PER_RANK_SIDE", "100"))
 
 
 def write_lattice_ic(path, side, seed=1):
@@ -54,32 +56,35 @@ def run(ic, side, out, method, ranks=1):
 
 
 def main():
-    rows = []
+    marginal, per_rank = [], []
     with tempfile.TemporaryDirectory() as tmp:
-        ics = {side: os.path.join(tmp, f"lattice{side}.hdf5") for side in SIDES}
+        sides = sorted(set(SIDES + (PER_RANK_SIDE,)))
+        ics = {side: os.path.join(tmp, f"lattice{side}.hdf5") for side in sides}
         counts = {side: write_lattice_ic(path, side) for side, path in ics.items()}
         for method in ("sph", "asph"):
-            peaks = {}
-            for side in SIDES:
-                s = run(ics[side], side, os.path.join(tmp, f"{method}{side}"), method)
-                peaks[side] = s["peak_memory_mb_per_rank"][0]
+            peaks = {side: run(ics[side], side, os.path.join(tmp, f"{method}{side}"), method)
+                     ["peak_memory_mb_per_rank"][0] for side in sides}
             small, large = SIDES[0], SIDES[-1]
-            marginal = (peaks[large] - peaks[small]) * 2 ** 20 / (counts[large] - counts[small])
-            two = run(ics[large], large, os.path.join(tmp, f"{method}{large}_2r"), method, ranks=2)
-            rows.append({"method": method, "n_small": counts[small], "n_large": counts[large],
-                         "peak_mb_small": peaks[small], "peak_mb_large": peaks[large],
-                         "bytes_per_particle": marginal,
-                         "peak_mb_per_rank_2_ranks": two["peak_memory_mb_per_rank"],
-                         "two_rank_over_one": max(two["peak_memory_mb_per_rank"]) / peaks[large]})
+            marginal.append({"method": method, "n_small": counts[small], "n_large": counts[large],
+                             "peak_mb_small": peaks[small], "peak_mb_large": peaks[large],
+                             "bytes_per_particle": (peaks[large] - peaks[small]) * 2 ** 20
+                             / (counts[large] - counts[small])})
+            two = run(ics[PER_RANK_SIDE], PER_RANK_SIDE, os.path.join(tmp, f"{method}{PER_RANK_SIDE}_2r"), method,
+                      ranks=2)["peak_memory_mb_per_rank"]
+            per_rank.append({"method": method, "n": counts[PER_RANK_SIDE], "peak_mb_1_rank": peaks[PER_RANK_SIDE],
+                             "peak_mb_per_rank_2_ranks": two,
+                             "two_rank_over_one": max(two) / peaks[PER_RANK_SIDE]})
     with open(os.path.join(HERE, "memory.json"), "w") as fh:
-        json.dump(rows, fh, indent=2)
-    lines = ["| scheme | N small | N large | peak MiB small | peak MiB large | marginal bytes / particle | "
-             "peak MiB per rank, 2 ranks (large) | 2 ranks / 1 rank |", "|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        lines.append(f"| {r['method']} | {r['n_small']} | {r['n_large']} | {r['peak_mb_small']:.0f} | "
-                     f"{r['peak_mb_large']:.0f} | {r['bytes_per_particle']:.0f} | "
-                     f"{', '.join(f'{m:.0f}' for m in r['peak_mb_per_rank_2_ranks'])} | "
-                     f"{r['two_rank_over_one']:.2f} |")
+        json.dump({"marginal": marginal, "per_rank": per_rank}, fh, indent=2)
+    lines = ["| scheme | N small | N large | peak MiB small | peak MiB large | marginal bytes / particle |",
+             "|---|---|---|---|---|---|"]
+    lines += [f"| {r['method']} | {r['n_small']} | {r['n_large']} | {r['peak_mb_small']:.0f} | "
+              f"{r['peak_mb_large']:.0f} | {r['bytes_per_particle']:.0f} |" for r in marginal]
+    lines += ["", "| scheme | N | peak MiB, 1 rank | peak MiB per rank, 2 ranks | 2 ranks / 1 rank |",
+              "|---|---|---|---|---|"]
+    lines += [f"| {r['method']} | {r['n']} | {r['peak_mb_1_rank']:.0f} | "
+              f"{', '.join(f'{m:.0f}' for m in r['peak_mb_per_rank_2_ranks'])} | {r['two_rank_over_one']:.3f} |"
+              for r in per_rank]
     with open(os.path.join(HERE, "memory.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     print("\n".join(lines))

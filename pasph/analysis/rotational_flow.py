@@ -12,7 +12,6 @@ flow's fixed point (the `rotational_flow2d` scene puts it at its box centre).
 """
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 PAPER_C = (1.0, 0.5, 3.0)
 
@@ -55,6 +54,8 @@ def trajectories(pos0, times, c=PAPER_C, rtol=1e-12):
         return np.concatenate([velocity(pos, c).ravel(), (velocity_gradient(pos, c) @ F).ravel()])
 
     y0 = np.concatenate([pos0.ravel(), np.broadcast_to(np.eye(2), (n, 2, 2)).ravel()])
+    from scipy.integrate import solve_ivp     # here: SciPy costs every run ~20 MB and a fifth of a second
+
     sol = solve_ivp(rhs, (0.0, times[-1]), y0, method="DOP853", t_eval=times, rtol=rtol, atol=1e-3 * rtol)
     if not sol.success:
         raise RuntimeError(f"trajectory integration failed: {sol.message}")

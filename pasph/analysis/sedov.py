@@ -41,7 +41,6 @@ import functools
 import math
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 # Volume measure dV = _MEASURE[nu] r^(nu-1) dr; planar counts both sides of the plane.
 _MEASURE = {1: 2.0, 2: 2.0 * math.pi, 3: 4.0 * math.pi}
@@ -84,6 +83,8 @@ def _similarity_solution(gamma, nu):
     w_shock = 2.0 / (gamma + 1.0) - 1.0 / gamma
     y0 = [math.log(w_shock), math.log((gamma + 1.0) / (gamma - 1.0)), 0.0]
     # The floor event ends the integration long before the nominal end ln xi = -1e4.
+    from scipy.integrate import solve_ivp     # here: SciPy costs every run ~20 MB and a fifth of a second
+
     sol = solve_ivp(_rhs, (0.0, -1e4), y0, method="DOP853", rtol=1e-13, atol=1e-15,
                     events=floor_reached, dense_output=True, args=(gamma, nu))
     if sol.status != 1:

@@ -73,6 +73,13 @@ class NeighbourList:
         self.rebuilds += 1
         self.force_rebuild = False
 
+    def forget(self):
+        """Start over as a restart does: the next pass builds a new list, and its rebalance weighs every
+        particle alike (no previous list), so that a run continued from a snapshot equals the run that wrote
+        it bit for bit on any rank count (the old list's length still sizes the new one's buffers)."""
+        self.force_rebuild = True
+        self.offsets = None
+
     def rebalance_and_migrate(self, particles):
         """Work per particle = its neighbour count in the previous list (1 before the first)."""
         n = particles.n_local

@@ -5,6 +5,7 @@ import os
 
 import numpy as np
 
+from ..io.snapshot import SnapshotError
 from .config import ConfigError
 
 
@@ -111,6 +112,8 @@ def agreed(comm, fn, *args):
     failure = None
     try:
         result = fn(*args)
+    except SnapshotError as exc:
+        failure, result = ("", str(exc)), None
     except ConfigError as exc:
         text = str(exc)
         failure = (exc.field, text[len(exc.field) + 2:] if exc.field and text.startswith(f"{exc.field}: ") else text)
@@ -136,6 +139,34 @@ def user_scene_frame(exc):
             found = f"{tb.tb_frame.f_code.co_filename}:{tb.tb_lineno}"
         tb = tb.tb_next
     return found
+
+
+class OwnRows:
+    """`read_snapshot`'s row choice for a restart: on the rank count that wrote the snapshot (its metadata's
+    `rank_counts`), each rank reads only its own rows, the state it had exactly; otherwise every rank reads
+    all and keeps its slab.  `own(species)` says which was done."""
+
+    def __init__(self, comm):
+        self.comm = comm
+        self.split = {}
+
+    def __call__(self, metadata, species, n):
+        counts = (metadata.get("rank_counts") or {}).get(species) if isinstance(metadata, dict) else None
+        own = (self.comm.size > 1 and isinstance(counts, list) and len(counts) == self.comm.size
+               and all(isinstance(c, int) and c >= 0 for c in counts) and sum(counts) == n)
+        self.split[species] = own
+        rank = self.comm.rank
+        return (sum(counts[:rank]), sum(counts[: rank + 1])) if own else (0, n)
+
+    def own(self, species):
+        return self.split.get(species, False)
+
+
+def check_distinct_ids(comm, path, id_arrays):
+    """A restart whose ranks read their own rows: ids distinct over every rank (each checked its own)."""
+    ids = np.concatenate([np.asarray(a, dtype=np.int64) for a in id_arrays]) if id_arrays else np.empty(0, np.int64)
+    if not distinct_everywhere(comm, ids):
+        raise ConfigError("restart", f"{path}: ParticleIDs has duplicate ids")
 
 
 def check_initial_parts(comm, state, dimension):

@@ -33,7 +33,7 @@ from .config import ConfigError
 from .neighbour_list import NeighbourList
 from .ownership import make_decomposition, owned
 from .particles import ASPH_FIELDS, GHOST_SCALARS, GHOST_TENSORS, Particles, gas_fields
-from .preflight import agreed, check_initial_parts, check_memory, check_restart, check_restart_geometry
+from .preflight import OwnRows, agreed, check_distinct_ids, check_initial_parts, check_memory, check_restart, check_restart_geometry
 
 # Snapshot dataset <- particle field.  Everything a restart needs to continue bit for bit.
 SNAPSHOT_FIELDS = {
@@ -147,6 +147,7 @@ class Simulation:
         self.id_sums = None
         self.viscous_loss = 0.0   # this rank's share of the viscous heat the caustic gate dropped so far
         self.last_checkpoint = None   # the newest complete checkpoint file of this run
+        self.restart_rows = None      # a restart's OwnRows: which snapshot rows this rank read
         self.modules = [PHYSICS_MODULES[name](cfg, self.dim) for name in scene.physics if name in PHYSICS_MODULES]
         for module in self.modules:
             module.attach(self)
@@ -193,7 +194,8 @@ class Simulation:
     @classmethod
     def from_snapshot(cls, path, comm, scene_lookup, overrides=None):
         """Restart from any snapshot: configuration and full particle state come from the file."""
-        snap = read_snapshot(path)
+        rows = OwnRows(comm)
+        snap = agreed(comm, read_snapshot, path, rows)
         meta = snap.metadata
         if not isinstance(meta, dict) or "scene" not in meta or not isinstance(meta.get("config"), dict):
             raise ConfigError("restart", f"{path}: not a pasph snapshot (no scene and config in its metadata)")
@@ -207,20 +209,26 @@ class Simulation:
         cfg = scene_config_from_values(scene, meta["config"], overrides or {})
         check_restart_geometry(path, snap, scene, cfg)
         gas = snap.species["PartType0"]
-        mine = owned(scene, cfg, comm, gas["Coordinates"])
-        p = Particles(scene.dimension, int(mine.sum()), fields=run_gas_fields(scene, cfg))
+        mine = slice(None) if rows.own("PartType0") else owned(scene, cfg, comm, gas["Coordinates"])
+        p = Particles(scene.dimension, len(gas["ParticleIDs"][mine]), fields=run_gas_fields(scene, cfg))
         fields = snapshot_fields(scene, p.arrays)
         for dataset, name in fields.items():
             if dataset in gas:
                 p.arrays[name][: p.n_local] = gas[dataset][mine]
             elif dataset not in OPTIONAL_RESTART_FIELDS:
                 raise ConfigError("restart", f"{path}: dataset PartType0/{dataset} is missing")
-        check_restart(path, snap, scene, cfg)
+        agreed(comm, check_restart, path, snap, scene, cfg)
+        if rows.own("PartType0"):
+            check_distinct_ids(comm, path, [s["ParticleIDs"] for s in snap.species.values() if "ParticleIDs" in s])
         totals0 = dict(meta["initial_totals"], momentum=np.asarray(meta["initial_totals"]["momentum"]))
         x = gas["Coordinates"][:, 0]
+        x_extent = (comm.min(float(x.min()) if len(x) else math.inf),
+                    comm.max(float(x.max()) if len(x) else -math.inf))
         sim = cls(scene, cfg, comm, p, t=meta["time"], step=meta["step"],
-                  next_output=meta["next_output"], initial_totals=totals0,
-                  x_extent=(x.min(), x.max()) if len(x) else None)
+                  next_output=meta["next_output"], initial_totals=totals0, x_extent=x_extent)
+        sim.restart_rows = rows
+        if rows.own("PartType0"):
+            sim.decomposition.restore_edges(meta.get("slab_edges"))
         for module in sim.modules:
             module.restart_state(sim, snap, path)
         sim.check_schedule(path)
@@ -525,6 +533,7 @@ class Simulation:
         species = {"PartType0": gas}
         for module in self.modules:
             species.update(module.particle_types(self))
+        counts = {name: self.comm.allgather(len(fields["ParticleIDs"])) for name, fields in species.items()}
         tot0 = dict(self.initial_totals)
         tot0["momentum"] = np.asarray(tot0["momentum"]).tolist()
         meta = {"pasph_version": __version__, "scene": self.scene.name, "config": self.cfg.to_dict(),
@@ -532,7 +541,9 @@ class Simulation:
                 "time": self.t, "step": self.step, "next_output": next_output,
                 "initial_totals": tot0, "ranks": self.comm.size,
                 "viscous_loss": self.comm.sum(self.viscous_loss),
-                "periodic": int(bool(np.all(self.boundaries.periodic)))}
+                "periodic": int(bool(np.all(self.boundaries.periodic))),
+                "rank_counts": counts,
+                "slab_edges": self.decomposition.edges.tolist() if self.decomposition is not None else None}
         common = dict(dimension=self.dim, box_size=self.boundaries.box, time=self.t, units=self.units,
                       metadata=meta, scale_factor=self.cosmology.a(self.t),
                       hydro_scheme={"Adiabatic index": self.cfg.hydro.gamma,
@@ -542,16 +553,12 @@ class Simulation:
         if self.comm.size == 1:
             write_snapshot(path, species=species, **common)
         elif self.collective_hdf5:
-            layout = {}
-            for name, fields in species.items():
-                counts = self.comm.allgather(len(fields["ParticleIDs"]))
-                layout[name] = (sum(counts), sum(counts[: self.comm.rank]))
+            layout = {name: (sum(c), sum(c[: self.comm.rank])) for name, c in counts.items()}
             write_snapshot(path, species=species, **common, collective=(self.comm.mpi_communicator(), layout))
         else:
             rank_path = f"{path[:-3]}.rank{self.comm.rank:04d}.h5"
             rank_meta = dict(meta, part_of=os.path.basename(path))
             write_snapshot(rank_path, species=species, **dict(common, metadata=rank_meta))
-            counts = {name: self.comm.allgather(len(fields["ParticleIDs"])) for name, fields in species.items()}
             self.comm.barrier()
             if self.comm.is_root:
                 shapes, sources = {}, {}
@@ -561,7 +568,7 @@ class Simulation:
                     sources[name] = [(os.path.basename(f"{path[:-3]}.rank{r:04d}.h5"), c)
                                      for r, c in enumerate(counts[name])]
                 write_snapshot(path, species=shapes, virtual_sources=sources, **common)
-        self.nlist.force_rebuild = True   # a restart from this file rebuilds too: identical lists
+        self.nlist.forget()   # a restart from this file starts with no list: the same build, the same slabs
 
     def run(self, out_dir):
         """Advance to t_end writing snapshots; return the summary (also written to summary.json)."""

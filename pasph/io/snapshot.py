@@ -873,8 +873,11 @@ def _check_virtual_sources(dataset, path: str, name: str) -> None:
                 raise SnapshotError(f"{path}: {name}: {file} is not a readable HDF5 file") from None
 
 
-def read_snapshot(path: str | os.PathLike) -> Snapshot:
+def read_snapshot(path: str | os.PathLike, rows=None) -> Snapshot:
     """Read a snapshot written by :func:`write_snapshot` (or a single-file SWIFT snapshot).
+
+    `rows(metadata, species, n)` -> (start, stop), when given, picks the rows of each particle type to read
+    (a restart on N ranks reads each rank's own rows only); every dataset's full length is still checked.
 
     Raises SnapshotError, naming the file and the missing or bad item, for a
     missing, non-HDF5, truncated or incomplete file.
@@ -899,7 +902,7 @@ def read_snapshot(path: str | os.PathLike) -> Snapshot:
     ctx = _Context()
     try:
         with handle:
-            return _read_open(handle, p, ctx)
+            return _read_open(handle, p, ctx, rows)
     except SnapshotError:
         raise
     except Exception as exc:
@@ -909,7 +912,7 @@ def read_snapshot(path: str | os.PathLike) -> Snapshot:
         ) from None
 
 
-def _read_open(f: h5py.File, p: str, ctx: _Context) -> Snapshot:
+def _read_open(f: h5py.File, p: str, ctx: _Context, rows=None) -> Snapshot:
     header = _group(f, "Header", p, ctx)
     dimension = int(_first(_attr(header, "Dimension", p, ctx)))
     if dimension not in (1, 2, 3):
@@ -975,6 +978,7 @@ def _read_open(f: h5py.File, p: str, ctx: _Context) -> Snapshot:
             continue
         group = _group(f, sname, p, ctx)
         n = int(num_part[index]) if index < len(num_part) else None
+        start, stop = rows(metadata, sname, n) if rows is not None and n is not None else (0, None)
         fields: dict[str, np.ndarray] = {}
         for name in group:
             link = group.get(name, getlink=True)
@@ -986,14 +990,14 @@ def _read_open(f: h5py.File, p: str, ctx: _Context) -> Snapshot:
             ctx.item = f"dataset /{sname}/{name}"
             if obj.is_virtual:
                 _check_virtual_sources(obj, p, f"/{sname}/{name}")
-            data = obj[()]
-            if not isinstance(data, np.ndarray) or data.ndim == 0:
+            if obj.ndim == 0:
                 raise SnapshotError(f"{p}: /{sname}/{name} is not a per-particle array")
-            if n is not None and data.shape[0] != n:
+            if n is not None and obj.shape[0] != n:
                 raise SnapshotError(
-                    f"{p}: /{sname}/{name} has {data.shape[0]} rows but "
+                    f"{p}: /{sname}/{name} has {obj.shape[0]} rows but "
                     f"Header/NumPart_ThisFile[{index}] is {n}"
                 )
+            data = obj[start:stop]
             kind = _decode(obj.attrs["pasph field kind"]) if "pasph field kind" in obj.attrs else None
             if kind is None:
                 spec = FIELDS.get(name)

@@ -44,6 +44,12 @@ class SlabDecomposition:
         self.rebalances = 0
         self.empty_builds = 0    # list builds after which some rank owned no particle
 
+    def restore_edges(self, edges):
+        """The slab edges a snapshot recorded (a restart on the rank count that wrote it), when they fit."""
+        edges = np.asarray(edges if edges is not None else [], dtype=float)
+        if edges.shape == self.edges.shape and np.all(np.isfinite(edges)) and np.all(np.diff(edges) >= 0):
+            self.edges = edges
+
     def owner(self, x):
         """Rank owning each x."""
         return np.clip(np.searchsorted(self.edges, x, side="right") - 1, 0, self.comm.size - 1)

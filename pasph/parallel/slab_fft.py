@@ -13,7 +13,6 @@ caller folds 1/n^D into its multiplier.  pyFFTW plans are built once per object.
 methods are used, so on one rank mpi4py is never imported.
 """
 import numpy as np
-import pyfftw
 
 PLANNERS = ("FFTW_ESTIMATE", "FFTW_MEASURE", "FFTW_PATIENT", "FFTW_EXHAUSTIVE")
 
@@ -26,6 +25,8 @@ def plane_ranges(n, size):
 
 
 def _plan(in_shape, in_dtype, out_shape, out_dtype, axes, direction, threads, planner):
+    import pyfftw        # here, not at import: runs without gravity never load it (~30 MB per rank)
+
     a = pyfftw.empty_aligned(in_shape, dtype=in_dtype)
     b = pyfftw.empty_aligned(out_shape, dtype=out_dtype)
     return pyfftw.FFTW(a, b, axes=axes, direction=direction, flags=(planner,), threads=threads)

@@ -44,8 +44,11 @@ class DarkMatter(PhysicsModule):
         missing = [ds for ds in DARK_MATTER_FIELDS if ds not in cold]
         if missing:
             raise ConfigError("restart", f"{path}: dataset PartType1/{missing[0]} is missing")
-        mine = owned(sim.scene, sim.cfg, sim.comm, cold["Coordinates"], snapshot.species["PartType0"]["Coordinates"])
-        dm = self.collisionless = Particles(self.dimension, int(mine.sum()), fields=COLLISIONLESS_FIELDS)
+        if sim.restart_rows.own("PartType1"):
+            mine = slice(None)           # this rank read its own rows of the snapshot
+        else:
+            mine = owned(sim.scene, sim.cfg, sim.comm, cold["Coordinates"], snapshot.species["PartType0"]["Coordinates"])
+        dm = self.collisionless = Particles(self.dimension, len(cold["ParticleIDs"][mine]), fields=COLLISIONLESS_FIELDS)
         for dataset, name in DARK_MATTER_FIELDS.items():
             dm.arrays[name][: dm.n_local] = cold[dataset][mine]
 

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.config import ConfigError
+from ..core.preflight import check_initial_state
 from ..core.units import UnitSystem
 
 
@@ -120,7 +121,9 @@ class Scene:
         ids and seeds, never on the split.  The default builds them all and keeps the share; a scene that
         can build a share alone overrides this (`builds_parts`), so that memory per rank falls as ranks
         are added."""
-        return self.initial_conditions(cfg).part(part, parts)
+        state = self.initial_conditions(cfg)
+        check_initial_state(state, self.dimension)        # before slicing hides an array of the wrong length
+        return state.part(part, parts)
 
     @property
     def builds_parts(self):

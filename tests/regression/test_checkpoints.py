@@ -4,6 +4,7 @@ checkpoints); SIGTERM writes a checkpoint and names it."""
 import glob
 import os
 import random
+import shutil
 import signal
 import subprocess
 import sys
@@ -97,3 +98,39 @@ def test_sigterm_writes_a_checkpoint_and_names_it(tmp_path):
     done = subprocess.run([sys.executable, "-m", "pasph", "run", named, "--out", str(tmp_path / "more"), "--quiet"],
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
+
+
+MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
+
+
+@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+def test_two_rank_resume_from_a_checkpoint_equals_the_uninterrupted_run_bit_for_bit(tmp_path):
+    """On the rank count that wrote it, each rank reads back its own rows and the slab edges: the run that
+    time.max_steps stopped after its step-20 checkpoint, resumed, ends equal to the whole run bit for bit.
+    The Gresho vortex carries particles across the slab edge at x = 1/2 both ways, so at the checkpoint some
+    sit outside the slab of the rank that holds them (they move at the next list build)."""
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    two = [MPIEXEC, "-n", "2"]
+    def gresho(out, *extra):
+        cmd = [sys.executable, "-m", "pasph", "run", "gresho2d", "--out", str(out), "--quiet"]
+        for entry in ("initial.n_side=32", "time.t_end=0.2", "neighbours.skin=0.5", "output.checkpoint_every=10",
+                      "output.snapshots=4") + extra:
+            cmd += ["--set", entry]
+        return two + cmd
+
+    whole = tmp_path / "whole"
+    assert subprocess.run(gresho(whole), capture_output=True, timeout=240, env=env).returncode == 0
+    cut = tmp_path / "cut"
+    stopped = subprocess.run(gresho(cut, "time.max_steps=25"), capture_output=True, text=True, timeout=240, env=env)
+    assert stopped.returncode == 3, stopped.stderr
+    checkpoint = cut / "checkpoint_00000020.h5"
+    assert checkpoint.exists()
+    done = subprocess.run(two + [sys.executable, "-m", "pasph", "run", str(checkpoint), "--out", str(tmp_path / "on"),
+                                 "--quiet", "--set", "time.max_steps=100000"],
+                          capture_output=True, text=True, timeout=240, env=env)
+    assert done.returncode == 0, done.stderr
+    resumed, snap = gas(tmp_path / "on" / "snapshot_0003.h5")
+    expected, reference = gas(whole / "snapshot_0003.h5")
+    assert snap.metadata["step"] == reference.metadata["step"]
+    for name in expected:
+        assert np.array_equal(resumed[name], expected[name]), name

@@ -5,6 +5,7 @@ or scribbled-on snapshots end with exit 0, 2 (bad input) or 3 (a run that fails 
 Particle counts and meshes are drawn small: bounding sizes is a separate check."""
 import itertools
 import math
+import os
 import shutil
 
 import pytest
@@ -20,6 +21,8 @@ from pasph.scenes import SCENES  # noqa: E402
 FUZZED_SCENES = ("sod1d", "sod2d", "noh2d", "gresho2d", "vacuum1d", "sedov2d", "pancake1d", "hdm2d_small")
 SIZE_KEYS = {"n_dense", "n_side", "rows_dense", "n_gas", "mesh", "n_per_wavelength", "max_steps", "snapshots"}
 COUNTER = itertools.count()
+# `make bench-extremes` raises the counts (PASPH_FUZZ_SCALE=5: 500 --set cases, 125 damaged snapshots, 40 on 2 ranks)
+SCALE = int(os.environ.get("PASPH_FUZZ_SCALE", "1"))
 
 values = st.one_of(
     st.integers(min_value=-10, max_value=10 ** 12),
@@ -89,7 +92,7 @@ def check_contract(code, err):
     assert all(line.startswith("pasph:") for line in lines), err
 
 
-@settings(max_examples=100, deadline=None, derandomize=True, database=None,
+@settings(max_examples=100 * SCALE, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(assignments())
 def test_fuzzed_set_values_keep_the_error_contract(tmp_path, capsys, case):
@@ -111,7 +114,7 @@ def snapshot(tmp_path_factory):
     return (out / "snapshot_0001.h5").read_bytes()
 
 
-@settings(max_examples=25, deadline=None, derandomize=True, database=None,
+@settings(max_examples=25 * SCALE, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(st.one_of(st.tuples(st.just("truncate"), st.floats(min_value=0.0, max_value=0.999)),
                  st.tuples(st.just("scribble"), st.floats(min_value=0.0, max_value=0.999))))
@@ -141,7 +144,7 @@ def test_fuzzed_set_values_on_two_ranks_end_every_rank():
         pytest.skip("no mpiexec")
     cases = []
 
-    @settings(max_examples=8, deadline=None, derandomize=True, database=None)
+    @settings(max_examples=8 * SCALE, deadline=None, derandomize=True, database=None)
     @given(assignments())
     def collect(case):
         cases.append(case)

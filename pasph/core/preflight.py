@@ -53,6 +53,24 @@ def check_restart(path, snap, scene, cfg):
                 raise ConfigError("restart", f"{path}: {species}/{dataset} must be {what}")
         if n and len(np.unique(fields["ParticleIDs"])) != n:
             raise ConfigError("restart", f"{path}: {species}/ParticleIDs has duplicate ids")
+        check_inside_box(path, species, fields.get("Coordinates"), scene, cfg)
+
+
+def check_inside_box(path, species, pos, scene, cfg):
+    """Positions inside the scene's box [lo, hi] along every periodic or walled axis (a run keeps them
+    there; a snapshot of the same scene written with another box origin would restart shifted)."""
+    if pos is None or not len(pos):
+        return
+    lo, hi = scene.box(cfg)
+    for d, kind in enumerate(scene.boundaries(cfg)):
+        if kind == "open":
+            continue
+        slack = 1e-9 * (hi[d] - lo[d])
+        x = pos[:, d]
+        if x.min() < lo[d] - slack or x.max() > hi[d] + slack:
+            raise ConfigError("restart", f"{path}: {species}/Coordinates along axis {d} span [{x.min():.6g}, "
+                              f"{x.max():.6g}], outside {scene.name}'s box [{lo[d]:g}, {hi[d]:g}] (a snapshot "
+                              "written before boxes started at 0?)")
 
 
 # restart datasets checked before the first step: finite, or finite and > 0

@@ -24,15 +24,25 @@ def yt_units(spec, dimension):
 
 
 class PasphFieldInfo(SwiftFieldInfo):
-    """SWIFT's fields, plus every field pasph registers (io/snapshot.py FIELDS) with its own units, densities
-    and pressures per D-volume."""
+    """SWIFT's fields (their yt aliases kept: ("gas", "density"), ...), plus every field pasph registers
+    (io/snapshot.py FIELDS), each in pasph's own units for the run's dimension: in 1D and 2D densities and
+    pressures are per D-volume (("PartType0", "Densities") in M L^-D), where SWIFT's reader would label
+    them per 3-volume; yt's own ("gas", "density") is per 3-volume by definition, so it is not aliased to
+    them there."""
 
     def __init__(self, ds, field_list, slice_info=None):
-        known = {entry[0] for entry in self.known_particle_fields} | {"InternalEnergies", "Densities",
-                                                                      "SmoothingLengths"}
-        self.known_particle_fields = self.known_particle_fields + tuple(
-            (name, (yt_units(spec, ds.dimensionality), [], None)) for name, spec in FIELDS.items()
-            if name not in known)
+        dimension = ds.dimensionality
+        swift = []
+        for name, (units, aliases, display) in self.known_particle_fields:
+            if name in FIELDS:
+                units = yt_units(FIELDS[name], dimension)
+                if units != yt_units(FIELDS[name], 3):
+                    aliases = []      # yt's ("gas", "density"), ("gas", "pressure") are per 3-volume by definition
+            swift.append((name, (units, aliases, display)))
+        swift = tuple(swift)
+        names = {entry[0] for entry in swift}
+        self.known_particle_fields = swift + tuple((name, (yt_units(spec, dimension), [], None))
+                                                   for name, spec in FIELDS.items() if name not in names)
         super().__init__(ds, field_list, slice_info)
 
 
@@ -53,6 +63,12 @@ class PasphDataset(SwiftDataset):
     @classmethod
     def _is_valid(cls, filename, *args, **kwargs):
         return is_pasph_snapshot(filename)
+
+    def _parse_parameter_file(self):
+        """SWIFT's reader gives a periodicity per run dimension; yt's particle index wants one per axis of
+        the 3-long box the file declares (a 1D or 2D run's unused axes are one box length thick)."""
+        super()._parse_parameter_file()
+        self._periodicity = tuple(self._periodicity) + (self._periodicity[0],) * (3 - len(self._periodicity))
 
     def _get_info_attributes(self, dataset):
         """The attributes of a group, one-element arrays as scalars (SWIFT's and pasph's layout stores

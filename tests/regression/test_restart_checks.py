@@ -128,3 +128,26 @@ def test_a_restart_does_not_clobber_its_run(runs, tmp_path, ranks):
     assert (run / "snapshot_0002.h5").read_bytes() == later
     forced = pasph("run", str(run / "snapshot_0001.h5"), "--out", str(run), "--force", "--quiet", ranks=ranks)
     assert forced.returncode == 0, forced.stderr
+
+
+@pytest.mark.parametrize("ranks", RANKS)
+def test_positions_outside_the_box_are_refused(runs, tmp_path, ranks):
+    """A snapshot whose particles lie outside the scene's periodic box (an older, centred box) would restart
+    shifted: refused, naming the axis and the box."""
+    run = copy_run(runs, "sod1d", tmp_path)
+    snap = run / "snapshot_0001.h5"
+    with h5py.File(snap, "r+") as fh:
+        fh["PartType0/Coordinates"][...] = fh["PartType0/Coordinates"][()] - 1.0
+    refused(pasph("run", str(snap), "--out", str(tmp_path / "x"), ranks=ranks), "axis 0", "outside", "box [0, 2]")
+
+
+def test_duplicate_ids_across_rank_files_are_refused(runs, tmp_path):
+    """On the rank count that wrote it each rank reads only its own rows: ids are still checked across ranks."""
+    if not MPIEXEC:
+        pytest.skip("needs a 2-rank run")
+    run = copy_run(runs, "sod2d", tmp_path)
+    with h5py.File(run / "snapshot_0001.rank0001.h5", "r") as fh:
+        other = int(fh["PartType0/ParticleIDs"][0])
+    with h5py.File(run / "snapshot_0001.rank0000.h5", "r+") as fh:
+        fh["PartType0/ParticleIDs"][0] = other
+    refused(pasph("run", str(run / "snapshot_0001.h5"), "--out", str(tmp_path / "x"), ranks=2), "duplicate ids")

@@ -36,3 +36,25 @@ def test_yt_loads_a_3d_snapshot_with_units(tmp_path):
         assert np.allclose(temperature, ours.gas["Temperatures"][mine], rtol=1e-10)
         dm_mass = ad["PartType1", "Mass"].to("g").v
         assert np.allclose(np.sort(dm_mass), np.sort(ours.species["PartType1"]["Masses"] * units.mass_cgs))
+
+
+def test_yt_labels_a_2d_density_per_area(tmp_path):
+    """In 2D a density is mass per area: ("PartType0", "Densities") carries M L^-2 and the snapshot's values;
+    yt's own ("gas", "density") is per 3-volume by definition and is not pasph's field there."""
+    assert main(["run", "sedov2d", "--out", str(tmp_path), "--quiet", "--set", "initial.n_side=16",
+                 "--set", "time.t_end=0.002", "--set", "output.snapshots=2"]) == 0
+    path = str(tmp_path / "snapshot_0001.h5")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        yt.set_log_level(40)
+        ds = yt.load(path)
+        assert ds.dimensionality == 2
+        ad = ds.all_data()
+        rho = ad["PartType0", "Densities"]
+        assert rho.units.dimensions == yt.units.dimensions.mass / yt.units.dimensions.length ** 2
+        order = np.argsort(ad["PartType0", "ParticleIDs"].v)
+        ours = read_snapshot(path)
+        mine = np.argsort(ours.gas["ParticleIDs"])
+        units = ours.units
+        expected = ours.gas["Densities"][mine] * units.mass_cgs / units.length_cgs ** 2
+        assert np.allclose(rho.to("g/cm**2").v[order], expected, rtol=1e-10)

@@ -38,16 +38,31 @@ def is_initial_conditions(path):
     try:
         with h5py.File(path, "r") as fh:
             return "PartType0" in fh and "pasph" not in fh
-    except (OSError, ValueError):
+    except (OSError, ValueError, KeyError, RuntimeError):      # damaged: the snapshot reader says how
         return False
 
 
+def _unreadable_as_bad_input(read):
+    """`read(path, ...)` with h5py's errors on a damaged file (OSError, KeyError, RuntimeError) turned into
+    one ConfigError naming the file."""
+    def guarded(path, *args):
+        try:
+            return read(path, *args)
+        except (OSError, KeyError, RuntimeError) as exc:
+            raise ConfigError("initial.file", f"{path}: unreadable ({type(exc).__name__}: {exc})") from None
+    guarded.__doc__ = read.__doc__
+    guarded.__name__ = read.__name__
+    return guarded
+
+
+@_unreadable_as_bad_input
 def read_header(path):
     """(dimension, box per dimension) of an IC file."""
     with _open(path) as fh:
         return _header(fh, path)
 
 
+@_unreadable_as_bad_input
 def read_units(path):
     """The file's code units (its Units group), or None."""
     with _open(path) as fh:
@@ -137,14 +152,12 @@ def _units(fh):
     return UnitSystem(length_cgs=values["length"], mass_cgs=values["mass"], time_cgs=values["time"])
 
 
+@_unreadable_as_bad_input
 def read_initial_conditions(path, part=0, parts=1):
     """The gas of an IC file, checked (see the module docstring): all of it, or share `part` of `parts`
     (rows split in near-equal shares; only those rows are read, and the duplicate-id check then covers
     the share: the driver checks across shares)."""
-    try:
-        return _read(path, part, parts)
-    except (OSError, KeyError, RuntimeError) as exc:
-        raise ConfigError("initial.file", f"{path}: unreadable ({type(exc).__name__}: {exc})") from None
+    return _read(path, part, parts)
 
 
 def _read(path, part, parts):

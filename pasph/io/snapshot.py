@@ -855,7 +855,7 @@ def _first(value: Any) -> Any:
     return arr[0]
 
 
-def _check_virtual_sources(dataset, path: str, name: str) -> None:
+def check_virtual_sources(dataset, path: str, name: str) -> None:
     """A virtual dataset reads its missing source files as zeros: name the first missing one instead."""
     here = os.path.dirname(os.path.abspath(path))
     for source in dataset.virtual_sources():
@@ -989,7 +989,7 @@ def _read_open(f: h5py.File, p: str, ctx: _Context, rows=None) -> Snapshot:
                 continue
             ctx.item = f"dataset /{sname}/{name}"
             if obj.is_virtual:
-                _check_virtual_sources(obj, p, f"/{sname}/{name}")
+                check_virtual_sources(obj, p, f"/{sname}/{name}")
             if obj.ndim == 0:
                 raise SnapshotError(f"{p}: /{sname}/{name} is not a per-particle array")
             if n is not None and obj.shape[0] != n:

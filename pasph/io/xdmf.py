@@ -14,6 +14,9 @@ from xml.sax.saxutils import escape
 import h5py
 import numpy as np
 
+from ..core.config import ConfigError
+from .snapshot import check_virtual_sources
+
 SPECIES = {"PartType0": "gas", "PartType1": "dark_matter"}
 NUMBER_TYPES = {"f": "Float", "i": "Int", "u": "UInt"}
 
@@ -34,35 +37,11 @@ def write_xdmf(run_dir, snapshot_paths, output=None):
     grids = {name: [] for name in SPECIES}
     for path in snapshot_paths:
         rel = os.path.relpath(os.path.abspath(path), os.path.dirname(os.path.abspath(output)))
-        with h5py.File(path, "r") as fh:
-            time = float(np.ravel(fh["Header"].attrs["Time"])[0])
-            for group, label in SPECIES.items():
-                if group not in fh or "Coordinates" not in fh[group]:
-                    continue
-                g = fh[group]
-                n = g["Coordinates"].shape[0]
-                if n == 0:
-                    continue
-                counts.add(n)
-                items = [f'<Time Value="{time!r}"/>',
-                         f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}" NodesPerElement="1">'
-                         + _data_item("xdmf_points.h5", f"/points_{n}", (n,), np.dtype(np.int64)) + "</Topology>",
-                         '<Geometry GeometryType="XYZ">'
-                         + _data_item(rel, f"/{group}/Coordinates", (n, 3), g["Coordinates"].dtype) + "</Geometry>"]
-                for name in sorted(g):
-                    ds = g[name]
-                    if name == "Coordinates" or not isinstance(ds, h5py.Dataset) or ds.dtype.kind not in NUMBER_TYPES:
-                        continue
-                    if ds.shape == (n,):
-                        kind = "Scalar"
-                    elif ds.shape == (n, 3):
-                        kind = "Vector"
-                    else:
-                        continue
-                    items.append(f'<Attribute Name="{escape(name)}" AttributeType="{kind}" Center="Node">'
-                                 + _data_item(rel, f"/{group}/{name}", ds.shape, ds.dtype) + "</Attribute>")
-                stem = os.path.splitext(os.path.basename(path))[0]
-                grids[group].append(f'<Grid Name="{label}_{stem}" GridType="Uniform">' + "".join(items) + "</Grid>")
+        try:
+            for group, grid in _snapshot_grids(path, rel, counts).items():
+                grids[group].append(grid)
+        except (OSError, KeyError, RuntimeError, ValueError) as exc:
+            raise ConfigError("export", f"{path}: unreadable ({type(exc).__name__}: {exc})") from None
     with h5py.File(points_file, "w") as fh:
         for n in sorted(counts):
             fh[f"points_{n}"] = np.arange(n, dtype=np.int64)
@@ -80,3 +59,40 @@ def write_xdmf(run_dir, snapshot_paths, output=None):
         os.replace(tmp, path)
         written.append(path)
     return written
+
+
+def _snapshot_grids(path, rel, counts):
+    """{particle type: its XDMF grid} of one snapshot (`rel`: its path from the descriptor)."""
+    out = {}
+    with h5py.File(path, "r") as fh:
+        time = float(np.ravel(fh["Header"].attrs["Time"])[0])
+        for group, label in SPECIES.items():
+            if group not in fh or "Coordinates" not in fh[group]:
+                continue
+            g = fh[group]
+            if g["Coordinates"].is_virtual:     # a missing rank file would read as zeros in ParaView
+                check_virtual_sources(g["Coordinates"], path, f"/{group}/Coordinates")
+            n = g["Coordinates"].shape[0]
+            if n == 0:
+                continue
+            counts.add(n)
+            items = [f'<Time Value="{time!r}"/>',
+                     f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}" NodesPerElement="1">'
+                     + _data_item("xdmf_points.h5", f"/points_{n}", (n,), np.dtype(np.int64)) + "</Topology>",
+                     '<Geometry GeometryType="XYZ">'
+                     + _data_item(rel, f"/{group}/Coordinates", (n, 3), g["Coordinates"].dtype) + "</Geometry>"]
+            for name in sorted(g):
+                ds = g[name]
+                if name == "Coordinates" or not isinstance(ds, h5py.Dataset) or ds.dtype.kind not in NUMBER_TYPES:
+                    continue
+                if ds.shape == (n,):
+                    kind = "Scalar"
+                elif ds.shape == (n, 3):
+                    kind = "Vector"
+                else:
+                    continue
+                items.append(f'<Attribute Name="{escape(name)}" AttributeType="{kind}" Center="Node">'
+                             + _data_item(rel, f"/{group}/{name}", ds.shape, ds.dtype) + "</Attribute>")
+            stem = os.path.splitext(os.path.basename(path))[0]
+            out[group] = f'<Grid Name="{label}_{stem}" GridType="Uniform">' + "".join(items) + "</Grid>"
+    return out

@@ -51,7 +51,7 @@ def is_pasph_snapshot(filename):
         with h5py.File(filename, mode="r") as handle:
             code = handle["Header"].attrs["Code"]
         return (code.decode("utf-8") if isinstance(code, bytes) else str(code)) == "pasph"
-    except (OSError, KeyError, TypeError, ValueError):
+    except (OSError, KeyError, TypeError, ValueError, RuntimeError):
         return False
 
 

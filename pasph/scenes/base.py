@@ -171,6 +171,21 @@ class Scene:
         return {}
 
 
+class RadialScene(Scene):
+    """A 2D scene whose exact solution depends on the distance r from the box centre (a blast, an
+    implosion): the profile is along r, its velocity v_r."""
+    profile_label = "r"
+
+    def profile_coordinate(self, cfg, pos):
+        """r from the box centre."""
+        d = pos - self.centre(cfg)
+        return np.hypot(d[:, 0], d[:, 1])
+
+    def profile_velocity(self, cfg, pos, vel):
+        r = self.profile_coordinate(cfg, pos)
+        return ((pos - self.centre(cfg)) * vel).sum(axis=1) / np.maximum(r, 1e-300)
+
+
 class PlanarScene(Scene):
     """A scene whose exact solution is a 1D profile along x (`tube_profile`: rho, v_x, P at x)."""
 

@@ -29,18 +29,17 @@ import numpy as np
 
 from ..analysis.noh import NohSolution, origin_density_deficit, preshock_heated
 from ..core.config import pos_float, pos_int
-from .base import InitialState, Scene, centred_lattice, require
+from .base import InitialState, RadialScene, centred_lattice, require
 
 # The shock must stay within this fraction of r_valid at t_end, so a band of
 # undisturbed pre-shock gas is left to compare with.
 SHOCK_FRACTION = 0.8
 
 
-class Noh2D(Scene):
+class Noh2D(RadialScene):
     name = "noh2d"
     summary = "2D cylindrical Noh implosion on a lattice with open edges, exact reference"
     dimension = 2
-    profile_label = "r"
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.6}}
     initial = {
         "n_side": pos_int(64, "particles per side of the box"),
@@ -110,15 +109,6 @@ class Noh2D(Scene):
     def solution(self, cfg):
         i = cfg.initial
         return NohSolution(cfg.hydro.gamma, 2, rho0=i.rho0, v0=i.v0)
-
-    def profile_coordinate(self, cfg, pos):
-        """r from the implosion centre (the box centre)."""
-        d = pos - self.centre(cfg)
-        return np.hypot(d[:, 0], d[:, 1])
-
-    def profile_velocity(self, cfg, pos, vel):
-        r = self.profile_coordinate(cfg, pos)
-        return ((pos - self.centre(cfg)) * vel).sum(axis=1) / np.maximum(r, 1e-300)
 
     def _exact(self, cfg, t, r):
         """(rho, v_r, P); the cold pre-shock P = 0 replaced by the ambient gas compressed adiabatically."""

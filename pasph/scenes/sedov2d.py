@@ -11,14 +11,13 @@ import numpy as np
 
 from ..analysis.sedov import SedovSolution
 from ..core.config import Param, pos_float, pos_int
-from .base import InitialState, Scene, lattice, require
+from .base import InitialState, RadialScene, lattice, require
 
 
-class Sedov2D(Scene):
+class Sedov2D(RadialScene):
     name = "sedov2d"
     summary = "2D Sedov-Taylor blast wave on a lattice, exact self-similar reference"
     dimension = 2
-    profile_label = "r"
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.1}}
     initial = {
         "n_side": pos_int(64, "particles per side of the box"),
@@ -59,15 +58,6 @@ class Sedov2D(Scene):
     def solution(self, cfg):
         i = cfg.initial
         return SedovSolution(i.energy, i.rho0, cfg.hydro.gamma, 2)
-
-    def profile_coordinate(self, cfg, pos):
-        """r from the blast centre (the box centre)."""
-        d = pos - self.centre(cfg)
-        return np.hypot(d[:, 0], d[:, 1])
-
-    def profile_velocity(self, cfg, pos, vel):
-        r = self.profile_coordinate(cfg, pos)
-        return ((pos - self.centre(cfg)) * vel).sum(axis=1) / np.maximum(r, 1e-300)
 
     def reference_profile(self, cfg, t, coord):
         rho, v, p = self.solution(cfg).profile(coord, t)

@@ -2,28 +2,23 @@
 the same problem run as a built-in scene; bad files end with one line and exit 2 on 1 and 2 ranks."""
 import os
 import shutil
-import subprocess
-import sys
 
 import h5py
 import numpy as np
 import pytest
 
+from cli_runs import MPIEXEC
+from cli_runs import pasph as run_pasph
 from pasph.core.config import build_schema, resolve
 from pasph.io.snapshot import read_snapshot
 from pasph.scenes import get_scene
 
 swiftsimio = pytest.importorskip("swiftsimio")
-MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
 SOD = ["time.t_end=0.05", "hydro.gamma=1.4", "kernel.eta=1.0", "output.snapshots=2"]
 
 
-def pasph(*args, ranks=0, cwd=None):
-    cmd = [sys.executable, "-m", "pasph", *args]
-    if ranks:
-        cmd = [MPIEXEC, "-n", str(ranks)] + cmd
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=240, env=env, cwd=cwd)
+def pasph(*args, **kwargs):
+    return run_pasph(*args, timeout=240, **kwargs)
 
 
 def sets(values):

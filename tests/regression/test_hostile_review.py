@@ -1,29 +1,11 @@
 """Cases a hostile review found (one line, exit 2, no traceback, no hang, on 1 and 2 ranks)."""
 import os
-import shutil
-import subprocess
-import sys
 
 import h5py
 import numpy as np
 import pytest
 
-MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
-
-
-def pasph(*args, ranks=0, cwd=None):
-    cmd = [sys.executable, "-m", "pasph", *args]
-    if ranks:
-        cmd = [MPIEXEC, "-n", str(ranks)] + cmd
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=env, cwd=cwd)
-
-
-def refused(done, *words):
-    lines = done.stderr.strip().splitlines()
-    assert done.returncode == 2, done.stderr[-1500:]
-    assert len(lines) == 1 and lines[0].startswith("pasph: error:") and "Traceback" not in done.stderr, done.stderr
-    assert all(w in lines[0] for w in words), lines[0]
+from cli_runs import MPIEXEC, pasph, refused
 
 
 @pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")

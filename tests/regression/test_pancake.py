@@ -9,7 +9,6 @@ import sys
 import numpy as np
 import pytest
 
-from pasph.analysis.pancake import shock_profile
 from pasph.core.config import build_schema, resolve
 from pasph.io.snapshot import read_snapshot
 from pasph.scenes import get_scene

@@ -4,23 +4,14 @@ file, bad fields and duplicate ids, and clobbering the original run end with one
 import json
 import os
 import shutil
-import subprocess
-import sys
 
 import h5py
 import numpy as np
 import pytest
 
-MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
+from cli_runs import MPIEXEC, pasph, refused
+
 RANKS = (1, 2) if MPIEXEC else (0,)
-
-
-def pasph(*args, ranks=0):
-    cmd = [sys.executable, "-m", "pasph", *args]
-    if ranks:
-        cmd = [MPIEXEC, "-n", str(ranks)] + cmd
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=env)
 
 
 @pytest.fixture(scope="module")
@@ -34,14 +25,6 @@ def runs(tmp_path_factory):
                 "--set", "time.t_end=0.02", "--set", "output.snapshots=3", ranks=2 if MPIEXEC else 0)
     assert two.returncode == 0, two.stderr
     return root
-
-
-def refused(done, *words):
-    lines = done.stderr.strip().splitlines()
-    assert done.returncode == 2, done.stderr[-2000:]
-    assert len(lines) == 1 and lines[0].startswith("pasph: error:"), done.stderr
-    assert all(w in lines[0] for w in words), lines[0]
-    assert "Traceback" not in done.stdout + done.stderr
 
 
 def edit_metadata(snap, **changes):

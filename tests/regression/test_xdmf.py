@@ -48,3 +48,20 @@ def test_xdmf_time_series_of_a_two_rank_run(tmp_path):
             assert np.array_equal(point_data["Densities"], snap.gas["Densities"])
             assert np.array_equal(point_data["Velocities"][:, :2], snap.gas["Velocities"])
             assert np.array_equal(point_data["ShockedFlags"], snap.gas["ShockedFlags"])
+
+
+def test_export_names_a_missing_rank_file_and_a_damaged_snapshot(tmp_path):
+    """A 2-rank snapshot whose rank file is gone, or a scribbled file: one line, exit 2, no descriptor."""
+    from cli_runs import MPIEXEC, pasph, refused
+
+    if MPIEXEC is None:
+        pytest.skip("no mpiexec")
+    run = tmp_path / "run"
+    done = pasph("run", "sod2d", "--out", str(run), "--quiet", "--set", "initial.n_dense=32", "--set",
+                 "time.t_end=0.01", "--set", "output.snapshots=2", ranks=2)
+    assert done.returncode == 0, done.stderr
+    os.remove(run / "snapshot_0001.rank0001.h5")
+    refused(pasph("export", "xdmf", str(run)), "snapshot_0001.rank0001.h5", "missing")
+    assert not (run / "run.xdmf").exists()
+    (run / "snapshot_0001.h5").write_bytes(b"\x89HDF\r\n\x1a\n" + bytes(200))
+    refused(pasph("export", "xdmf", str(run)), "snapshot_0001.h5")

@@ -218,122 +218,6 @@ def aniso_gradient(kid, dim, norm, g, det_g, dx, out, eta):
 UNHEATED_LOST, UNHEATED_TO_CLOSER, UNHEATED_INVISCID = 0, 1, 2
 
 
-@njit(cache=True, inline="always")
-def sph_pair_gradients(kid, dim, norm, kappa, r, r2, hi, hj, si2, tensor_average, dx, gi, gbar):
-    """SPH: grad W(r, h_i) (own kernel, into `gi`) and the pair's mean gradient (into `gbar`), the average of
-    both kernels' or, with `tensor_average`, that of W(r, (h_i + h_j) / 2); False outside both supports."""
-    sj2 = (kappa * hj) ** 2
-    if r2 >= si2 and r2 >= sj2:
-        return False
-    fi = 0.0
-    if r2 < si2:
-        _, dwi = w_dw(kid, dim, r / hi)
-        fi = norm * dwi / (hi ** (dim + 1) * r)
-    fj = 0.0
-    if r2 < sj2:
-        _, dwj = w_dw(kid, dim, r / hj)
-        fj = norm * dwj / (hj ** (dim + 1) * r)
-    if tensor_average:
-        hm = 0.5 * (hi + hj)
-        _, dwm = w_dw(kid, dim, r / hm)
-        fbar = norm * dwm / (hm ** (dim + 1) * r)
-    else:
-        fbar = 0.5 * (fi + fj)
-    for a in range(dim):
-        gi[a] = fi * dx[a]
-        gbar[a] = fbar * dx[a]
-    return True
-
-
-@njit(cache=True, inline="always")
-def asph_pair_gradients(kid, dim, norm, kappa2, gten, mten, det_g, i, j, tensor_average, dx, mri, mrj, gi, gj,
-                        gbar, gmean, hinv, eta):
-    """ASPH: grad W(r, G_i) (into `gi`) and the pair's mean gradient (into `gbar`), the average of both
-    ellipses' or, with `tensor_average`, that of W(r, (G_i + G_j) / 2); False outside both ellipses."""
-    qi2 = metric_quadratic(mten, i, dim, dx, mri)
-    qj2 = metric_quadratic(mten, j, dim, dx, mrj)
-    if qi2 >= kappa2 and qj2 >= kappa2:
-        return False
-    metric_gradient(kid, dim, norm, det_g[i], qi2, mri, gi)
-    metric_gradient(kid, dim, norm, det_g[j], qj2, mrj, gj)
-    if tensor_average:
-        for a in range(dim):
-            for b in range(dim):
-                gmean[a, b] = 0.5 * (gten[i, a, b] + gten[j, a, b])
-        det_mean = inverse_small(gmean, dim, hinv)
-        aniso_gradient(kid, dim, norm, gmean, det_mean, dx, gbar, eta)
-    else:
-        for a in range(dim):
-            gbar[a] = 0.5 * (gi[a] + gj[a])
-    return True
-
-
-@njit(cache=True, inline="always")
-def approach_mu(aniso, dim, kappa, half_kappa, hten, h, i, j, dx, dv, r2, vr_h, hubble, eps2, hbar, hinv):
-    """mu_ij of an approaching pair: v . eta / (|eta|^2 + eps^2) with eta_ij = Hbar^-1 r in support-2h
-    units (ASPH, Hbar = (H_i + H_j) / 2), or h_ij v.r / (r^2 + eps^2 h_ij^2) with the mean h (SPH)."""
-    if aniso:
-        for a in range(dim):
-            for b in range(dim):
-                hbar[a, b] = 0.5 * (hten[i, a, b] + hten[j, a, b]) * half_kappa
-        inverse_small(hbar, dim, hinv)
-        ve = 0.0
-        e2 = 0.0
-        for a in range(dim):
-            e = 0.0
-            for b in range(dim):
-                e += hinv[a, b] * dx[b]
-            ve += e * (dv[a] + hubble * dx[a])
-            e2 += e * e
-        return ve / (e2 + eps2)
-    hij = 0.25 * kappa * (h[i] + h[j])   # mean h in support-2h units
-    return hij * vr_h / (r2 + eps2 * hij * hij)
-
-
-@njit(cache=True, inline="always")
-def monaghan_pi(mu, i, j, alpha, balsara, cs, rho, alpha_beta_ratio):
-    """Pi_ij = f_ij (-a_ij c_ij mu + b_ij mu^2) / rho_ij: mean alpha, Balsara factor, sound speed, density."""
-    aij = 0.5 * (alpha[i] + alpha[j]) * 0.5 * (balsara[i] + balsara[j])
-    cij = 0.5 * (cs[i] + cs[j])
-    return (-aij * cij * mu + alpha_beta_ratio * aij * mu * mu) / (0.5 * (rho[i] + rho[j]))
-
-
-@njit(cache=True, inline="always")
-def heating_share(heat, inversion, i, j, unheated, visc):
-    """(share of the pair's viscous dissipation that i takes, whether it is lost): 2 heat_i / (heat_i +
-    heat_j) when either is heated; with neither, all to the member closer to inversion (halves on a tie)
-    or none (lost, when the pair has viscosity)."""
-    heat_sum = heat[i] + heat[j]
-    if heat_sum > 0.0:
-        return 2.0 * heat[i] / heat_sum, False
-    if unheated == UNHEATED_TO_CLOSER:
-        return (2.0 if inversion[i] > inversion[j] else (1.0 if inversion[i] == inversion[j] else 0.0)), False
-    return 0.0, visc != 0.0
-
-
-@njit(cache=True, inline="always")
-def add_velocity_derivatives(want_gradient, dim, mj, dv, dx, gi, lmat, cmat, rot):
-    """The pair's share of the own-kernel velocity derivatives: the full gradient into `lmat` (and its
-    correction matrix into `cmat`), or just div v and curl v into rot = (div, curl_x, curl_y, curl_z)."""
-    if want_gradient > 0:
-        for a in range(dim):
-            for b in range(dim):
-                lmat[a, b] -= mj * dv[a] * gi[b]
-        if want_gradient > 1:
-            for a in range(dim):
-                for b in range(dim):
-                    cmat[a, b] -= mj * dx[a] * gi[b]
-        return
-    for a in range(dim):
-        rot[0] -= mj * dv[a] * gi[a]
-    if dim == 2:
-        rot[3] -= mj * (dv[1] * gi[0] - dv[0] * gi[1])
-    elif dim == 3:
-        rot[1] -= mj * (dv[2] * gi[1] - dv[1] * gi[2])
-        rot[2] -= mj * (dv[0] * gi[2] - dv[2] * gi[0])
-        rot[3] -= mj * (dv[1] * gi[0] - dv[0] * gi[1])
-
-
 @njit(cache=True)
 def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat,
                  inversion, n_local, offsets, neighbours, dim, box, periodic, kid, aniso, tensor_average,
@@ -375,13 +259,13 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     kappa = KAPPA[kid]
     norm = NORM[kid, dim - 1]
     half_kappa = 0.5 * kappa
-    kappa2 = kappa * kappa
     dx = np.zeros(3)
     dv = np.zeros(3)
     gi = np.zeros(3)
     gj = np.zeros(3)
     mri = np.zeros(3)
     mrj = np.zeros(3)
+    kappa2 = kappa * kappa
     gbar = np.zeros(3)
     hbar = np.zeros((3, 3))
     hinv = np.zeros((3, 3))
@@ -389,7 +273,6 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     eta = np.zeros(3)
     lmat = np.zeros((3, 3))
     cmat = np.zeros((3, 3))
-    rot = np.zeros(4)
     for i in range(n_local):
         hi = h[i]
         si2 = (kappa * hi) ** 2
@@ -402,7 +285,10 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
         du_lost = 0.0
         lmat[:, :] = 0.0
         cmat[:, :] = 0.0
-        rot[:] = 0.0
+        div_sum = 0.0
+        curl0 = 0.0
+        curl1 = 0.0
+        curl2 = 0.0
         vs = 2.0 * cs[i]
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbours[k]
@@ -417,19 +303,67 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
                 continue
             r = math.sqrt(r2)
             if aniso:
-                inside = asph_pair_gradients(kid, dim, norm, kappa2, gten, mten, det_g, i, j, tensor_average, dx,
-                                             mri, mrj, gi, gj, gbar, gmean, hinv, eta)
+                qi2 = metric_quadratic(mten, i, dim, dx, mri)
+                qj2 = metric_quadratic(mten, j, dim, dx, mrj)
+                if qi2 >= kappa2 and qj2 >= kappa2:
+                    continue
+                metric_gradient(kid, dim, norm, det_g[i], qi2, mri, gi)
+                metric_gradient(kid, dim, norm, det_g[j], qj2, mrj, gj)
+                if tensor_average:
+                    for a in range(dim):
+                        for b in range(dim):
+                            gmean[a, b] = 0.5 * (gten[i, a, b] + gten[j, a, b])
+                    det_mean = inverse_small(gmean, dim, hinv)
+                    aniso_gradient(kid, dim, norm, gmean, det_mean, dx, gbar, eta)
+                else:
+                    for a in range(dim):
+                        gbar[a] = 0.5 * (gi[a] + gj[a])
             else:
-                inside = sph_pair_gradients(kid, dim, norm, kappa, r, r2, hi, h[j], si2, tensor_average, dx, gi,
-                                            gbar)
-            if not inside:
-                continue
+                hj = h[j]
+                sj2 = (kappa * hj) ** 2
+                if r2 >= si2 and r2 >= sj2:
+                    continue
+                fi = 0.0
+                if r2 < si2:
+                    _, dwi = w_dw(kid, dim, r / hi)
+                    fi = norm * dwi / (hi ** (dim + 1) * r)
+                fj = 0.0
+                if r2 < sj2:
+                    _, dwj = w_dw(kid, dim, r / hj)
+                    fj = norm * dwj / (hj ** (dim + 1) * r)
+                if tensor_average:
+                    hm = 0.5 * (hi + hj)
+                    _, dwm = w_dw(kid, dim, r / hm)
+                    fbar = norm * dwm / (hm ** (dim + 1) * r)
+                else:
+                    fbar = 0.5 * (fi + fj)
+                for a in range(dim):
+                    gi[a] = fi * dx[a]
+                    gbar[a] = fbar * dx[a]
             visc = 0.0
             vr_h = vr + hubble * r2        # physical approach speed x r
             if vr_h < 0.0:
-                mu = approach_mu(aniso, dim, kappa, half_kappa, hten, h, i, j, dx, dv, r2, vr_h, hubble, eps2,
-                                 hbar, hinv)
-                visc = monaghan_pi(mu, i, j, alpha, balsara, cs, rho, alpha_beta_ratio)
+                if aniso:
+                    # eta_ij = Hbar^-1 r in support-2h units; mu = v . eta / (|eta|^2 + eps^2)
+                    for a in range(dim):
+                        for b in range(dim):
+                            hbar[a, b] = 0.5 * (hten[i, a, b] + hten[j, a, b]) * half_kappa
+                    inverse_small(hbar, dim, hinv)
+                    ve = 0.0
+                    e2 = 0.0
+                    for a in range(dim):
+                        e = 0.0
+                        for b in range(dim):
+                            e += hinv[a, b] * dx[b]
+                        ve += e * (dv[a] + hubble * dx[a])
+                        e2 += e * e
+                    mu = ve / (e2 + eps2)
+                else:
+                    hij = 0.25 * kappa * (hi + h[j])   # mean h in support-2h units
+                    mu = hij * vr_h / (r2 + eps2 * hij * hij)
+                aij = 0.5 * (alpha[i] + alpha[j]) * 0.5 * (balsara[i] + balsara[j])
+                cij = 0.5 * (cs[i] + cs[j])
+                visc = (-aij * cij * mu + alpha_beta_ratio * aij * mu * mu) / (0.5 * (rho[i] + rho[j]))
                 if unheated == UNHEATED_INVISCID and heat[i] + heat[j] == 0.0:
                     visc = 0.0
                 v_sig = cs[i] + cs[j] - 3.0 * vr_h / r
@@ -452,7 +386,17 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
                 du_p += 0.5 * mj * q_press * gv
             else:
                 du_p += mj * pi_term * gv
-            share, lost = heating_share(heat, inversion, i, j, unheated, visc)
+            # the pair's viscous dissipation goes to its heated members: halves when both are, all to
+            # one when only it is (energy is lost only between two unheated particles)
+            heat_sum = heat[i] + heat[j]
+            lost = False
+            if heat_sum > 0.0:
+                share = 2.0 * heat[i] / heat_sum
+            elif unheated == UNHEATED_TO_CLOSER:
+                share = 2.0 if inversion[i] > inversion[j] else (1.0 if inversion[i] == inversion[j] else 0.0)
+            else:
+                share = 0.0
+                lost = visc != 0.0
             gv_h = gv
             if hubble != 0.0:
                 gr = 0.0
@@ -469,7 +413,25 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
                 for a in range(dim):
                     gr += gbar[a] * dx[a]
                 du_p += mj * alpha_u * v_u * (u[i] - u[j]) / rho_ij * gr / r
-            add_velocity_derivatives(want_gradient, dim, mj, dv, dx, gi, lmat, cmat, rot)
+            # own-kernel velocity derivatives: the full gradient and its correction matrix, or
+            # just div v and curl v
+            if want_gradient > 0:
+                for a in range(dim):
+                    for b in range(dim):
+                        lmat[a, b] -= mj * dv[a] * gi[b]
+                if want_gradient > 1:
+                    for a in range(dim):
+                        for b in range(dim):
+                            cmat[a, b] -= mj * dx[a] * gi[b]
+            else:
+                for a in range(dim):
+                    div_sum -= mj * dv[a] * gi[a]
+                if dim == 2:
+                    curl2 -= mj * (dv[1] * gi[0] - dv[0] * gi[1])
+                elif dim == 3:
+                    curl0 -= mj * (dv[2] * gi[1] - dv[1] * gi[2])
+                    curl1 -= mj * (dv[0] * gi[2] - dv[2] * gi[0])
+                    curl2 -= mj * (dv[1] * gi[0] - dv[0] * gi[1])
         acc[i, 0] = ax
         if dim > 1:
             acc[i, 1] = ay
@@ -478,7 +440,6 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
         dudt[i] = du_p + du_v
         dudt_lost[i] = du_lost
         inv_rho = 1.0 / rho[i]
-        div_sum, curl0, curl1, curl2 = rot[0], rot[1], rot[2], rot[3]
         if want_gradient > 0:
             for a in range(dim):
                 div_sum += lmat[a, a]

@@ -218,6 +218,54 @@ def aniso_gradient(kid, dim, norm, g, det_g, dx, out, eta):
 UNHEATED_LOST, UNHEATED_TO_CLOSER, UNHEATED_INVISCID = 0, 1, 2
 
 
+@njit(cache=True, inline="always")
+def sph_pair_factors(kid, dim, norm, r, r2, hi, hj, si2, sj2, tensor_average):
+    """(f_i, f_ij): grad W(r, h_i) = f_i r (own kernel) and the pair's mean gradient f_ij r, the average
+    of both kernels' or, with `tensor_average`, that of W(r, (h_i + h_j) / 2).  Scalars in and out: a pair
+    function that took arrays would pay a reference count per array and pair (2.5x on the force loop)."""
+    fi = 0.0
+    if r2 < si2:
+        _, dwi = w_dw(kid, dim, r / hi)
+        fi = norm * dwi / (hi ** (dim + 1) * r)
+    fj = 0.0
+    if r2 < sj2:
+        _, dwj = w_dw(kid, dim, r / hj)
+        fj = norm * dwj / (hj ** (dim + 1) * r)
+    if tensor_average:
+        hm = 0.5 * (hi + hj)
+        _, dwm = w_dw(kid, dim, r / hm)
+        return fi, norm * dwm / (hm ** (dim + 1) * r)
+    return fi, 0.5 * (fi + fj)
+
+
+@njit(cache=True, inline="always")
+def sph_mu(kappa, hi, hj, vr_h, r2, eps2):
+    """mu_ij = h_ij v.r / (r^2 + eps^2 h_ij^2) of an approaching pair, h_ij the mean h in support-2h units."""
+    hij = 0.25 * kappa * (hi + hj)
+    return hij * vr_h / (r2 + eps2 * hij * hij)
+
+
+@njit(cache=True, inline="always")
+def monaghan_pi(mu, alpha_i, alpha_j, balsara_i, balsara_j, cs_i, cs_j, rho_i, rho_j, alpha_beta_ratio):
+    """Pi_ij = f_ij (-a_ij c_ij mu + b_ij mu^2) / rho_ij: mean alpha, Balsara factor, sound speed, density."""
+    aij = 0.5 * (alpha_i + alpha_j) * 0.5 * (balsara_i + balsara_j)
+    cij = 0.5 * (cs_i + cs_j)
+    return (-aij * cij * mu + alpha_beta_ratio * aij * mu * mu) / (0.5 * (rho_i + rho_j))
+
+
+@njit(cache=True, inline="always")
+def heating_share(heat_i, heat_j, inversion_i, inversion_j, unheated, visc):
+    """(share of the pair's viscous dissipation that i takes, whether it is lost): 2 heat_i / (heat_i +
+    heat_j) when either is heated; with neither, all to the member closer to inversion (halves on a tie)
+    or none (lost, when the pair has viscosity)."""
+    heat_sum = heat_i + heat_j
+    if heat_sum > 0.0:
+        return 2.0 * heat_i / heat_sum, False
+    if unheated == UNHEATED_TO_CLOSER:
+        return (2.0 if inversion_i > inversion_j else (1.0 if inversion_i == inversion_j else 0.0)), False
+    return 0.0, visc != 0.0
+
+
 @njit(cache=True)
 def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat,
                  inversion, n_local, offsets, neighbours, dim, box, periodic, kid, aniso, tensor_average,
@@ -323,20 +371,7 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
                 sj2 = (kappa * hj) ** 2
                 if r2 >= si2 and r2 >= sj2:
                     continue
-                fi = 0.0
-                if r2 < si2:
-                    _, dwi = w_dw(kid, dim, r / hi)
-                    fi = norm * dwi / (hi ** (dim + 1) * r)
-                fj = 0.0
-                if r2 < sj2:
-                    _, dwj = w_dw(kid, dim, r / hj)
-                    fj = norm * dwj / (hj ** (dim + 1) * r)
-                if tensor_average:
-                    hm = 0.5 * (hi + hj)
-                    _, dwm = w_dw(kid, dim, r / hm)
-                    fbar = norm * dwm / (hm ** (dim + 1) * r)
-                else:
-                    fbar = 0.5 * (fi + fj)
+                fi, fbar = sph_pair_factors(kid, dim, norm, r, r2, hi, hj, si2, sj2, tensor_average)
                 for a in range(dim):
                     gi[a] = fi * dx[a]
                     gbar[a] = fbar * dx[a]
@@ -359,11 +394,9 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
                         e2 += e * e
                     mu = ve / (e2 + eps2)
                 else:
-                    hij = 0.25 * kappa * (hi + h[j])   # mean h in support-2h units
-                    mu = hij * vr_h / (r2 + eps2 * hij * hij)
-                aij = 0.5 * (alpha[i] + alpha[j]) * 0.5 * (balsara[i] + balsara[j])
-                cij = 0.5 * (cs[i] + cs[j])
-                visc = (-aij * cij * mu + alpha_beta_ratio * aij * mu * mu) / (0.5 * (rho[i] + rho[j]))
+                    mu = sph_mu(kappa, hi, h[j], vr_h, r2, eps2)
+                visc = monaghan_pi(mu, alpha[i], alpha[j], balsara[i], balsara[j], cs[i], cs[j], rho[i], rho[j],
+                                   alpha_beta_ratio)
                 if unheated == UNHEATED_INVISCID and heat[i] + heat[j] == 0.0:
                     visc = 0.0
                 v_sig = cs[i] + cs[j] - 3.0 * vr_h / r
@@ -388,15 +421,7 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
                 du_p += mj * pi_term * gv
             # the pair's viscous dissipation goes to its heated members: halves when both are, all to
             # one when only it is (energy is lost only between two unheated particles)
-            heat_sum = heat[i] + heat[j]
-            lost = False
-            if heat_sum > 0.0:
-                share = 2.0 * heat[i] / heat_sum
-            elif unheated == UNHEATED_TO_CLOSER:
-                share = 2.0 if inversion[i] > inversion[j] else (1.0 if inversion[i] == inversion[j] else 0.0)
-            else:
-                share = 0.0
-                lost = visc != 0.0
+            share, lost = heating_share(heat[i], heat[j], inversion[i], inversion[j], unheated, visc)
             gv_h = gv
             if hubble != 0.0:
                 gr = 0.0

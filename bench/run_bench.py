@@ -37,6 +37,8 @@ def run_case(scene_name, sets):
     with tempfile.TemporaryDirectory() as out:
         summary = sim.run(out)
     p, nl = sim.p, sim.nlist
+    if nl.offsets is None:            # the last snapshot let the list go (a restart would build it too)
+        nl.build(p, sim.geometry, sim.boundaries, sim.comm)
     owners = np.repeat(np.arange(p.n_local), np.diff(nl.offsets))
     r = np.linalg.norm(p.pos[owners] - p.pos[nl.neighbours], axis=1)   # the y wrap is far from most pairs
     r = np.minimum(r, np.linalg.norm((p.pos[owners] - p.pos[nl.neighbours] + 0.5 * sim.geometry.box)

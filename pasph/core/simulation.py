@@ -182,6 +182,7 @@ class Simulation:
             sim.decomposition.migrate(p)
         for module in sim.modules:
             module.initial_state(sim, state)
+        del state, x                     # copied: the first list build is this rank's peak on N ranks
         sim.viscosity.initialise(p)
         if sim.smoothing.method == "asph":
             sim.start_asph()

@@ -9,7 +9,7 @@ from .from_file import FromFile
 from .gresho2d import Gresho2D
 from .hdm2d import Hdm2D, Hdm2DSmall
 from .kelvin_helmholtz2d import KelvinHelmholtz2D
-from .noh2d import Noh2D
+from .noh2d import Noh2D, Noh3D
 from .pancake1d import Pancake1D
 from .pancake2d_tilted import Pancake2DTilted
 from .pancake3d import Pancake3D
@@ -24,7 +24,7 @@ from .sod2d import Sod2D
 from .vacuum1d import Vacuum1D
 from .vacuum2d import Vacuum2D
 
-SCENES = {cls.name: cls for cls in (Sod1D, Sod2D, Sedov2D, Noh2D, Gresho2D, PlaneWave1D, PlaneWave2D,
+SCENES = {cls.name: cls for cls in (Sod1D, Sod2D, Sedov2D, Noh2D, Noh3D, Gresho2D, PlaneWave1D, PlaneWave2D,
                                     PlaneWave3D, RotationalFlow2D, Vacuum1D, Vacuum2D,
                                     Pancake1D, Pancake2DTilted, Pancake3D, KelvinHelmholtz2D, Hdm2D, Hdm2DSmall,
                                     FromFile, RayleighTaylor2D)}

@@ -172,14 +172,14 @@ class Scene:
 
 
 class RadialScene(Scene):
-    """A 2D scene whose exact solution depends on the distance r from the box centre (a blast, an
+    """A 2D or 3D scene whose exact solution depends on the distance r from the box centre (a blast, an
     implosion): the profile is along r, its velocity v_r."""
     profile_label = "r"
 
     def profile_coordinate(self, cfg, pos):
         """r from the box centre."""
         d = pos - self.centre(cfg)
-        return np.hypot(d[:, 0], d[:, 1])
+        return np.hypot(d[:, 0], d[:, 1]) if self.dimension == 2 else np.sqrt((d * d).sum(axis=1))
 
     def profile_velocity(self, cfg, pos, vel):
         r = self.profile_coordinate(cfg, pos)

@@ -43,7 +43,7 @@ class Noh2D(RadialScene):
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.6}}
     initial = {
         "n_side": pos_int(64, "particles per side of the box"),
-        "half_width": pos_float(1.0, "half-width L of the box [0, 2L)^2, the implosion at its centre"),
+        "half_width": pos_float(1.0, "half-width L of the box [0, 2L)^D, the implosion at its centre"),
         "rho0": pos_float(1.0, "ambient density"),
         "v0": pos_float(1.0, "inflow speed towards the centre"),
         "P_ambient": pos_float(1e-6, "ambient pressure"),
@@ -80,22 +80,22 @@ class Noh2D(RadialScene):
                 f"lower t_end or raise initial.half_width")
 
     def box(self, cfg):
-        return np.zeros(2), np.full(2, 2.0 * cfg.initial.half_width)
+        return np.zeros(self.dimension), np.full(self.dimension, 2.0 * cfg.initial.half_width)
 
     def boundaries(self, cfg):
-        return ("open", "open")
+        return ("open",) * self.dimension
 
     # ---- particles -------------------------------------------------------------------
     def initial_conditions(self, cfg):
         i = cfg.initial
         lo, hi = self.box(cfg)
-        pos = centred_lattice((i.n_side, i.n_side), lo, hi)
+        pos = centred_lattice((i.n_side,) * self.dimension, lo, hi)
         dx = self.spacing(cfg)
         n = len(pos)
         r = self.profile_coordinate(cfg, pos)
         # The centred lattice holds the centre exactly (odd n_side; r = 0 there) or not at all.
         rhat = np.where(r[:, None] > 0, (pos - self.centre(cfg)) / np.where(r > 0, r, 1.0)[:, None], 0.0)
-        mass = np.full(n, i.rho0 * dx * dx)
+        mass = np.full(n, i.rho0 * dx * dx if self.dimension == 2 else i.rho0 * dx ** self.dimension)
         u = np.full(n, self.initial_energy(cfg))
         return InitialState(pos=pos, vel=-i.v0 * rhat, mass=mass, u=u,
                             ids=np.arange(n, dtype=np.int64), spacing=np.full(n, dx))
@@ -108,7 +108,7 @@ class Noh2D(RadialScene):
     # ---- reference -------------------------------------------------------------------
     def solution(self, cfg):
         i = cfg.initial
-        return NohSolution(cfg.hydro.gamma, 2, rho0=i.rho0, v0=i.v0)
+        return NohSolution(cfg.hydro.gamma, self.dimension, rho0=i.rho0, v0=i.v0)
 
     def _exact(self, cfg, t, r):
         """(rho, v_r, P); the cold pre-shock P = 0 replaced by the ambient gas compressed adiabatically."""
@@ -145,3 +145,13 @@ class Noh2D(RadialScene):
         n = p.n_local
         return {"origin_density_deficit": float(self.origin_density_deficit(cfg, t, p.pos[:n], p.rho[:n])),
                 "preshock_heated": int(self.preshock_heated(cfg, t, p.pos[:n], p.u[:n], p.rho[:n]))}
+
+
+class Noh3D(Noh2D):
+    """The spherical Noh implosion: the same scene on a cubic lattice in [0, 2L)^3 (64 rho0 behind the
+    shock for gamma = 5/3), at 32^3 by default."""
+    name = "noh3d"
+    summary = "3D spherical Noh implosion on a lattice with open faces, exact reference"
+    dimension = 3
+    defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.5}}
+    initial = dict(Noh2D.initial, n_side=pos_int(32, "particles per side of the box"))

@@ -1,4 +1,4 @@
-"""The extremes suite beyond the tubes (issue 12): the Noh implosion with every viscosity switch, expansion
+"""The extremes suite beyond the tubes (issue 12): the Noh implosion with every viscosity switch and in 3D, expansion
 into vacuum, a cold pancake whose shock heats the gas by over 8 decades in temperature, H driven to its
 axis-ratio limiter, and runs of one and two particles; each with SPH and ASPH.  Every run must end (the
 per-step health check stops a non-finite or non-positive state), keep rho and u positive, conserve energy
@@ -43,6 +43,19 @@ def test_noh_with_every_switch(tmp_path, method, switch):
     inside = scene.comparison_mask(cfg, gas["pos"])
     exact = scene.reference(cfg, sim.time, gas["pos"][inside])["rho"]
     assert np.mean(np.abs(gas["rho"][inside] - exact)) / np.mean(exact) < NOH_L1_BOUND[switch]
+
+
+@pytest.mark.parametrize("method", ["sph", "asph"])
+def test_spherical_noh(tmp_path, method):
+    """noh3d at 16^3 to t = 0.3 (64x compression behind the shock): measured L1 0.32 (SPH) / 0.33 (ASPH)."""
+    sim, summary, gas = run(tmp_path, "noh3d", initial={"n_side": 16}, time={"t_end": 0.3},
+                            smoothing={"method": method})
+    assert energy_error(summary) < ENERGY_BOUND
+    scene, cfg = sim.scene, sim.config
+    inside = scene.comparison_mask(cfg, gas["pos"])
+    exact = scene.reference(cfg, sim.time, gas["pos"][inside])["rho"]
+    assert inside.sum() > 500
+    assert np.mean(np.abs(gas["rho"][inside] - exact)) / np.mean(exact) < 0.5
 
 
 @pytest.mark.parametrize("method", ["sph", "asph"])

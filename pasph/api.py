@@ -110,7 +110,8 @@ class Simulation:
 
     @property
     def gas(self):
-        """This rank's gas particles: {field: array} (pos, vel, mass, u, rho, pressure, h, H, ids, ...)."""
+        """This rank's gas particles: {field: array} (pos, vel, mass, u, rho, pressure, h, ids, ...; H, G and
+        the velocity gradient only where the run carries them: ASPH, and the switches that read the gradient)."""
         return self._fields(self._driver.p)
 
     @property

@@ -47,8 +47,9 @@ SNAPSHOT_FIELDS = {
     "PreviousVelocityDivergences": "divv_old", "ViscousHeatLossRates": "dudt_lost",
     "SmallestHAxes": "h_lo", "LargestHAxes": "h_hi",
 }
-# Restart fields that snapshots of earlier versions lack: zeros, or (the H axes) computed from H.
-OPTIONAL_RESTART_FIELDS = {"ViscousHeatLossRates", "SmallestHAxes", "LargestHAxes"}
+# Restart fields a snapshot may lack (earlier versions; SPH runs that did not compute the gradient, restarted
+# with a switch or ASPH that reads it): zeros, or (the H axes) computed from H.
+OPTIONAL_RESTART_FIELDS = {"ViscousHeatLossRates", "SmallestHAxes", "LargestHAxes", "VelocityGradients"}
 
 register_field("VelocityDivergences", time=-1, a_scale=-1, description="SPH estimate of div v (comoving gradient)")
 register_field("VelocityCurls", time=-1, a_scale=-1, description="SPH estimate of |curl v| (comoving gradient)")
@@ -179,7 +180,7 @@ class Simulation:
         sim = cls(scene, cfg, comm, p, x_extent=x_extent)
         sim.boundaries.apply(p.pos[:n], p.vel[:n])
         if sim.decomposition is not None:
-            sim.decomposition.migrate(p)
+            sim.decomposition.migrate(p, count_empty=False)       # not a list build
         for module in sim.modules:
             module.initial_state(sim, state)
         del state, x                     # copied: the first list build is this rank's peak on N ranks

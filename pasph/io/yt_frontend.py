@@ -44,6 +44,16 @@ class PasphFieldInfo(SwiftFieldInfo):
         self.known_particle_fields = swift + tuple((name, (yt_units(spec, dimension), [], None))
                                                    for name, spec in FIELDS.items() if name not in names)
         super().__init__(ds, field_list, slice_info)
+        # SWIFT's reader appends its own InternalEnergies, Densities and SmoothingLengths (per 3-volume, with
+        # their aliases) after these; yt reads the list only later, when it sets the fields up.  One entry per
+        # field, in pasph's units, with SWIFT's aliases where the units agree with theirs (3D) and none else.
+        merged = {}
+        for name, (units, aliases, display) in self.known_particle_fields:
+            if name not in merged:
+                merged[name] = (units, list(aliases), display)
+            elif name in FIELDS and yt_units(FIELDS[name], dimension) == yt_units(FIELDS[name], 3):
+                merged[name][1].extend(a for a in aliases if a not in merged[name][1])
+        self.known_particle_fields = tuple((name, entry) for name, entry in merged.items())
 
 
 def is_pasph_snapshot(filename):

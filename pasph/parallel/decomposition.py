@@ -47,7 +47,8 @@ class SlabDecomposition:
     def restore_edges(self, edges):
         """The slab edges a snapshot recorded (a restart on the rank count that wrote it), when they fit."""
         edges = np.asarray(edges if edges is not None else [], dtype=float)
-        if edges.shape == self.edges.shape and np.all(np.isfinite(edges)) and np.all(np.diff(edges) >= 0):
+        if (edges.shape == self.edges.shape and np.all(np.isfinite(edges[1:-1])) and np.all(np.diff(edges) >= 0)
+                and edges[0] == self.edges[0] and edges[-1] == self.edges[-1]):     # the box walls, or +-inf
             self.edges = edges
 
     def owner(self, x):

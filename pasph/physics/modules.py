@@ -48,7 +48,8 @@ class PhysicsModule:
         """Restart: take this rank's share of the snapshot's particles (ConfigError if any is missing)."""
 
     def after_rebuild(self, sim):
-        """After every neighbour-list build (which may have moved the slab boundaries)."""
+        """After the step's neighbour-list build, when there is one (which may have moved the slab boundaries),
+        before the forces (the density pass's own rebuilds, while h settles, do not call it)."""
 
     def first_kick_drift(self, sim, a0, half, drift):
         """The opening half kick and the drift of the module's own particles (canonical p = a v)."""

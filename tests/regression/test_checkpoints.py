@@ -104,24 +104,27 @@ MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shuti
 
 
 @pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
-def test_two_rank_resume_from_a_checkpoint_equals_the_uninterrupted_run_bit_for_bit(tmp_path):
+@pytest.mark.parametrize("scene,extra", [("gresho2d", ("initial.n_side=32", "time.t_end=0.2")),
+                                         ("sod1d", ("initial.boundary=reflecting", "time.t_end=0.1"))])
+def test_two_rank_resume_from_a_checkpoint_equals_the_uninterrupted_run_bit_for_bit(tmp_path, scene, extra):
     """On the rank count that wrote it, each rank reads back its own rows and the slab edges: the run that
     time.max_steps stopped after its step-20 checkpoint, resumed, ends equal to the whole run bit for bit.
     The Gresho vortex carries particles across the slab edge at x = 1/2 both ways, so at the checkpoint some
-    sit outside the slab of the rank that holds them (they move at the next list build)."""
+    sit outside the slab of the rank that holds them (they move at the next list build); the walled Sod tube
+    (outer slab edges at +-inf) holds 8x more particles on one side, so its slabs were rebalanced and only
+    the recorded edges continue it."""
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     two = [MPIEXEC, "-n", "2"]
-    def gresho(out, *extra):
-        cmd = [sys.executable, "-m", "pasph", "run", "gresho2d", "--out", str(out), "--quiet"]
-        for entry in ("initial.n_side=32", "time.t_end=0.2", "neighbours.skin=0.5", "output.checkpoint_every=10",
-                      "output.snapshots=4") + extra:
+    def launch(out, *more):
+        cmd = [sys.executable, "-m", "pasph", "run", scene, "--out", str(out), "--quiet"]
+        for entry in extra + ("neighbours.skin=0.5", "output.checkpoint_every=10", "output.snapshots=4") + more:
             cmd += ["--set", entry]
         return two + cmd
 
     whole = tmp_path / "whole"
-    assert subprocess.run(gresho(whole), capture_output=True, timeout=240, env=env).returncode == 0
+    assert subprocess.run(launch(whole), capture_output=True, timeout=240, env=env).returncode == 0
     cut = tmp_path / "cut"
-    stopped = subprocess.run(gresho(cut, "time.max_steps=25"), capture_output=True, text=True, timeout=240, env=env)
+    stopped = subprocess.run(launch(cut, "time.max_steps=25"), capture_output=True, text=True, timeout=240, env=env)
     assert stopped.returncode == 3, stopped.stderr
     checkpoint = cut / "checkpoint_00000020.h5"
     assert checkpoint.exists()

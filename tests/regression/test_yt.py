@@ -40,7 +40,7 @@ def test_yt_loads_a_3d_snapshot_with_units(tmp_path):
 
 def test_yt_labels_a_2d_density_per_area(tmp_path):
     """In 2D a density is mass per area: ("PartType0", "Densities") carries M L^-2 and the snapshot's values;
-    yt's own ("gas", "density") is per 3-volume by definition and is not pasph's field there."""
+    yt's own ("gas", "density"), per 3-volume by definition, is not offered."""
     assert main(["run", "sedov2d", "--out", str(tmp_path), "--quiet", "--set", "initial.n_side=16",
                  "--set", "time.t_end=0.002", "--set", "output.snapshots=2"]) == 0
     path = str(tmp_path / "snapshot_0001.h5")
@@ -49,6 +49,8 @@ def test_yt_labels_a_2d_density_per_area(tmp_path):
         yt.set_log_level(40)
         ds = yt.load(path)
         assert ds.dimensionality == 2
+        per_volume = [f for f in ds.derived_field_list if f[0] in ("gas", "PartType0") and f[1] == "density"]
+        assert not per_volume, per_volume                  # yt's density is per 3-volume: not offered in 2D
         ad = ds.all_data()
         rho = ad["PartType0", "Densities"]
         assert rho.units.dimensions == yt.units.dimensions.mass / yt.units.dimensions.length ** 2

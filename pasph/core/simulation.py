@@ -175,15 +175,13 @@ class Simulation:
         p.ids[:n] = state.ids
         kappa = float(KAPPA[kernel_id(cfg.kernel.name)])
         p.h[:n] = 2.0 * cfg.kernel.eta / kappa * state.spacing
-        x = state.pos[:, 0]
-        x_extent = (comm.min(float(x.min()) if n else math.inf), comm.max(float(x.max()) if n else -math.inf))
-        sim = cls(scene, cfg, comm, p, x_extent=x_extent)
+        sim = cls(scene, cfg, comm, p, x_extent=global_extent(comm, state.pos[:, 0]))
         sim.boundaries.apply(p.pos[:n], p.vel[:n])
         if sim.decomposition is not None:
             sim.decomposition.migrate(p, count_empty=False)       # not a list build
         for module in sim.modules:
             module.initial_state(sim, state)
-        del state, x                     # copied: the first list build is this rank's peak on N ranks
+        del state                        # copied: the first list build is this rank's peak on N ranks
         sim.viscosity.initialise(p)
         if sim.smoothing.method == "asph":
             sim.start_asph()
@@ -223,11 +221,8 @@ class Simulation:
         if rows.own("PartType0"):
             check_distinct_ids(comm, path, [s["ParticleIDs"] for s in snap.species.values() if "ParticleIDs" in s])
         totals0 = dict(meta["initial_totals"], momentum=np.asarray(meta["initial_totals"]["momentum"]))
-        x = gas["Coordinates"][:, 0]
-        x_extent = (comm.min(float(x.min()) if len(x) else math.inf),
-                    comm.max(float(x.max()) if len(x) else -math.inf))
-        sim = cls(scene, cfg, comm, p, t=meta["time"], step=meta["step"],
-                  next_output=meta["next_output"], initial_totals=totals0, x_extent=x_extent)
+        sim = cls(scene, cfg, comm, p, t=meta["time"], step=meta["step"], next_output=meta["next_output"],
+                  initial_totals=totals0, x_extent=global_extent(comm, gas["Coordinates"][:, 0]))
         sim.restart_rows = rows
         if rows.own("PartType0"):
             sim.decomposition.restore_edges(meta.get("slab_edges"))
@@ -677,6 +672,11 @@ class Simulation:
             "diagnostics": dict(self.final_diagnostics(), **self.step_max),
             "snapshots": [os.path.basename(s) for s in self.snapshots_written],
         }
+
+
+def global_extent(comm, x):
+    """(min, max) of x over every rank's values (a rank with none adds nothing)."""
+    return (comm.min(float(x.min()) if len(x) else math.inf), comm.max(float(x.max()) if len(x) else -math.inf))
 
 
 def snapshot_fields(scene, carried):

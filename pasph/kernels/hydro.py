@@ -220,7 +220,8 @@ UNHEATED_LOST, UNHEATED_TO_CLOSER, UNHEATED_INVISCID = 0, 1, 2
 
 @njit(cache=True, inline="always")
 def sph_pair_factors(kid, dim, norm, r, r2, hi, hj, si2, sj2, tensor_average):
-    """(f_i, f_ij): grad W(r, h_i) = f_i r (own kernel) and the pair's mean gradient f_ij r, the average
+    """(f_i, f_j, f_ij): grad W(r, h_i) = f_i r and grad W(r, h_j) = f_j r (each member's own kernel) and
+    the pair's mean gradient f_ij r, the average
     of both kernels' or, with `tensor_average`, that of W(r, (h_i + h_j) / 2).  Scalars in and out: a pair
     function that took arrays would pay a reference count per array and pair (2.5x on the force loop)."""
     fi = 0.0
@@ -234,8 +235,8 @@ def sph_pair_factors(kid, dim, norm, r, r2, hi, hj, si2, sj2, tensor_average):
     if tensor_average:
         hm = 0.5 * (hi + hj)
         _, dwm = w_dw(kid, dim, r / hm)
-        return fi, norm * dwm / (hm ** (dim + 1) * r)
-    return fi, 0.5 * (fi + fj)
+        return fi, fj, norm * dwm / (hm ** (dim + 1) * r)
+    return fi, fj, 0.5 * (fi + fj)
 
 
 @njit(cache=True, inline="always")
@@ -300,6 +301,9 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     alone), the matrix C_i = -(1/rho_i) sum_j m_j r_ij (x) grad W(r, h_i) (= I for an exact estimate;
     L C^-1 is the linearly corrected gradient) when it is 2, div v = tr L, |curl v|, and the
     largest signal velocity c_i + c_j - 3 min(v_ij . r_hat, 0) for the Courant condition.
+    Each local pair is visited once, from its lower slot, and both members are updated (half the pair
+    work of a gather loop); a pair with a ghost updates only its local member (the ghost's owner rank
+    computes the other half), so the loop writes local entries only.
     Comoving runs pass peculiar velocities and `hubble` = a H: the viscosity, its heating and the
     signal speed then see the physical velocity difference v_ij + a H r_ij (Hubble flow included);
     the pdV term and the velocity gradient stay peculiar (the driver adds the expansion terms).
@@ -307,13 +311,13 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     kappa = KAPPA[kid]
     norm = NORM[kid, dim - 1]
     half_kappa = 0.5 * kappa
+    kappa2 = kappa * kappa
     dx = np.zeros(3)
     dv = np.zeros(3)
     gi = np.zeros(3)
     gj = np.zeros(3)
     mri = np.zeros(3)
     mrj = np.zeros(3)
-    kappa2 = kappa * kappa
     gbar = np.zeros(3)
     hbar = np.zeros((3, 3))
     hinv = np.zeros((3, 3))
@@ -321,25 +325,42 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     eta = np.zeros(3)
     lmat = np.zeros((3, 3))
     cmat = np.zeros((3, 3))
+    curl = np.zeros((n_local, 3))      # |curl v| needs the components summed first
+    for i in range(n_local):
+        for a in range(dim):
+            acc[i, a] = 0.0
+        dudt[i] = 0.0
+        dudt_lost[i] = 0.0
+        divv[i] = 0.0
+        vsig[i] = 2.0 * cs[i]
+        if want_gradient > 0:
+            for a in range(dim):
+                for b in range(dim):
+                    vgrad[i, a, b] = 0.0
+                    if want_gradient > 1:
+                        vcorr[i, a, b] = 0.0
     for i in range(n_local):
         hi = h[i]
+        mi = mass[i]
         si2 = (kappa * hi) ** 2
         pi_term = pressure[i] / (rho[i] * rho[i])
         ax = 0.0
         ay = 0.0
         az = 0.0
-        du_p = 0.0
-        du_v = 0.0
+        du = 0.0
         du_lost = 0.0
-        lmat[:, :] = 0.0
-        cmat[:, :] = 0.0
         div_sum = 0.0
         curl0 = 0.0
         curl1 = 0.0
         curl2 = 0.0
-        vs = 2.0 * cs[i]
+        vs = 0.0
+        lmat[:, :] = 0.0
+        cmat[:, :] = 0.0
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbours[k]
+            local_j = j < n_local
+            if local_j and j < i:
+                continue                    # visited from j's row
             r2 = 0.0
             vr = 0.0
             for d in range(dim):
@@ -371,10 +392,12 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
                 sj2 = (kappa * hj) ** 2
                 if r2 >= si2 and r2 >= sj2:
                     continue
-                fi, fbar = sph_pair_factors(kid, dim, norm, r, r2, hi, hj, si2, sj2, tensor_average)
+                fi, fj, fbar = sph_pair_factors(kid, dim, norm, r, r2, hi, hj, si2, sj2, tensor_average)
                 for a in range(dim):
                     gi[a] = fi * dx[a]
+                    gj[a] = fj * dx[a]
                     gbar[a] = fbar * dx[a]
+            # gi, gj: grad W(r_ij) of i's and of j's own kernel (j's own gradient at r_ji is -gj)
             visc = 0.0
             vr_h = vr + hubble * r2        # physical approach speed x r
             if vr_h < 0.0:
@@ -402,85 +425,109 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
                 v_sig = cs[i] + cs[j] - 3.0 * vr_h / r
             else:
                 v_sig = cs[i] + cs[j]
-            if v_sig > vs:
-                vs = v_sig
             mj = mass[j]
-            q_press = pi_term + pressure[j] / (rho[j] * rho[j])
-            g = mj * (q_press + visc)
-            ax -= g * gbar[0]
-            if dim > 1:
-                ay -= g * gbar[1]
-            if dim > 2:
-                az -= g * gbar[2]
+            pj_term = pressure[j] / (rho[j] * rho[j])
+            q_press = pi_term + pj_term
+            g = q_press + visc
             gv = 0.0
+            gr = 0.0
             for a in range(dim):
                 gv += gbar[a] * dv[a]
-            if symmetric_energy:
-                du_p += 0.5 * mj * q_press * gv
-            else:
-                du_p += mj * pi_term * gv
+                gr += gbar[a] * dx[a]
+            gv_h = gv + hubble * gr
             # the pair's viscous dissipation goes to its heated members: halves when both are, all to
             # one when only it is (energy is lost only between two unheated particles)
-            share, lost = heating_share(heat[i], heat[j], inversion[i], inversion[j], unheated, visc)
-            gv_h = gv
-            if hubble != 0.0:
-                gr = 0.0
-                for a in range(dim):
-                    gr += gbar[a] * dx[a]
-                gv_h = gv + hubble * gr
-            du_v += share * 0.5 * mj * visc * gv_h
-            if lost:
-                du_lost += 0.5 * mj * visc * gv_h
+            share_i, lost_i = heating_share(heat[i], heat[j], inversion[i], inversion[j], unheated, visc)
+            du_i = (0.5 * q_press if symmetric_energy else pi_term) * gv + share_i * 0.5 * visc * gv_h
+            cond = 0.0
             if alpha_u > 0.0:
                 rho_ij = 0.5 * (rho[i] + rho[j])
                 v_u = math.sqrt(abs(pressure[i] - pressure[j]) / rho_ij)
-                gr = 0.0
-                for a in range(dim):
-                    gr += gbar[a] * dx[a]
-                du_p += mj * alpha_u * v_u * (u[i] - u[j]) / rho_ij * gr / r
-            # own-kernel velocity derivatives: the full gradient and its correction matrix, or
-            # just div v and curl v
+                cond = alpha_u * v_u * (u[i] - u[j]) / rho_ij * gr / r
+            if v_sig > vs:
+                vs = v_sig
+            ax -= mj * g * gbar[0]
+            ay -= mj * g * gbar[1]
+            az -= mj * g * gbar[2]
+            du += mj * (du_i + cond)
+            if lost_i:
+                du_lost += 0.5 * mj * visc * gv_h
+            # own-kernel velocity derivatives (for j both r and v flip sign: the same products with gj)
             if want_gradient > 0:
                 for a in range(dim):
                     for b in range(dim):
                         lmat[a, b] -= mj * dv[a] * gi[b]
-                if want_gradient > 1:
-                    for a in range(dim):
-                        for b in range(dim):
+                        if want_gradient > 1:
                             cmat[a, b] -= mj * dx[a] * gi[b]
             else:
+                div_sum -= mj * (dv[0] * gi[0] + dv[1] * gi[1] + dv[2] * gi[2])
+                curl0 -= mj * (dv[2] * gi[1] - dv[1] * gi[2])
+                curl1 -= mj * (dv[0] * gi[2] - dv[2] * gi[0])
+                curl2 -= mj * (dv[1] * gi[0] - dv[0] * gi[1])
+            if not local_j:
+                continue
+            share_j, lost_j = heating_share(heat[j], heat[i], inversion[j], inversion[i], unheated, visc)
+            du_j = (0.5 * q_press if symmetric_energy else pj_term) * gv + share_j * 0.5 * visc * gv_h
+            if v_sig > vsig[j]:
+                vsig[j] = v_sig
+            for a in range(dim):
+                acc[j, a] += mi * g * gbar[a]
+            dudt[j] += mi * (du_j - cond)
+            if lost_j:
+                dudt_lost[j] += 0.5 * mi * visc * gv_h
+            if want_gradient > 0:
                 for a in range(dim):
-                    div_sum -= mj * dv[a] * gi[a]
-                if dim == 2:
-                    curl2 -= mj * (dv[1] * gi[0] - dv[0] * gi[1])
-                elif dim == 3:
-                    curl0 -= mj * (dv[2] * gi[1] - dv[1] * gi[2])
-                    curl1 -= mj * (dv[0] * gi[2] - dv[2] * gi[0])
-                    curl2 -= mj * (dv[1] * gi[0] - dv[0] * gi[1])
-        acc[i, 0] = ax
+                    for b in range(dim):
+                        vgrad[j, a, b] -= mi * dv[a] * gj[b]
+                        if want_gradient > 1:
+                            vcorr[j, a, b] -= mi * dx[a] * gj[b]
+            else:
+                divv[j] -= mi * (dv[0] * gj[0] + dv[1] * gj[1] + dv[2] * gj[2])
+                curl[j, 0] -= mi * (dv[2] * gj[1] - dv[1] * gj[2])
+                curl[j, 1] -= mi * (dv[0] * gj[2] - dv[2] * gj[0])
+                curl[j, 2] -= mi * (dv[1] * gj[0] - dv[0] * gj[1])
+        # rows above i have added their pairs with i already; rows below skip it
+        if vs > vsig[i]:
+            vsig[i] = vs
+        acc[i, 0] += ax
         if dim > 1:
-            acc[i, 1] = ay
+            acc[i, 1] += ay
         if dim > 2:
-            acc[i, 2] = az
-        dudt[i] = du_p + du_v
-        dudt_lost[i] = du_lost
-        inv_rho = 1.0 / rho[i]
+            acc[i, 2] += az
+        dudt[i] += du
+        dudt_lost[i] += du_lost
         if want_gradient > 0:
             for a in range(dim):
-                div_sum += lmat[a, a]
                 for b in range(dim):
-                    vgrad[i, a, b] = lmat[a, b] * inv_rho
+                    vgrad[i, a, b] += lmat[a, b]
                     if want_gradient > 1:
-                        vcorr[i, a, b] = cmat[a, b] * inv_rho
+                        vcorr[i, a, b] += cmat[a, b]
+        else:
+            divv[i] += div_sum
+            curl[i, 0] += curl0
+            curl[i, 1] += curl1
+            curl[i, 2] += curl2
+    for i in range(n_local):
+        inv_rho = 1.0 / rho[i]
+        if want_gradient > 0:
+            div_sum = 0.0
+            for a in range(dim):
+                div_sum += vgrad[i, a, a]
+                for b in range(dim):
+                    vgrad[i, a, b] *= inv_rho
+                    if want_gradient > 1:
+                        vcorr[i, a, b] *= inv_rho
+            divv[i] = div_sum * inv_rho
             if dim == 2:
-                curl2 = lmat[1, 0] - lmat[0, 1]
+                curl[i, 2] = vgrad[i, 1, 0] - vgrad[i, 0, 1]
             elif dim == 3:
-                curl0 = lmat[2, 1] - lmat[1, 2]
-                curl1 = lmat[0, 2] - lmat[2, 0]
-                curl2 = lmat[1, 0] - lmat[0, 1]
-        divv[i] = div_sum * inv_rho
-        curlv[i] = math.sqrt(curl0 * curl0 + curl1 * curl1 + curl2 * curl2) * inv_rho
-        vsig[i] = vs
+                curl[i, 0] = vgrad[i, 2, 1] - vgrad[i, 1, 2]
+                curl[i, 1] = vgrad[i, 0, 2] - vgrad[i, 2, 0]
+                curl[i, 2] = vgrad[i, 1, 0] - vgrad[i, 0, 1]
+            curlv[i] = math.sqrt(curl[i, 0] ** 2 + curl[i, 1] ** 2 + curl[i, 2] ** 2)
+        else:
+            divv[i] *= inv_rho
+            curlv[i] = math.sqrt(curl[i, 0] ** 2 + curl[i, 1] ** 2 + curl[i, 2] ** 2) * inv_rho
 
 
 @njit(cache=True)

@@ -24,6 +24,11 @@ def density_h(pos, mass, h, rho, n_local, offsets, neighbours, list_radius, dim,
     capped so that its support stays inside the particle's list radius; a
     particle whose root lies beyond it is counted in the return value (the
     caller rebuilds the list with a larger radius and calls again); `outside[i]` marks them.
+    The distances of the neighbours that the capped support can reach are found once per particle;
+    each Newton iteration then sums kernel values only.  Once a sum is within `tol`, one more Newton
+    step puts h at the root to ~tol^2 (so runs whose sums differ only in round-off, 1 vs N ranks, agree
+    far below tol), and rho is taken from the constraint rho_i = m_i (eta_k / h_i)^D it then satisfies
+    to ~tol^2, without summing again (as Phantom defines it); a step that a bound clips is summed again.
     Returns (n_outside_list, max_iterations_used).
     """
     kappa = KAPPA[kid]
@@ -31,10 +36,27 @@ def density_h(pos, mass, h, rho, n_local, offsets, neighbours, list_radius, dim,
     w0, _ = w_dw(kid, dim, 0.0)
     n_outside = 0
     worst = 0
+    longest = 0
+    for i in range(n_local):
+        longest = max(longest, offsets[i + 1] - offsets[i])
+    r_near = np.empty(longest)
+    m_near = np.empty(longest)
     for i in range(n_local):
         outside[i] = 0
         target = mass[i] * eta_k ** dim
         hi_cap = min(h_max, list_radius[i] / kappa)
+        reach2 = (kappa * hi_cap) ** 2
+        n_near = 0
+        for k in range(offsets[i], offsets[i + 1]):
+            j = neighbours[k]
+            r2 = 0.0
+            for d in range(dim):
+                dx = min_image(pos[i, d] - pos[j, d], box, periodic, d)
+                r2 += dx * dx
+            if r2 < reach2:
+                r_near[n_near] = math.sqrt(r2)
+                m_near[n_near] = mass[j]
+                n_near += 1
         hh = min(max(h[i], h_min), hi_cap)
         lo_b = 0.0
         hi_b = math.inf
@@ -46,31 +68,24 @@ def density_h(pos, mass, h, rho, n_local, offsets, neighbours, list_radius, dim,
             inv_h = 1.0 / hh
             s = mass[i] * w0          # sum m_j w(q)
             ds = 0.0                  # sum m_j q w'(q)
-            for k in range(offsets[i], offsets[i + 1]):
-                j = neighbours[k]
-                r2 = 0.0
-                for d in range(dim):
-                    dx = min_image(pos[i, d] - pos[j, d], box, periodic, d)
-                    r2 += dx * dx
-                q = math.sqrt(r2) * inv_h
+            for k in range(n_near):
+                q = r_near[k] * inv_h
                 if q < kappa:
                     w, dw = w_dw(kid, dim, q)
-                    s += mass[j] * w
-                    ds += mass[j] * q * dw
+                    s += m_near[k] * w
+                    ds += m_near[k] * q * dw
             # rho h^D = norm * s ;  d(rho h^D)/dh = -norm * ds / h
             f = norm * s - target
             r_i = norm * s * inv_h ** dim
             if polished or it >= max_iter:
                 break
-            # once within tol, one more Newton step: h then sits at the root to ~tol^2, so runs
-            # whose sums differ only in round-off (1 vs N ranks) agree far below tol
-            polished = abs(f) <= tol * target
+            converged = abs(f) <= tol * target
             if f == 0.0:
                 break
             if f < 0.0:
                 lo_b = hh
                 if hh >= hi_cap:
-                    if hi_cap < h_max and not polished:
+                    if hi_cap < h_max and not converged:
                         n_outside += 1
                         outside[i] = 1
                     break
@@ -81,10 +96,15 @@ def density_h(pos, mass, h, rho, n_local, offsets, neighbours, list_radius, dim,
             fp = -norm * ds * inv_h
             new = hh - f / fp if fp > 0.0 else -1.0
             if not (lo_b < new < hi_b):
-                if polished:          # converged already: only a Newton polish, never a bisection
+                if converged:          # converged already: only a Newton polish, never a bisection
                     break
                 new = 0.5 * (lo_b + hi_b) if hi_b < math.inf else 1.5 * hh
             hh = min(max(new, h_min), hi_cap)
+            if converged:
+                if hh == new:
+                    r_i = target / hh ** dim
+                    break
+                polished = True       # the polish was clipped: sum once more at the bound
         worst = max(worst, it)
         h[i] = hh
         rho[i] = r_i

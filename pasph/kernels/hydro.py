@@ -287,7 +287,6 @@ def heating_share(heat_i, heat_j, inversion_i, inversion_j, unheated, visc):
     return 0.0, visc != 0.0
 
 
-@njit(cache=True)
 def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat,
                  inversion, n_local, offsets, neighbours, dim, box, periodic, kid, aniso, tensor_average,
                  alpha_beta_ratio, eps2, symmetric_energy, alpha_u, want_gradient, hubble, unheated,
@@ -328,6 +327,246 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     signal speed then see the physical velocity difference v_ij + a H r_ij (Hubble flow included);
     the pdV term and the velocity gradient stay peculiar (the driver adds the expansion terms).
     """
+    if aniso and want_gradient < 1:
+        raise ValueError("ASPH sums the velocity gradient (H evolves with it): want_gradient must be 1 or 2")
+    curl = np.zeros((n_local, 3))      # |curl v| needs its components summed first
+    zero_force_outputs(n_local, dim, cs, want_gradient, acc, dudt, divv, vsig, vgrad, vcorr, dudt_lost)
+    if aniso:
+        asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat, inversion,
+                    n_local, offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2,
+                    symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, vsig, vgrad, vcorr,
+                    dudt_lost)
+    else:
+        sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, n_local, offsets,
+                   neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2, symmetric_energy,
+                   alpha_u, want_gradient, hubble, unheated, acc, dudt, divv, curl, vsig, vgrad, vcorr, dudt_lost)
+    finish_velocity_derivatives(n_local, dim, rho, want_gradient, divv, curl, curlv, vgrad, vcorr)
+
+
+@njit(cache=True)
+def zero_force_outputs(n_local, dim, cs, want_gradient, acc, dudt, divv, vsig, vgrad, vcorr, dudt_lost):
+    """The sums both members of a pair add to start at zero (the signal speed at 2 c_i)."""
+    for i in range(n_local):
+        for a in range(dim):
+            acc[i, a] = 0.0
+        dudt[i] = 0.0
+        dudt_lost[i] = 0.0
+        divv[i] = 0.0
+        vsig[i] = 2.0 * cs[i]
+        if want_gradient > 0:
+            for a in range(dim):
+                for b in range(dim):
+                    vgrad[i, a, b] = 0.0
+                    if want_gradient > 1:
+                        vcorr[i, a, b] = 0.0
+
+
+@njit(cache=True)
+def finish_velocity_derivatives(n_local, dim, rho, want_gradient, divv, curl, curlv, vgrad, vcorr):
+    """Divide the summed derivatives by rho_i; div v and |curl v| from the gradient where it was summed."""
+    for i in range(n_local):
+        inv_rho = 1.0 / rho[i]
+        if want_gradient > 0:
+            div_sum = 0.0
+            for a in range(dim):
+                div_sum += vgrad[i, a, a]
+                for b in range(dim):
+                    vgrad[i, a, b] *= inv_rho
+                    if want_gradient > 1:
+                        vcorr[i, a, b] *= inv_rho
+            divv[i] = div_sum * inv_rho
+            if dim == 2:
+                curl[i, 2] = vgrad[i, 1, 0] - vgrad[i, 0, 1]
+            elif dim == 3:
+                curl[i, 0] = vgrad[i, 2, 1] - vgrad[i, 1, 2]
+                curl[i, 1] = vgrad[i, 0, 2] - vgrad[i, 2, 0]
+                curl[i, 2] = vgrad[i, 1, 0] - vgrad[i, 0, 1]
+            curlv[i] = math.sqrt(curl[i, 0] ** 2 + curl[i, 1] ** 2 + curl[i, 2] ** 2)
+        else:
+            divv[i] *= inv_rho
+            curlv[i] = math.sqrt(curl[i, 0] ** 2 + curl[i, 1] ** 2 + curl[i, 2] ** 2) * inv_rho
+
+
+@njit(cache=True)
+def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, n_local, offsets,
+               neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2, symmetric_energy,
+               alpha_u, want_gradient, hubble, unheated, acc, dudt, divv, curl, vsig, vgrad, vcorr, dudt_lost):
+    """`hydro_forces` with a scalar h: the kernel W(r, h) of each member (their mean gradient, or with
+    `tensor_average` that of W(r, (h_i + h_j) / 2)).  Vectors are held as scalar components (arrays of
+    three would live in memory, not registers: 1.3x on this loop).  Sums the velocity gradient
+    (`want_gradient` >= 1) or div v and the curl's components un-normalised."""
+    kappa = KAPPA[kid]
+    norm = NORM[kid, dim - 1]
+    y_axis = dim > 1
+    z_axis = dim > 2
+    for i in range(n_local):
+        hi = h[i]
+        mi = mass[i]
+        si2 = (kappa * hi) ** 2
+        pi_term = pressure[i] / (rho[i] * rho[i])
+        xi0, xi1, xi2 = pos[i, 0], (pos[i, 1] if y_axis else 0.0), (pos[i, 2] if z_axis else 0.0)
+        vi0, vi1, vi2 = vel[i, 0], (vel[i, 1] if y_axis else 0.0), (vel[i, 2] if z_axis else 0.0)
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        du = 0.0
+        du_lost = 0.0
+        div_sum = 0.0
+        curl0 = 0.0
+        curl1 = 0.0
+        curl2 = 0.0
+        l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0     # sum m_j v_ij (x) r_ij f_i
+        c00 = c01 = c02 = c11 = c12 = c22 = 0.0                        # sum m_j r_ij (x) r_ij f_i
+        vs = 0.0
+        for k in range(offsets[i], offsets[i + 1]):
+            j = neighbours[k]
+            local_j = j < n_local
+            if local_j and j < i:
+                continue                    # visited from j's row
+            dx0 = min_image(xi0 - pos[j, 0], box, periodic, 0)
+            dx1 = min_image(xi1 - pos[j, 1], box, periodic, 1) if y_axis else 0.0
+            dx2 = min_image(xi2 - pos[j, 2], box, periodic, 2) if z_axis else 0.0
+            r2 = dx0 * dx0 + dx1 * dx1 + dx2 * dx2
+            hj = h[j]
+            sj2 = (kappa * hj) ** 2
+            if (r2 >= si2 and r2 >= sj2) or r2 == 0.0:
+                continue
+            dv0 = vi0 - vel[j, 0]
+            dv1 = vi1 - vel[j, 1] if y_axis else 0.0
+            dv2 = vi2 - vel[j, 2] if z_axis else 0.0
+            vr = dx0 * dv0 + dx1 * dv1 + dx2 * dv2
+            r = math.sqrt(r2)
+            # grad W of i's own kernel f_i r, of j's f_j r (j's own gradient at r_ji is -f_j r), the pair's f r
+            fi, fj, fbar = sph_pair_factors(kid, dim, norm, r, r2, hi, hj, si2, sj2, tensor_average)
+            visc = 0.0
+            vr_h = vr + hubble * r2        # physical approach speed x r
+            if vr_h < 0.0:
+                mu = sph_mu(kappa, hi, hj, vr_h, r2, eps2)
+                visc = monaghan_pi(mu, alpha[i], alpha[j], balsara[i], balsara[j], cs[i], cs[j], rho[i], rho[j],
+                                   alpha_beta_ratio)
+                if unheated == UNHEATED_INVISCID and heat[i] + heat[j] == 0.0:
+                    visc = 0.0
+                v_sig = cs[i] + cs[j] - 3.0 * vr_h / r
+            else:
+                v_sig = cs[i] + cs[j]
+            mj = mass[j]
+            pj_term = pressure[j] / (rho[j] * rho[j])
+            q_press = pi_term + pj_term
+            g = (q_press + visc) * fbar
+            gv = fbar * vr
+            gr = fbar * r2
+            gv_h = gv + hubble * gr
+            # the pair's viscous dissipation goes to its heated members: halves when both are, all to
+            # one when only it is (energy is lost only between two unheated particles)
+            share_i, lost_i = heating_share(heat[i], heat[j], inversion[i], inversion[j], unheated, visc)
+            du_i = (0.5 * q_press if symmetric_energy else pi_term) * gv + share_i * 0.5 * visc * gv_h
+            cond = 0.0
+            if alpha_u > 0.0:
+                rho_ij = 0.5 * (rho[i] + rho[j])
+                v_u = math.sqrt(abs(pressure[i] - pressure[j]) / rho_ij)
+                cond = alpha_u * v_u * (u[i] - u[j]) / rho_ij * gr / r
+            if v_sig > vs:
+                vs = v_sig
+            ax -= mj * g * dx0
+            ay -= mj * g * dx1
+            az -= mj * g * dx2
+            du += mj * (du_i + cond)
+            if lost_i:
+                du_lost += 0.5 * mj * visc * gv_h
+            # own-kernel velocity derivatives: -m v_ij (x) grad W = -m f v_ij (x) r_ij; for j both r and v
+            # flip sign and f_j replaces f_i
+            if want_gradient > 0:
+                wi = mj * fi
+                l00 -= wi * dv0 * dx0
+                l01 -= wi * dv0 * dx1
+                l02 -= wi * dv0 * dx2
+                l10 -= wi * dv1 * dx0
+                l11 -= wi * dv1 * dx1
+                l12 -= wi * dv1 * dx2
+                l20 -= wi * dv2 * dx0
+                l21 -= wi * dv2 * dx1
+                l22 -= wi * dv2 * dx2
+                if want_gradient > 1:
+                    c00 -= wi * dx0 * dx0
+                    c01 -= wi * dx0 * dx1
+                    c02 -= wi * dx0 * dx2
+                    c11 -= wi * dx1 * dx1
+                    c12 -= wi * dx1 * dx2
+                    c22 -= wi * dx2 * dx2
+            else:
+                wi = mj * fi
+                div_sum -= wi * vr
+                curl0 -= wi * (dv2 * dx1 - dv1 * dx2)
+                curl1 -= wi * (dv0 * dx2 - dv2 * dx0)
+                curl2 -= wi * (dv1 * dx0 - dv0 * dx1)
+            if not local_j:
+                continue
+            share_j, lost_j = heating_share(heat[j], heat[i], inversion[j], inversion[i], unheated, visc)
+            du_j = (0.5 * q_press if symmetric_energy else pj_term) * gv + share_j * 0.5 * visc * gv_h
+            if v_sig > vsig[j]:
+                vsig[j] = v_sig
+            acc[j, 0] += mi * g * dx0
+            if y_axis:
+                acc[j, 1] += mi * g * dx1
+            if z_axis:
+                acc[j, 2] += mi * g * dx2
+            dudt[j] += mi * (du_j - cond)
+            if lost_j:
+                dudt_lost[j] += 0.5 * mi * visc * gv_h
+            wj = mi * fj
+            if want_gradient > 0:
+                add_outer(vgrad, j, dim, -wj, dv0, dv1, dv2, dx0, dx1, dx2)
+                if want_gradient > 1:
+                    add_outer(vcorr, j, dim, -wj, dx0, dx1, dx2, dx0, dx1, dx2)
+            else:
+                divv[j] -= wj * vr
+                curl[j, 0] -= wj * (dv2 * dx1 - dv1 * dx2)
+                curl[j, 1] -= wj * (dv0 * dx2 - dv2 * dx0)
+                curl[j, 2] -= wj * (dv1 * dx0 - dv0 * dx1)
+        # earlier rows have added their pairs with i already; later rows skip it
+        if vs > vsig[i]:
+            vsig[i] = vs
+        acc[i, 0] += ax
+        if y_axis:
+            acc[i, 1] += ay
+        if z_axis:
+            acc[i, 2] += az
+        dudt[i] += du
+        dudt_lost[i] += du_lost
+        if want_gradient > 0:
+            add_outer(vgrad, i, dim, 1.0, 1.0, 0.0, 0.0, l00, l01, l02)
+            add_outer(vgrad, i, dim, 1.0, 0.0, 1.0, 0.0, l10, l11, l12)
+            add_outer(vgrad, i, dim, 1.0, 0.0, 0.0, 1.0, l20, l21, l22)
+            if want_gradient > 1:
+                add_outer(vcorr, i, dim, 1.0, 1.0, 0.0, 0.0, c00, c01, c02)
+                add_outer(vcorr, i, dim, 1.0, 0.0, 1.0, 0.0, c01, c11, c12)
+                add_outer(vcorr, i, dim, 1.0, 0.0, 0.0, 1.0, c02, c12, c22)
+        else:
+            divv[i] += div_sum
+            curl[i, 0] += curl0
+            curl[i, 1] += curl1
+            curl[i, 2] += curl2
+
+
+@njit(cache=True, inline="always")
+def add_outer(t, i, dim, w, a0, a1, a2, b0, b1, b2):
+    """t[i] += w a (x) b over the first `dim` components (one array argument: a single reference count)."""
+    a = (a0, a1, a2)
+    b = (b0, b1, b2)
+    for p in range(dim):
+        for q in range(dim):
+            t[i, p, q] += w * a[p] * b[q]
+
+
+@njit(cache=True)
+def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat, inversion,
+                n_local, offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2,
+                symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, vsig, vgrad, vcorr,
+                dudt_lost):
+    """`hydro_forces` with tensors: the ASPH kernel W(r, G) = det(G) C w(|G r|) of each member (their
+    mean gradient, or with `tensor_average` that of W(r, (G_i + G_j) / 2)) and the viscosity's
+    eta_ij = Hbar^-1 r.  Sums the full velocity gradient (`want_gradient` >= 1 always: H evolves
+    with it) and its correction matrix (2) un-normalised; `finish_velocity_derivatives` divides."""
     kappa = KAPPA[kid]
     norm = NORM[kid, dim - 1]
     half_kappa = 0.5 * kappa
@@ -345,34 +584,14 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     eta = np.zeros(3)
     lmat = np.zeros((3, 3))
     cmat = np.zeros((3, 3))
-    curl = np.zeros((n_local, 3))      # |curl v| needs the components summed first
     for i in range(n_local):
-        for a in range(dim):
-            acc[i, a] = 0.0
-        dudt[i] = 0.0
-        dudt_lost[i] = 0.0
-        divv[i] = 0.0
-        vsig[i] = 2.0 * cs[i]
-        if want_gradient > 0:
-            for a in range(dim):
-                for b in range(dim):
-                    vgrad[i, a, b] = 0.0
-                    if want_gradient > 1:
-                        vcorr[i, a, b] = 0.0
-    for i in range(n_local):
-        hi = h[i]
         mi = mass[i]
-        si2 = (kappa * hi) ** 2
         pi_term = pressure[i] / (rho[i] * rho[i])
         ax = 0.0
         ay = 0.0
         az = 0.0
         du = 0.0
         du_lost = 0.0
-        div_sum = 0.0
-        curl0 = 0.0
-        curl1 = 0.0
-        curl2 = 0.0
         vs = 0.0
         lmat[:, :] = 0.0
         cmat[:, :] = 0.0
@@ -391,53 +610,39 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
             if r2 == 0.0:
                 continue
             r = math.sqrt(r2)
-            if aniso:
-                qi2 = metric_quadratic(mten, i, dim, dx, mri)
-                qj2 = metric_quadratic(mten, j, dim, dx, mrj)
-                if qi2 >= kappa2 and qj2 >= kappa2:
-                    continue
-                metric_gradient(kid, dim, norm, det_g[i], qi2, mri, gi)
-                metric_gradient(kid, dim, norm, det_g[j], qj2, mrj, gj)
-                if tensor_average:
-                    for a in range(dim):
-                        for b in range(dim):
-                            gmean[a, b] = 0.5 * (gten[i, a, b] + gten[j, a, b])
-                    det_mean = inverse_small(gmean, dim, hinv)
-                    aniso_gradient(kid, dim, norm, gmean, det_mean, dx, gbar, eta)
-                else:
-                    for a in range(dim):
-                        gbar[a] = 0.5 * (gi[a] + gj[a])
-            else:
-                hj = h[j]
-                sj2 = (kappa * hj) ** 2
-                if r2 >= si2 and r2 >= sj2:
-                    continue
-                fi, fj, fbar = sph_pair_factors(kid, dim, norm, r, r2, hi, hj, si2, sj2, tensor_average)
+            qi2 = metric_quadratic(mten, i, dim, dx, mri)
+            qj2 = metric_quadratic(mten, j, dim, dx, mrj)
+            if qi2 >= kappa2 and qj2 >= kappa2:
+                continue
+            metric_gradient(kid, dim, norm, det_g[i], qi2, mri, gi)
+            metric_gradient(kid, dim, norm, det_g[j], qj2, mrj, gj)
+            if tensor_average:
                 for a in range(dim):
-                    gi[a] = fi * dx[a]
-                    gj[a] = fj * dx[a]
-                    gbar[a] = fbar * dx[a]
+                    for b in range(dim):
+                        gmean[a, b] = 0.5 * (gten[i, a, b] + gten[j, a, b])
+                det_mean = inverse_small(gmean, dim, hinv)
+                aniso_gradient(kid, dim, norm, gmean, det_mean, dx, gbar, eta)
+            else:
+                for a in range(dim):
+                    gbar[a] = 0.5 * (gi[a] + gj[a])
             # gi, gj: grad W(r_ij) of i's and of j's own kernel (j's own gradient at r_ji is -gj)
             visc = 0.0
             vr_h = vr + hubble * r2        # physical approach speed x r
             if vr_h < 0.0:
-                if aniso:
-                    # eta_ij = Hbar^-1 r in support-2h units; mu = v . eta / (|eta|^2 + eps^2)
-                    for a in range(dim):
-                        for b in range(dim):
-                            hbar[a, b] = 0.5 * (hten[i, a, b] + hten[j, a, b]) * half_kappa
-                    inverse_small(hbar, dim, hinv)
-                    ve = 0.0
-                    e2 = 0.0
-                    for a in range(dim):
-                        e = 0.0
-                        for b in range(dim):
-                            e += hinv[a, b] * dx[b]
-                        ve += e * (dv[a] + hubble * dx[a])
-                        e2 += e * e
-                    mu = ve / (e2 + eps2)
-                else:
-                    mu = sph_mu(kappa, hi, h[j], vr_h, r2, eps2)
+                # eta_ij = Hbar^-1 r in support-2h units; mu = v . eta / (|eta|^2 + eps^2)
+                for a in range(dim):
+                    for b in range(dim):
+                        hbar[a, b] = 0.5 * (hten[i, a, b] + hten[j, a, b]) * half_kappa
+                inverse_small(hbar, dim, hinv)
+                ve = 0.0
+                e2 = 0.0
+                for a in range(dim):
+                    e = 0.0
+                    for b in range(dim):
+                        e += hinv[a, b] * dx[b]
+                    ve += e * (dv[a] + hubble * dx[a])
+                    e2 += e * e
+                mu = ve / (e2 + eps2)
                 visc = monaghan_pi(mu, alpha[i], alpha[j], balsara[i], balsara[j], cs[i], cs[j], rho[i], rho[j],
                                    alpha_beta_ratio)
                 if unheated == UNHEATED_INVISCID and heat[i] + heat[j] == 0.0:
@@ -472,18 +677,12 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
             du += mj * (du_i + cond)
             if lost_i:
                 du_lost += 0.5 * mj * visc * gv_h
-            # own-kernel velocity derivatives (for j both r and v flip sign: the same products with gj)
-            if want_gradient > 0:
-                for a in range(dim):
-                    for b in range(dim):
-                        lmat[a, b] -= mj * dv[a] * gi[b]
-                        if want_gradient > 1:
-                            cmat[a, b] -= mj * dx[a] * gi[b]
-            else:
-                div_sum -= mj * (dv[0] * gi[0] + dv[1] * gi[1] + dv[2] * gi[2])
-                curl0 -= mj * (dv[2] * gi[1] - dv[1] * gi[2])
-                curl1 -= mj * (dv[0] * gi[2] - dv[2] * gi[0])
-                curl2 -= mj * (dv[1] * gi[0] - dv[0] * gi[1])
+            # own-kernel velocity gradient (for j both r and v flip sign: the same products with gj)
+            for a in range(dim):
+                for b in range(dim):
+                    lmat[a, b] -= mj * dv[a] * gi[b]
+                    if want_gradient > 1:
+                        cmat[a, b] -= mj * dx[a] * gi[b]
             if not local_j:
                 continue
             share_j, lost_j = heating_share(heat[j], heat[i], inversion[j], inversion[i], unheated, visc)
@@ -495,18 +694,12 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
             dudt[j] += mi * (du_j - cond)
             if lost_j:
                 dudt_lost[j] += 0.5 * mi * visc * gv_h
-            if want_gradient > 0:
-                for a in range(dim):
-                    for b in range(dim):
-                        vgrad[j, a, b] -= mi * dv[a] * gj[b]
-                        if want_gradient > 1:
-                            vcorr[j, a, b] -= mi * dx[a] * gj[b]
-            else:
-                divv[j] -= mi * (dv[0] * gj[0] + dv[1] * gj[1] + dv[2] * gj[2])
-                curl[j, 0] -= mi * (dv[2] * gj[1] - dv[1] * gj[2])
-                curl[j, 1] -= mi * (dv[0] * gj[2] - dv[2] * gj[0])
-                curl[j, 2] -= mi * (dv[1] * gj[0] - dv[0] * gj[1])
-        # rows above i have added their pairs with i already; rows below skip it
+            for a in range(dim):
+                for b in range(dim):
+                    vgrad[j, a, b] -= mi * dv[a] * gj[b]
+                    if want_gradient > 1:
+                        vcorr[j, a, b] -= mi * dx[a] * gj[b]
+        # earlier rows have added their pairs with i already; later rows skip it
         if vs > vsig[i]:
             vsig[i] = vs
         acc[i, 0] += ax
@@ -516,38 +709,11 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
             acc[i, 2] += az
         dudt[i] += du
         dudt_lost[i] += du_lost
-        if want_gradient > 0:
-            for a in range(dim):
-                for b in range(dim):
-                    vgrad[i, a, b] += lmat[a, b]
-                    if want_gradient > 1:
-                        vcorr[i, a, b] += cmat[a, b]
-        else:
-            divv[i] += div_sum
-            curl[i, 0] += curl0
-            curl[i, 1] += curl1
-            curl[i, 2] += curl2
-    for i in range(n_local):
-        inv_rho = 1.0 / rho[i]
-        if want_gradient > 0:
-            div_sum = 0.0
-            for a in range(dim):
-                div_sum += vgrad[i, a, a]
-                for b in range(dim):
-                    vgrad[i, a, b] *= inv_rho
-                    if want_gradient > 1:
-                        vcorr[i, a, b] *= inv_rho
-            divv[i] = div_sum * inv_rho
-            if dim == 2:
-                curl[i, 2] = vgrad[i, 1, 0] - vgrad[i, 0, 1]
-            elif dim == 3:
-                curl[i, 0] = vgrad[i, 2, 1] - vgrad[i, 1, 2]
-                curl[i, 1] = vgrad[i, 0, 2] - vgrad[i, 2, 0]
-                curl[i, 2] = vgrad[i, 1, 0] - vgrad[i, 0, 1]
-            curlv[i] = math.sqrt(curl[i, 0] ** 2 + curl[i, 1] ** 2 + curl[i, 2] ** 2)
-        else:
-            divv[i] *= inv_rho
-            curlv[i] = math.sqrt(curl[i, 0] ** 2 + curl[i, 1] ** 2 + curl[i, 2] ** 2) * inv_rho
+        for a in range(dim):
+            for b in range(dim):
+                vgrad[i, a, b] += lmat[a, b]
+                if want_gradient > 1:
+                    vcorr[i, a, b] += cmat[a, b]
 
 
 @njit(cache=True)

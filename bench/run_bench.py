@@ -1,4 +1,4 @@
-"""`make bench`: particle updates per second on the 2D Sod tube (one rank, one thread).
+"""`make bench`: particle updates per second on the 2D Sod tube (one rank; one thread, then two).
 
 Each case is a full run (density + h iteration, forces, integration,
 neighbour-list upkeep) timed by the driver itself, after a warm-up run that
@@ -28,7 +28,9 @@ SOD_34K = ["initial.n_dense=256", "initial.rows_dense=120", "kernel.eta=1.2348",
 CASES = [
     ("sod2d", SOD_34K),
     ("sod2d", ["initial.n_dense=512", "initial.rows_dense=120", "kernel.eta=1.2348", "time.t_end=0.02"]),
-] + [("sod2d", SOD_34K + [f"neighbours.skin={skin}"]) for skin in (0.0, 0.1, 0.3)]
+] + [("sod2d", SOD_34K + [f"neighbours.skin={skin}"]) for skin in (0.0, 0.1, 0.3)] + [
+    ("sod2d", SOD_34K + ["parallel.threads=2"]),     # both cores on one rank
+]
 
 
 def run_case(scene_name, sets):

@@ -183,6 +183,9 @@ BASE_SCHEMA = {
                                check=non_negative, requirement=">= 0"),
     },
     "parallel": {
+        "threads": Param(int, 1, "threads per rank for the pair loops (density, forces): 2 on a 2-core "
+                         "workstation run on one rank; keep 1 with one rank per core", check=lambda v: v >= 1,
+                         requirement=">= 1"),
         "balance_threshold": Param(float, 1.1, "MPI slabs move to the work quantiles when max/mean work "
                                    "exceeds this (hysteresis; a huge value keeps the slabs still)",
                                    check=lambda v: v >= 1.0, requirement=">= 1"),

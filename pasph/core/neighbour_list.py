@@ -14,10 +14,11 @@ from .particles import release_freed_memory
 from .config import ConfigError
 
 
-def find_neighbours(pos, n_local, radius, dim, geometry, hint=0):
+def find_neighbours(pos, n_local, radius, dim, geometry, hint=0, threads=1):
     """neighbour_pairs, with a support too large for the periodic box reported as bad input."""
     try:
-        return neighbour_pairs(pos, n_local, radius, dim, geometry.lo, geometry.box, geometry.periodic, hint)
+        return neighbour_pairs(pos, n_local, radius, dim, geometry.lo, geometry.box, geometry.periodic, hint,
+                               threads)
     except ValueError as exc:
         raise ConfigError("kernel.eta", f"{exc} (or lower kernel.eta)") from None
 
@@ -26,8 +27,9 @@ class NeighbourList:
     """`support(particles, n)` gives the kernel support radius of slots [0, n) (kappa h for SPH,
     kappa times the largest axis of H for ASPH)."""
 
-    def __init__(self, skin, rebuild_every, support, decomposition=None, balance_threshold=1.1):
+    def __init__(self, skin, rebuild_every, support, decomposition=None, balance_threshold=1.1, threads=1):
         self.skin = skin
+        self.threads = threads
         self.rebuild_every = rebuild_every
         self.support = support
         self.decomposition = decomposition      # MPI slabs: migrate, rebalance, remote ghosts at each build
@@ -66,7 +68,7 @@ class NeighbourList:
         self.offsets = self.neighbours = None        # the old list goes before the new one is built
         release_freed_memory()
         self.offsets, self.neighbours = find_neighbours(particles.pos[:n], n_loc, self.radius, particles.dim,
-                                                        geometry, hint)
+                                                        geometry, hint, self.threads)
         self.pos_at_build = particles.pos[:n].copy()
         self.usable = self.radius.copy()
         self.steps_since_build = 0

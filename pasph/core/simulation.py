@@ -135,8 +135,9 @@ class Simulation:
         self.viscosity = Viscosity(cfg, self.dim)
         # the full velocity gradient costs ~1.5x in the SPH force loop: only where something reads it
         self.needs_gradient = gradient_level(cfg, self.viscosity)
+        self.threads = cfg.parallel.threads
         self.nlist = NeighbourList(cfg.neighbours.skin, cfg.neighbours.rebuild_every, self.smoothing.support,
-                                   self.decomposition, cfg.parallel.balance_threshold)
+                                   self.decomposition, cfg.parallel.balance_threshold, cfg.parallel.threads)
         self.units = scene.unit_system(cfg)
         self.initial_totals = initial_totals
         self.snapshots_written = []
@@ -301,7 +302,7 @@ class Simulation:
         compute_forces(p, nlist, box3, per3, self.kid, self.smoothing.method == "asph",
                        self.cfg.smoothing.pair_average == "tensor", self.viscosity,
                        self.cfg.hydro.energy_equation == "symmetric", self.needs_gradient,
-                       self.cosmology.viscous_hubble(self.t))
+                       self.cosmology.viscous_hubble(self.t), self.threads)
         self.cosmology.expansion_rates(p, n, self.t, self.cfg.hydro.gamma)
         for module in self.modules:
             module.accelerations(self)

@@ -12,12 +12,13 @@ import numpy as np
 from numba import njit
 
 from .neighbours import min_image
+from .rows import row_chunks, run_chunks
 from .sph_kernel import KAPPA, NORM, w_dw
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def density_h(pos, mass, h, rho, n_local, offsets, neighbours, list_radius, dim, box, periodic,
-              kid, eta_k, tol, max_iter, h_min, h_max, outside):
+              kid, eta_k, tol, max_iter, h_min, h_max, outside, row_lo=0, row_hi=-1):
     """Solve rho_i(h_i) h_i^D = m_i eta_k^D per local particle by safeguarded Newton.
 
     rho_i = sum_j m_j W(r_ij, h_i) (gather, own h, self term included).  h is
@@ -29,19 +30,22 @@ def density_h(pos, mass, h, rho, n_local, offsets, neighbours, list_radius, dim,
     step puts h at the root to ~tol^2 (so runs whose sums differ only in round-off, 1 vs N ranks, agree
     far below tol), and rho is taken from the constraint rho_i = m_i (eta_k / h_i)^D it then satisfies
     to ~tol^2, without summing again (as Phantom defines it); a step that a bound clips is summed again.
-    Returns (n_outside_list, max_iterations_used).
+    Rows [row_lo, row_hi) only (all local rows by default; rows are independent, so threads may take
+    disjoint ranges).  Returns (n_outside_list, max_iterations_used).
     """
+    if row_hi < 0:
+        row_hi = n_local
     kappa = KAPPA[kid]
     norm = NORM[kid, dim - 1]
     w0, _ = w_dw(kid, dim, 0.0)
     n_outside = 0
     worst = 0
     longest = 0
-    for i in range(n_local):
+    for i in range(row_lo, row_hi):
         longest = max(longest, offsets[i + 1] - offsets[i])
     r_near = np.empty(longest)
     m_near = np.empty(longest)
-    for i in range(n_local):
+    for i in range(row_lo, row_hi):
         outside[i] = 0
         target = mass[i] * eta_k ** dim
         hi_cap = min(h_max, list_radius[i] / kappa)
@@ -290,7 +294,7 @@ def heating_share(heat_i, heat_j, inversion_i, inversion_j, unheated, visc):
 def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat,
                  inversion, n_local, offsets, neighbours, dim, box, periodic, kid, aniso, tensor_average,
                  alpha_beta_ratio, eps2, symmetric_energy, alpha_u, want_gradient, hubble, unheated,
-                 acc, dudt, divv, curlv, vsig, vgrad, vcorr, dudt_lost):
+                 acc, dudt, divv, curlv, vsig, vgrad, vcorr, dudt_lost, threads=1):
     """Momentum and energy equations with Monaghan artificial viscosity, SPH or ASPH.
 
     dv_i/dt = -sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2 + Pi_ij) grad W_ij
@@ -323,23 +327,44 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     Each local pair is visited once, from its lower slot, and both members are updated (half the pair
     work of a gather loop); a pair with a ghost updates only its local member (the ghost's owner rank
     computes the other half), so the loop writes local entries only.
+    With `threads` > 1 the rows are split into that many ranges of about equal list length, run at once
+    (the kernels release the GIL); the result then differs from one thread's in round-off only, and is
+    the same for the same thread count.
     Comoving runs pass peculiar velocities and `hubble` = a H: the viscosity, its heating and the
     signal speed then see the physical velocity difference v_ij + a H r_ij (Hubble flow included);
     the pdV term and the velocity gradient stay peculiar (the driver adds the expansion terms).
     """
     if aniso and want_gradient < 1:
         raise ValueError("ASPH sums the velocity gradient (H evolves with it): want_gradient must be 1 or 2")
-    curl = np.zeros((n_local, 3))      # |curl v| needs its components summed first
     zero_force_outputs(n_local, dim, cs, want_gradient, acc, dudt, divv, vsig, vgrad, vcorr, dudt_lost)
-    if aniso:
-        asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat, inversion,
-                    n_local, offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2,
-                    symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, vsig, vgrad, vcorr,
-                    dudt_lost)
-    else:
-        sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, n_local, offsets,
-                   neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2, symmetric_energy,
-                   alpha_u, want_gradient, hubble, unheated, acc, dudt, divv, curl, vsig, vgrad, vcorr, dudt_lost)
+    curl = np.zeros((n_local, 3))      # |curl v| needs its components summed first
+    chunks = row_chunks(offsets, n_local, threads)
+    # the first chunk writes the outputs; each later one its own zeroed copy (a pair updates both members,
+    # and a row's partners lie in later rows, possibly another chunk's), added in afterwards
+    sums = [(acc, dudt, divv, curl, vsig, vgrad, vcorr, dudt_lost)]
+    sums += [tuple(np.zeros_like(a) for a in sums[0]) for _ in chunks[1:]]
+
+    def pass_over(c):
+        (lo, hi), (acc_c, dudt_c, divv_c, curl_c, vsig_c, vgrad_c, vcorr_c, lost_c) = chunks[c], sums[c]
+        if aniso:
+            asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat,
+                        inversion, n_local, lo, hi, offsets, neighbours, dim, box, periodic, kid, tensor_average,
+                        alpha_beta_ratio, eps2, symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc_c,
+                        dudt_c, vsig_c, vgrad_c, vcorr_c, lost_c)
+        else:
+            sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, n_local, lo, hi,
+                       offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2,
+                       symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc_c, dudt_c, divv_c, curl_c,
+                       vsig_c, vgrad_c, vcorr_c, lost_c)
+
+    run_chunks(pass_over, len(chunks))
+    for (lo, _), extra in zip(chunks[1:], sums[1:]):
+        for k, (total, part) in enumerate(zip(sums[0], extra)):
+            rows = slice(lo, n_local)       # a chunk's rows and partners lie at or after its first row
+            if k == 4:                      # the signal speed is a maximum, the rest sums
+                np.maximum(total[rows], part[rows], out=total[rows])
+            else:
+                total[rows] += part[rows]
     finish_velocity_derivatives(n_local, dim, rho, want_gradient, divv, curl, curlv, vgrad, vcorr)
 
 
@@ -387,9 +412,9 @@ def finish_velocity_derivatives(n_local, dim, rho, want_gradient, divv, curl, cu
             curlv[i] = math.sqrt(curl[i, 0] ** 2 + curl[i, 1] ** 2 + curl[i, 2] ** 2) * inv_rho
 
 
-@njit(cache=True)
-def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, n_local, offsets,
-               neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2, symmetric_energy,
+@njit(cache=True, nogil=True)
+def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, n_local, row_lo, row_hi,
+               offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2, symmetric_energy,
                alpha_u, want_gradient, hubble, unheated, acc, dudt, divv, curl, vsig, vgrad, vcorr, dudt_lost):
     """`hydro_forces` with a scalar h: the kernel W(r, h) of each member (their mean gradient, or with
     `tensor_average` that of W(r, (h_i + h_j) / 2)).  Vectors are held as scalar components (arrays of
@@ -399,7 +424,7 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
     norm = NORM[kid, dim - 1]
     y_axis = dim > 1
     z_axis = dim > 2
-    for i in range(n_local):
+    for i in range(row_lo, row_hi):
         hi = h[i]
         mi = mass[i]
         si2 = (kappa * hi) ** 2
@@ -558,9 +583,9 @@ def add_outer(t, i, dim, w, a0, a1, a2, b0, b1, b2):
             t[i, p, q] += w * a[p] * b[q]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat, inversion,
-                n_local, offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2,
+                n_local, row_lo, row_hi, offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2,
                 symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, vsig, vgrad, vcorr,
                 dudt_lost):
     """`hydro_forces` with tensors: the ASPH kernel W(r, G) = det(G) C w(|G r|) of each member (their
@@ -584,7 +609,7 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
     eta = np.zeros(3)
     lmat = np.zeros((3, 3))
     cmat = np.zeros((3, 3))
-    for i in range(n_local):
+    for i in range(row_lo, row_hi):
         mi = mass[i]
         pi_term = pressure[i] / (rho[i] * rho[i])
         ax = 0.0
@@ -716,19 +741,23 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
                     vcorr[i, a, b] += cmat[a, b]
 
 
-@njit(cache=True)
-def aniso_density(pos, mass, gten, det_g, rho, moment, n_local, offsets, neighbours, dim, box, periodic, kid):
+@njit(cache=True, nogil=True)
+def aniso_density(pos, mass, gten, det_g, rho, moment, n_local, offsets, neighbours, dim, box, periodic, kid,
+                  row_lo=0, row_hi=-1):
     """ASPH summation density rho_i = sum_j m_j W(r_ij, G_i) (own tensor, self term included), and the
     second moment of the neighbours in the particle's normalised frame,
     psi_i = sum_j w(eta_ij)^2 eta_hat eta_hat^T, eta = G_i r_ij: isotropic exactly when H
-    matches the local particle spacing in every direction (the ideal-H shape test)."""
+    matches the local particle spacing in every direction (the ideal-H shape test).  Rows
+    [row_lo, row_hi) only (all local rows by default)."""
+    if row_hi < 0:
+        row_hi = n_local
     norm = NORM[kid, dim - 1]
     kappa = KAPPA[kid]
     w0, _ = w_dw(kid, dim, 0.0)
     dx = np.zeros(3)
     eta = np.zeros(3)
     m2 = np.zeros((3, 3))
-    for i in range(n_local):
+    for i in range(row_lo, row_hi):
         s = mass[i] * w0
         m2[:, :] = 0.0
         for k in range(offsets[i], offsets[i + 1]):

@@ -15,6 +15,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .rows import run_chunks
+
 
 @njit(cache=True)
 def min_image(dx, box, periodic, d):
@@ -73,19 +75,22 @@ def _scan_range(c, k, n, periodic):
     return max(c - k, 0), min(c + k + 1, n), False
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def find_pairs(pos, n_total, n_local, radius, dim, box, periodic,
-               lo, cs, ncell, cell_start, cell_particles, owner, other):
-    """Fill (owner, other) with the neighbour pairs of local owners.
+               lo, cs, ncell, cell_start, cell_particles, owner, other, p_lo=0, p_hi=-1):
+    """Fill (owner, other) with the neighbour pairs of local owners that the scans of slots
+    [p_lo, p_hi) find (all slots by default; disjoint ranges may run in threads at once).
 
     Returns the number of pairs found; when that exceeds the buffer length the
     caller grows the buffers and calls again (only the count is valid then).
     """
+    if p_hi < 0:
+        p_hi = n_total
     cap = owner.shape[0]
     count = 0
     cp = np.zeros(3, dtype=np.int64)
     kk = np.zeros(3, dtype=np.int64)
-    for p in range(n_total):
+    for p in range(p_lo, p_hi):
         sp = radius[p]
         sp2 = sp * sp
         for d in range(3):
@@ -174,8 +179,9 @@ class CellGrid:
             self.cs[d] = extent[d] / nd if extent[d] > 0 else 1.0
 
 
-def neighbour_pairs(pos, n_local, radius, dim, box_lo, box, periodic, capacity_hint=0):
-    """CSR neighbour list of the local particles for search radii `radius` (local + ghosts).
+def neighbour_pairs(pos, n_local, radius, dim, box_lo, box, periodic, capacity_hint=0, threads=1):
+    """CSR neighbour list of the local particles for search radii `radius` (local + ghosts), the slots'
+    scans split between `threads` threads.
 
     Returns (offsets, neighbours): int64 row offsets, int32 slot indices (half the memory of int64; a
     rank holds far fewer than 2^31 slots long before its memory runs out).
@@ -194,13 +200,30 @@ def neighbour_pairs(pos, n_local, radius, dim, box_lo, box, periodic, capacity_h
                 f"along axis {d} ({box[d]:.4g}): use more particles or a larger box")
     grid = CellGrid(pos, radius, dim, box_lo, box, periodic)
     cell_start, cell_particles = assign_cells(pos, n_total, dim, grid.lo, grid.cs, grid.ncell)
+    parts = max(1, min(int(threads), n_total))
+    edges = np.linspace(0, n_total, parts + 1).astype(np.int64)
     cap = max(int(capacity_hint), 32 * n_total)
+    starts = cap * edges // n_total       # scan range c fills its own stretch of one buffer pair
     while True:
-        owner = np.empty(cap, dtype=np.int32)
-        other = np.empty(cap, dtype=np.int32)
-        count = find_pairs(pos, n_total, n_local, radius, dim, box3, periodic3,
-                           grid.lo, grid.cs, grid.ncell, cell_start, cell_particles, owner, other)
-        if count <= cap:
+        owner = np.empty(starts[-1], dtype=np.int32)
+        other = np.empty(starts[-1], dtype=np.int32)
+        counts = np.zeros(parts, dtype=np.int64)
+
+        def scan(c):
+            a, b = starts[c], starts[c + 1]
+            counts[c] = find_pairs(pos, n_total, n_local, radius, dim, box3, periodic3, grid.lo, grid.cs,
+                                   grid.ncell, cell_start, cell_particles, owner[a:b], other[a:b],
+                                   edges[c], edges[c + 1])
+
+        run_chunks(scan, parts)
+        if np.all(counts <= np.diff(starts)):
             break
-        cap = count                  # the same search again finds exactly `count` pairs
+        owner = other = None
+        starts = np.concatenate(([0], np.cumsum(counts)))    # the same scans again find exactly `counts`
+    count = counts[0]
+    for c in range(1, parts):            # close the gaps between the stretches
+        a = starts[c]
+        owner[count:count + counts[c]] = owner[a:a + counts[c]]
+        other[count:count + counts[c]] = other[a:a + counts[c]]
+        count += counts[c]
     return pairs_to_csr(owner, other, count, n_local)

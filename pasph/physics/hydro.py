@@ -11,11 +11,11 @@ def equation_of_state(gamma, rho, u, pressure, cs):
 
 
 def compute_forces(p, nlist, box3, periodic3, kid, aniso, tensor_average, viscosity, symmetric_energy,
-                   want_gradient, hubble=0.0):
+                   want_gradient, hubble=0.0, threads=1):
     """Accelerations, du/dt, velocity gradient (`want_gradient` 1; 2 adds its correction matrix), div v,
     |curl v| and signal speeds of the local particles,
     and the rate at which the caustic switch's gate drops viscous heat (`dudt_lost`); comoving runs:
-    `hubble` = a H adds the Hubble flow to the viscosity's velocity differences."""
+    `hubble` = a H adds the Hubble flow to the viscosity's velocity differences; `threads` row ranges at once."""
     H, G, det_g = p.optional("H"), p.optional("G"), p.optional("det_g")   # SPH carries and reads no tensor
     metric = G
     if aniso:
@@ -25,4 +25,5 @@ def compute_forces(p, nlist, box3, periodic3, kid, aniso, tensor_average, viscos
                  p.alpha, p.balsara, p.heat, p.inversion, p.n_local, nlist.offsets, nlist.neighbours, p.dim, box3,
                  periodic3, kid, aniso, tensor_average, viscosity.beta_over_alpha, viscosity.eps2, symmetric_energy,
                  viscosity.conductivity, want_gradient, hubble, viscosity.unheated,
-                 p.acc, p.dudt, p.divv, p.curlv, p.vsig, p.optional("vgrad"), p.optional("vcorr"), p.dudt_lost)
+                 p.acc, p.dudt, p.divv, p.curlv, p.vsig, p.optional("vgrad"), p.optional("vcorr"), p.dudt_lost,
+                 threads)

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..core.config import ConfigError
 from ..kernels.hydro import aniso_density, density_h, metric_squares
+from ..kernels.rows import row_chunks, run_chunks
 from ..kernels.sph_kernel import KAPPA
 from ..kernels.tensors import (SHAPE_KINDS, advect_metric, axis_extremes, blend_to_shape, ideal_correction,
                                mirror_rank4, moment_buffers, neighbour_mean, newton_shape, real_shape,
@@ -75,9 +76,17 @@ class SPHSmoothing:
             n = p.n_local
             outside = np.zeros(n, dtype=np.int8)
             usable = nlist.usable
-            n_out, iters = density_h(p.pos, p.mass, p.h, p.rho, n, nlist.offsets, nlist.neighbours,
-                                     usable, self.dim, box3, per3, self.kid, self.eta_k,
-                                     self.tol, self.max_iter, self.h_min, self.h_max, outside)
+            chunks = row_chunks(nlist.offsets, n, sim.threads)
+            results = [None] * len(chunks)
+
+            def rows(c):
+                results[c] = density_h(p.pos, p.mass, p.h, p.rho, n, nlist.offsets, nlist.neighbours, usable,
+                                       self.dim, box3, per3, self.kid, self.eta_k, self.tol, self.max_iter,
+                                       self.h_min, self.h_max, outside, *chunks[c])
+
+            run_chunks(rows, len(chunks))
+            n_out = sum(r[0] for r in results)
+            iters = max(r[1] for r in results)
             self.iterations = max(self.iterations, iters)
             if comm.sum(n_out) == 0:
                 return
@@ -162,8 +171,10 @@ class ASPHSmoothing(SPHSmoothing):
     def density(self, sim):
         p = sim.p
         box3, per3 = sim.geometry3
-        aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, p.n_local, sim.nlist.offsets,
-                      sim.nlist.neighbours, self.dim, box3, per3, self.kid)
+        chunks = row_chunks(sim.nlist.offsets, p.n_local, sim.threads)
+        run_chunks(lambda c: aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, p.n_local,
+                                           sim.nlist.offsets, sim.nlist.neighbours, self.dim, box3, per3, self.kid,
+                                           *chunks[c]), len(chunks))
         if self.shape_estimate:
             self.shape_targets(sim)
 

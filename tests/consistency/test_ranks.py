@@ -176,3 +176,18 @@ def test_pancake_written_on_two_ranks_restarts_on_one(tmp_path):
         for name in ("Coordinates", "Velocities"):
             scale = np.max(np.abs(fa[name]))
             assert np.max(np.abs(fa[name][oa] - fb[name][ob])) <= 1e-12 * scale, f"{species}/{name}"
+
+
+@pytest.mark.parametrize("method", ["sph", "asph"])
+def test_two_threads_agree_with_one(tmp_path, method):
+    """parallel.threads = 2 splits the pair loops' rows between two threads (each later range summing into
+    its own copy): the same run as one thread to 1e-12, and the same run again bit for bit."""
+    sets = CASES["sod2d"] + [f"smoothing.method={method}"]
+    one, one_snap = run(tmp_path / "t1", "sod2d", sets, 0)
+    two, two_snap = run(tmp_path / "t2", "sod2d", sets + ["parallel.threads=2"], 0)
+    again, _ = run(tmp_path / "t2again", "sod2d", sets + ["parallel.threads=2"], 0)
+    assert two_snap.metadata["step"] == one_snap.metadata["step"] >= 5
+    for name in FIELDS:
+        scale = np.max(np.abs(one[name]))
+        assert np.max(np.abs(one[name] - two[name])) <= 1e-12 * scale, name
+        assert np.array_equal(two[name], again[name]), name

@@ -110,7 +110,8 @@ class LatticeCentre:
         p.mass[1:len(pts) + 1] = 1.0
         nlist = SimpleNamespace(offsets=np.array([0, len(pts)]), neighbours=np.arange(1, len(pts) + 1))
         box3, per3 = np.ones(3), np.zeros(3, dtype=np.bool_)
-        self.smoothing.density(SimpleNamespace(p=p, nlist=nlist, geometry3=(box3, per3), refresh_ghosts=self.refresh))
+        self.smoothing.density(SimpleNamespace(p=p, nlist=nlist, geometry3=(box3, per3), refresh_ghosts=self.refresh,
+                                              threads=1))
         self.smoothing.finish(p, 1.0)
 
     def iterate(self, steps):
@@ -141,7 +142,7 @@ class Box:
         box3[:dim] = self.box
         per3 = np.zeros(3, dtype=np.bool_)
         per3[:dim] = True
-        self.sim = SimpleNamespace(p=p, geometry3=(box3, per3), refresh_ghosts=lambda names: None)
+        self.sim = SimpleNamespace(p=p, geometry3=(box3, per3), refresh_ghosts=lambda names: None, threads=1)
         self.set_h(np.eye(dim) * ETA * (np.prod(self.box) / n) ** (1.0 / dim))
 
     def set_h(self, hten):

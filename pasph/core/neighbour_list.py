@@ -92,21 +92,23 @@ class NeighbourList:
         self.imbalance = self.decomposition.rebalance(particles, weights, self.balance_threshold)
         self.decomposition.migrate(particles)
 
-    def displacement(self, particles, geometry):
-        """Largest distance any slot has moved since the build (minimum image on periodic axes)."""
+    def displacements(self, particles, geometry):
+        """How far each slot has moved since the build (minimum image on periodic axes)."""
         n = particles.n_total
-        if n == 0:
-            return 0.0
         d = particles.pos[:n] - self.pos_at_build
         for k in range(particles.dim):
             if geometry.periodic[k]:
                 d[:, k] -= geometry.box[k] * np.round(d[:, k] / geometry.box[k])
-        return float(np.sqrt((d ** 2).sum(axis=1).max()))
+        return np.sqrt((d ** 2).sum(axis=1))
 
     def usable_radius(self, particles, geometry, comm):
-        """Largest support each slot may reach with the list still complete (global displacement)."""
-        disp = comm.max(self.displacement(particles, geometry))
-        return self.radius - 2.0 * disp
+        """Largest support each slot may reach with the list still complete: R_i - d_i - d_max (R the build
+        radii, d the displacements, d_max the largest of all).  A pair the list lacks was at least
+        max(R_i, R_j) apart at the build and has closed in by at most d_i + d_j since; so with s_i <= R_i -
+        d_i - d_max for every slot, max(s_i, s_j) is still short of their distance."""
+        disp = self.displacements(particles, geometry)
+        d_max = comm.max(float(disp.max()) if len(disp) else 0.0)
+        return self.radius - disp - d_max
 
     def is_stale(self, particles, geometry, comm):
         """Collective decision: must the list be rebuilt before the next density pass?

@@ -58,7 +58,27 @@ def _small_eig(a, m, vals, vecs, work):
 
 @njit(cache=True)
 def sym_eig(a, dim, vals, vecs):
-    """Eigenvalues (ascending) and eigenvectors (columns) of a symmetric D x D matrix, by Jacobi rotations."""
+    """Eigenvalues (ascending) and eigenvectors (columns) of a symmetric D x D matrix: closed forms in 1D
+    and 2D (no allocation or iteration per particle: the ASPH per-particle kernels call this several times
+    per particle and step), Jacobi rotations in 3D."""
+    if dim == 1:
+        vals[0] = a[0, 0]
+        vecs[0, 0] = 1.0
+        return
+    if dim == 2:
+        p, q, r = a[0, 0], 0.5 * (a[0, 1] + a[1, 0]), a[1, 1]
+        half = 0.5 * (p - r)
+        d = math.sqrt(half * half + q * q)
+        mean = 0.5 * (p + r)
+        big = mean + d if mean >= 0.0 else mean - d      # the larger-magnitude root, without cancellation
+        small = (p * r - q * q) / big if big != 0.0 else mean - d
+        theta = 0.5 * math.atan2(q, half)                 # direction of the root p + r - ... at mean + d
+        c, s = math.cos(theta), math.sin(theta)
+        hi, lo = (big, small) if mean >= 0.0 else (small, big)
+        vals[0], vals[1] = lo, hi
+        vecs[0, 0], vecs[1, 0] = -s, c
+        vecs[0, 1], vecs[1, 1] = c, s
+        return
     work = np.empty((3, 3))
     _small_eig(a, dim, vals, vecs, work)
     # sort ascending (insertion sort on <= 3 entries)

@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test test-mpiio bench bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory clean
+.PHONY: setup setup-parallel-hdf5 run test test-mpiio bench bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory bench-peers clean
 
 setup: $(STAMP)
 
@@ -77,5 +77,18 @@ bench-hdm-transfer:
 	test -x .venv-camb/bin/python || { $(PYTHON) -m venv .venv-camb && .venv-camb/bin/pip install -q camb numpy; }
 	.venv-camb/bin/python bench/hdm_transfer.py
 
+# PySPH (PyPI) against pasph on PySPH's Noh 2D and Sod 1D examples: updates/s and errors under one judge
+# (bench-only: PySPH goes in its own .venv-pysph, an sdist build of ~13 minutes the first time).
+PYSPH := .venv-pysph
+bench-peers: setup $(PYSPH)/.installed-stamp
+	$(BIN)/python bench/peers.py
+
+$(PYSPH)/.installed-stamp:
+	$(PYTHON) -m venv $(PYSPH)
+	$(PYSPH)/bin/python -m pip install -q --upgrade pip setuptools wheel
+	$(PYSPH)/bin/python -m pip install -q cython cyarray compyle pytools beaker h5py numpy mako
+	$(PYSPH)/bin/python -m pip install -q --no-build-isolation pysph
+	touch $@
+
 clean:
-	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md bench/hdm.json bench/hdm.md bench/extremes.json bench/extremes.md bench/memory.json bench/memory.md .pytest_cache
+	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md bench/hdm.json bench/hdm.md bench/extremes.json bench/extremes.md bench/memory.json bench/memory.md bench/peers.json bench/peers.md .pytest_cache

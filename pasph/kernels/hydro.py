@@ -585,9 +585,9 @@ def add_outer(t, i, dim, w, a0, a1, a2, b0, b1, b2):
 
 @njit(cache=True, nogil=True)
 def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat, inversion,
-                n_local, row_lo, row_hi, offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2,
-                symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, vsig, vgrad, vcorr,
-                dudt_lost):
+                n_local, row_lo, row_hi, offsets, neighbours, dim, box, periodic, kid, tensor_average,
+                alpha_beta_ratio, eps2, symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, vsig,
+                vgrad, vcorr, dudt_lost):
     """`hydro_forces` with tensors: the ASPH kernel W(r, G) = det(G) C w(|G r|) of each member (their
     mean gradient, or with `tensor_average` that of W(r, (G_i + G_j) / 2)) and the viscosity's
     eta_ij = Hbar^-1 r.  Sums the full velocity gradient (`want_gradient` >= 1 always: H evolves

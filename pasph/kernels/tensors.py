@@ -103,10 +103,8 @@ def axis_extremes(hten, n, dim, out_min, out_max):
 
 
 @njit(cache=True)
-def _cayley_inverse(lgrad, dim, dt, out):
-    """F^-1 = (I + L dt/2)^-1 (I - L dt/2) for one step of constant L."""
-    a = np.empty((3, 3))
-    b = np.empty((3, 3))
+def _cayley_inverse(lgrad, dim, dt, out, a, b):
+    """F^-1 = (I + L dt/2)^-1 (I - L dt/2) for one step of constant L (`a`, `b`: 3 x 3 scratch)."""
     for i in range(dim):
         for j in range(dim):
             e = 1.0 if i == j else 0.0
@@ -140,8 +138,10 @@ def advect_metric(metric, lgrad, n, dim, dt, out):
     """M -> F^-T M F^-1 per particle (F the Cayley deformation of constant L over dt)."""
     finv = np.empty((3, 3))
     tmp = np.empty((3, 3))
+    lhs = np.empty((3, 3))
+    rhs = np.empty((3, 3))
     for i in range(n):
-        _cayley_inverse(lgrad[i], dim, dt, finv)
+        _cayley_inverse(lgrad[i], dim, dt, finv, lhs, rhs)
         for a in range(dim):
             for b in range(dim):
                 s = 0.0
@@ -323,8 +323,9 @@ def _pow_half_dim(x, dim):
     return math.sqrt(x)
 
 
-@njit(cache=True)
-def shape_moment(pos, gten, n, offsets, neighbours, dim, box, periodic, kid, kind, out, quartic):
+@njit(cache=True, nogil=True)
+def shape_moment(pos, gten, n, offsets, neighbours, dim, box, periodic, kid, kind, out, quartic,
+                 row_lo=0, row_hi=-1):
     """The second moment of particle i's neighbours (inside its own support, |eta| < kappa,
     eta = G_i r_ij) that its ideal-H shape is read from, psi = sum_j f(|eta|) e e^T:
 
@@ -334,7 +335,10 @@ def shape_moment(pos, gten, n, offsets, neighbours, dim, box, periodic, kid, kin
 
     For kinds 0 and 1 also the rank-4 moment quartic[i] = sum_j (q f'(q) - 2 f(q)) eta_hat^(x4),
     q = |eta|, from which `shape_response` builds the response of psi to a change of H.
+    Rows [row_lo, row_hi) only (all n by default: rows are independent, threads may take ranges).
     """
+    if row_hi < 0:
+        row_hi = n
     kappa = KAPPA[kid]
     dx = np.zeros(3)
     eta = np.zeros(3)
@@ -363,7 +367,7 @@ def shape_moment(pos, gten, n, offsets, neighbours, dim, box, periodic, kid, kin
                             idx = (a, b, c, d)
                             slot[idx[p1], idx[p2], idx[p3], idx[p4]] = k
     floor_dim = _pow_half_dim(_ETA_FLOOR2, dim)
-    for i in range(n):
+    for i in range(row_lo, row_hi):
         m2[:, :] = 0.0
         m4[:] = 0.0
         for k in range(offsets[i], offsets[i + 1]):
@@ -621,15 +625,17 @@ def newton_shape(gten, y, resp, n, dim, out):
                 out[i, b, a] = s
 
 
-@njit(cache=True)
-def neighbour_mean(pos, gten, field, n, offsets, neighbours, dim, box, periodic, kid, out):
+@njit(cache=True, nogil=True)
+def neighbour_mean(pos, gten, field, n, offsets, neighbours, dim, box, periodic, kid, out, row_lo=0, row_hi=-1):
     """Uniform mean of field (one row of values per slot) over particle i and its neighbours inside
-    i's support (|G_i r| < kappa)."""
+    i's support (|G_i r| < kappa); rows [row_lo, row_hi) only (all n by default)."""
+    if row_hi < 0:
+        row_hi = n
     kappa = KAPPA[kid]
     width = field.shape[1]
     dx = np.zeros(3)
     eta = np.zeros(3)
-    for i in range(n):
+    for i in range(row_lo, row_hi):
         count = 1.0
         for c in range(width):
             out[i, c] = field[i, c]

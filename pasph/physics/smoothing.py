@@ -189,8 +189,9 @@ class ASPHSmoothing(SPHSmoothing):
         box3, per3 = sim.geometry3
         n, total, dim = p.n_local, p.n_total, self.dim
         moment, quartic = moment_buffers(self.shape_kind, n, dim)
-        shape_moment(p.pos, p.G, n, nlist.offsets, nlist.neighbours, dim, box3, per3, self.kid,
-                     self.shape_kind, moment, quartic)
+        chunks = row_chunks(nlist.offsets, n, sim.threads)
+        run_chunks(lambda c: shape_moment(p.pos, p.G, n, nlist.offsets, nlist.neighbours, dim, box3, per3, self.kid,
+                                          self.shape_kind, moment, quartic, *chunks[c]), len(chunks))
         target = np.zeros((total, dim, dim))        # ghost slots too, for the neighbour means
         if self.shape_kind == SHAPE_KINDS["real_moment"]:
             real_shape(moment, n, dim, self.shape_x, self.shape_c, target)
@@ -221,7 +222,9 @@ class ASPHSmoothing(SPHSmoothing):
             mirror_rank4(field[n:total], p.ghost_sign[n:total])
         flat = field[:total].reshape(total, -1)
         mean = np.empty((n, flat.shape[1]))
-        neighbour_mean(p.pos, p.G, flat, n, nlist.offsets, nlist.neighbours, self.dim, box3, per3, self.kid, mean)
+        chunks = row_chunks(nlist.offsets, n, sim.threads)
+        run_chunks(lambda c: neighbour_mean(p.pos, p.G, flat, n, nlist.offsets, nlist.neighbours, self.dim, box3,
+                                            per3, self.kid, mean, *chunks[c]), len(chunks))
         field[:n] = mean.reshape((n,) + field.shape[1:])
 
     def advect(self, metric, vgrad, dt):

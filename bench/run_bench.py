@@ -91,6 +91,64 @@ PANCAKE_METHODS = {"asph": ["smoothing.method=asph", "viscosity.switch=caustic"]
                    "sph": ["smoothing.method=sph", "viscosity.switch=monaghan"]}
 
 
+def mpi_run(ranks, scene, sets, timeout=1200):
+    """summary.json of `mpiexec -n ranks pasph run scene --set ...` (on the real command line)."""
+    mpiexec = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
+    with tempfile.TemporaryDirectory() as out:
+        cmd = [mpiexec, "-n", str(ranks), sys.executable, "-m", "pasph", "run", scene, "--out", out, "--quiet",
+               "--set", "output.snapshots=2"]
+        for x in sets:
+            cmd += ["--set", x]
+        subprocess.run(cmd, check=True, capture_output=True, timeout=timeout)
+        with open(os.path.join(out, "summary.json")) as fh:
+            return json.load(fh)
+
+
+def weak_scaling(repeats=3):
+    """sedov2d at ~16 384 particles per rank: 128^2 on one rank, 181^2 on two (32 761, 0.02% fewer per
+    rank), to the same time; efficiency = wall per step on 1 rank / on 2 (the finer run takes more steps).
+    Interleaved, best of `repeats` each."""
+    best = {}
+    for _ in range(repeats):
+        for ranks, side in ((1, 128), (2, 181)):
+            s = mpi_run(ranks, "sedov2d", [f"initial.n_side={side}", "time.t_end=0.01"])
+            row = {"ranks": ranks, "n_particles": s["n_particles"], "particles_per_rank": s["n_particles"] / ranks,
+                   "n_steps": s["n_steps"], "wall_s": s["wall_s"], "wall_per_step_s": s["wall_s"] / s["n_steps"]}
+            if ranks not in best or row["wall_per_step_s"] < best[ranks]["wall_per_step_s"]:
+                best[ranks] = row
+    rows = [best[r] for r in sorted(best)]
+    for r in rows:
+        r["efficiency"] = rows[0]["wall_per_step_s"] / r["wall_per_step_s"]
+    return rows
+
+
+def cost_exponent():
+    """2D Sod lattice at 8 640, 34 560 and 138 240 particles (16x), the same neighbours, to times that
+    give each the same ~19 steps: the slope of log(wall per step) against log N."""
+    rows = []
+    for n_dense, rows_dense in ((128, 60), (256, 120), (512, 240)):
+        r = run_case("sod2d", [f"initial.n_dense={n_dense}", f"initial.rows_dense={rows_dense}", "kernel.eta=1.2348",
+                               f"time.t_end={0.01 * 256 / n_dense}"])
+        r["wall_per_step_s"] = r["wall_s"] / r["n_steps"]
+        rows.append(r)
+    slope = float(np.polyfit(np.log([r["n_particles"] for r in rows]),
+                             np.log([r["wall_per_step_s"] for r in rows]), 1)[0])
+    return {"rows": rows, "exponent": slope}
+
+
+def fft_timing(cases=((2, 512), (3, 128)), ranks=(1, 2)):
+    """bench/fft_timing.py under mpiexec: the slab FFT (forward + backward, transposes included) against
+    pyFFTW's serial transform of the same mesh, timed in the same run."""
+    mpiexec = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
+    rows = []
+    for dim, n in cases:
+        for r in ranks:
+            done = subprocess.run([mpiexec, "-n", str(r), sys.executable, os.path.join(HERE, "fft_timing.py"),
+                                   str(dim), str(n)], check=True, capture_output=True, text=True, timeout=600)
+            rows.append(json.loads(done.stdout.strip().splitlines()[-1]))
+    return rows
+
+
 def pancake_trade(ranks=(1, 2)):
     """The tilted pancake to a / a_c = 1.5 with ASPH (caustic switch) and SPH (always-on viscosity) on
     1 and 2 ranks: cost (wall, steps) against accuracy (shock position and width, particles at
@@ -137,14 +195,17 @@ def main():
     run_case("sod2d", ["initial.n_dense=64", "time.t_end=0.01"])     # warm-up: compile / load the cache
     results = [run_case(name, sets) for name, sets in CASES]
     scaling = strong_scaling()
+    weak = weak_scaling()
+    exponent = cost_exponent()
+    fft = fft_timing()
     pancake = pancake_trade()
     asph = asph_cost()
     meta = {"python": sys.version.split()[0], "machine": platform.machine(),
             "processor": platform.processor(), "date": time.strftime("%Y-%m-%d %H:%M:%S"),
             "ranks": 1, "threads": 1}
     with open(os.path.join(HERE, "results.json"), "w") as fh:
-        json.dump({"meta": meta, "results": results, "strong_scaling": scaling, "pancake": pancake,
-                   "asph_cost": asph}, fh, indent=2)
+        json.dump({"meta": meta, "results": results, "strong_scaling": scaling, "weak_scaling": weak,
+                   "cost_exponent": exponent, "fft": fft, "pancake": pancake, "asph_cost": asph}, fh, indent=2)
     lines = ["| scene | settings | particles | neighbours (in support / in list) | steps | list rebuilds | wall [s] | updates/s |",
              "|---|---|---|---|---|---|---|---|"]
     for r in results:
@@ -157,6 +218,21 @@ def main():
     for r in scaling:
         lines.append(f"| {r['ranks']} rank(s) | {r['n_particles']} | {r['n_steps']} | {r['wall_per_step_s']:.4f} | "
                      f"{r['speedup']:.2f} | {r['efficiency']:.2f} | {r['imbalance_max']:.3f} |")
+    lines += ["", "| weak scaling: sedov2d | particles | per rank | steps | wall per step [s] | efficiency |",
+              "|---|---|---|---|---|---|"]
+    for r in weak:
+        lines.append(f"| {r['ranks']} rank(s) | {r['n_particles']} | {r['particles_per_rank']:.0f} | {r['n_steps']} | "
+                     f"{r['wall_per_step_s']:.4f} | {r['efficiency']:.2f} |")
+    lines += ["", f"Cost exponent in N (sod2d, {exponent['rows'][0]['n_particles']} to "
+              f"{exponent['rows'][-1]['n_particles']} particles): wall per step ~ N^{exponent['exponent']:.3f}",
+              "", "| cost exponent: sod2d | particles | steps | wall per step [s] |", "|---|---|---|---|"]
+    for r in exponent["rows"]:
+        lines.append(f"| | {r['n_particles']} | {r['n_steps']} | {r['wall_per_step_s']:.4f} |")
+    lines += ["", "| slab FFT (forward + backward) | mesh | ranks | slab FFT [s] | serial pyFFTW, same run [s] | "
+              "serial / slab |", "|---|---|---|---|---|---|"]
+    for r in fft:
+        lines.append(f"| {r['dim']}D | {r['n']}^{r['dim']} | {r['ranks']} | {r['slab_fft_s']:.4f} | "
+                     f"{r['serial_pyfftw_s']:.4f} | {r['serial_over_slab']:.2f} |")
     lines += ["", "| pancake2d_tilted to a/a_c = 1.5 | ranks | steps | wall [s] | efficiency | shock x (left, right) | "
               "transition width | intermediate per row | preshock heated |", "|---|---|---|---|---|---|---|---|---|"]
     for r in pancake:

@@ -1,5 +1,6 @@
 """Error norms against reference solutions and conservation diagnostics."""
 import numpy as np
+from numba import njit
 
 
 def l1_errors(rho, vel, pressure, ref):
@@ -16,13 +17,40 @@ def l1_errors(rho, vel, pressure, ref):
 
 def totals(mass, vel, u):
     """Local sums: mass, momentum vector, total energy (kinetic + thermal), momentum scale sum m|v|."""
-    mv = mass[:, None] * vel
-    return {
-        "mass": float(mass.sum()),
-        "momentum": mv.sum(axis=0),
-        "energy": float((mass * (0.5 * (vel ** 2).sum(axis=1) + u)).sum()),
-        "momentum_scale": float(np.sqrt((mv ** 2).sum(axis=1)).sum()),
-    }
+    sums = _compensated_totals(mass, vel, u)
+    return {"mass": float(sums[0]), "momentum": sums[3:].copy(), "energy": float(sums[1]),
+            "momentum_scale": float(sums[2])}
+
+
+@njit(cache=True)
+def _compensated_totals(mass, vel, u):
+    """[mass, energy, momentum scale, momentum...] in one pass, each sum compensated (Neumaier): as
+    accurate as NumPy's pairwise sums or better, without the temporaries (the run log sums every step)."""
+    n, dim = vel.shape
+    sums = np.zeros(3 + dim)
+    carry = np.zeros(3 + dim)
+    for i in range(n):
+        m = mass[i]
+        v2 = 0.0
+        for d in range(dim):
+            v2 += vel[i, d] * vel[i, d]
+        _add(sums, carry, 0, m)
+        _add(sums, carry, 1, m * (0.5 * v2 + u[i]))
+        _add(sums, carry, 2, m * np.sqrt(v2))
+        for d in range(dim):
+            _add(sums, carry, 3 + d, m * vel[i, d])
+    return sums + carry
+
+
+@njit(cache=True, inline="always")
+def _add(sums, carry, k, x):
+    """sums[k] += x with the rounding error kept in carry[k] (Neumaier's variant of Kahan's sum)."""
+    t = sums[k] + x
+    if abs(sums[k]) >= abs(x):
+        carry[k] += (sums[k] - t) + x
+    else:
+        carry[k] += (x - t) + sums[k]
+    sums[k] = t
 
 
 def relative_change(initial, final):

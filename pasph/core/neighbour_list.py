@@ -10,6 +10,7 @@ the same list and continues bit for bit).
 import numpy as np
 
 from ..kernels.neighbours import neighbour_pairs
+from ..kernels.steps import slot_displacements
 from .particles import release_freed_memory
 from .config import ConfigError
 
@@ -92,23 +93,16 @@ class NeighbourList:
         self.imbalance = self.decomposition.rebalance(particles, weights, self.balance_threshold)
         self.decomposition.migrate(particles)
 
-    def displacements(self, particles, geometry):
-        """How far each slot has moved since the build (minimum image on periodic axes)."""
-        n = particles.n_total
-        d = particles.pos[:n] - self.pos_at_build
-        for k in range(particles.dim):
-            if geometry.periodic[k]:
-                d[:, k] -= geometry.box[k] * np.round(d[:, k] / geometry.box[k])
-        return np.sqrt((d ** 2).sum(axis=1))
-
     def usable_radius(self, particles, geometry, comm):
         """Largest support each slot may reach with the list still complete: R_i - d_i - d_max (R the build
-        radii, d the displacements, d_max the largest of all).  A pair the list lacks was at least
-        max(R_i, R_j) apart at the build and has closed in by at most d_i + d_j since; so with s_i <= R_i -
-        d_i - d_max for every slot, max(s_i, s_j) is still short of their distance."""
-        disp = self.displacements(particles, geometry)
-        d_max = comm.max(float(disp.max()) if len(disp) else 0.0)
-        return self.radius - disp - d_max
+        radii, d the displacements since the build, d_max the largest of all).  A pair the list lacks was
+        at least max(R_i, R_j) apart at the build and has closed in by at most d_i + d_j since; so with
+        s_i <= R_i - d_i - d_max for every slot, max(s_i, s_j) is still short of their distance."""
+        n = particles.n_total
+        disp = np.empty(n)
+        largest = slot_displacements(particles.pos, self.pos_at_build, n, particles.dim,
+                                     np.asarray(geometry.box, dtype=float), np.asarray(geometry.periodic), disp)
+        return self.radius - disp - comm.max(largest)
 
     def is_stale(self, particles, geometry, comm):
         """Collective decision: must the list be rebuilt before the next density pass?

@@ -22,6 +22,7 @@ from ..analysis.norms import l1_errors, relative_change, totals
 from ..io.log import RunLog, get_logger, progress_bar
 from ..io.snapshot import read_snapshot, register_field, write_snapshot
 from ..kernels.sph_kernel import KAPPA, kernel_id
+from ..kernels.steps import count_broken, step_limits
 from ..physics.cosmology import make_cosmology
 from ..physics.hydro import compute_forces, equation_of_state
 from ..physics.modules import PHYSICS_MODULES
@@ -326,13 +327,8 @@ class Simulation:
         dt = cosmo.dt_limit(self.t)
         if n:
             h_eff = cosmo.physical_length(self.smoothing.smallest_h(p, n), self.t)
-            dt = min(dt, tc.courant * float(np.min(h_eff / p.vsig[:n])))
-            a = np.sqrt((p.acc[:n] ** 2).sum(axis=1))
-            if a.max() > 0:
-                dt = min(dt, tc.accel_factor * float(np.min(np.sqrt(h_eff / np.maximum(a, 1e-300)))))
-            cooling = p.dudt[:n] < 0
-            if cooling.any():
-                dt = min(dt, tc.energy_factor * float(np.min(p.u[:n][cooling] / -p.dudt[:n][cooling])))
+            courant, accel, cooling = step_limits(h_eff, p.vsig, p.acc, p.u, p.dudt, n, p.dim)
+            dt = min(dt, tc.courant * courant, tc.accel_factor * accel, tc.energy_factor * cooling)
         for module in self.modules:
             dt = min(dt, module.dt_limit(self))
         dt = self.comm.min(dt)
@@ -437,14 +433,15 @@ class Simulation:
 
     def check_state(self):
         """The per-step health check (collective): any broken particle on any rank ends the run."""
-        checks = self.unhealthy()
-        bad = np.zeros(self.p.n_local, dtype=bool)
-        for mask in checks.values():
-            bad |= mask
-        if not self.comm.all(not bad.any()):
-            fields = sorted({name for name, mask in checks.items() if mask.any()})
+        p = self.p
+        tensors = self.smoothing.method == "asph"
+        bad = count_broken(p.u, p.rho, p.h, p.vel, p.pos, p.n_local, p.dim, p.optional("h_lo"), p.optional("H"),
+                           tensors)
+        total = int(self.comm.sum(bad))
+        if total:
+            fields = sorted({name for name, mask in self.unhealthy().items() if mask.any()})
             raise SimulationError("hydro", f"broken state at t = {self.t:.6g} (step {self.step}): "
-                                  f"{int(self.comm.sum(int(bad.sum())))} particles with {', '.join(fields) or 'fields'} "
+                                  f"{total} particles with {', '.join(fields) or 'fields'} "
                                   "non-finite or non-positive")
 
     def write_failure(self, out_dir, error):
@@ -480,7 +477,9 @@ class Simulation:
             if other is not None:
                 tot = {k: tot[k] + other[k] for k in tot}
         tot["energy"] += sum(module.potential_energy(self) for module in self.modules)
-        return {k: self.comm.sum(v) for k, v in tot.items()}
+        keys = ("mass", "energy", "momentum_scale")
+        summed = self.comm.sum(np.concatenate(([tot[k] for k in keys], tot["momentum"])))   # one collective
+        return dict({k: float(v) for k, v in zip(keys, summed)}, momentum=summed[3:])
 
     def output_time(self, k):
         """Snapshots evenly spaced in t (comoving runs: in a)."""

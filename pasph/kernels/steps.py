@@ -1,0 +1,73 @@
+"""Per-step checks over the local particles in one pass each (the driver ran a NumPy expression and a
+temporary per field: ~10% of a 2D SPH step at 3.5e4 particles)."""
+import math
+
+from numba import njit
+
+
+@njit(cache=True)
+def count_broken(u, rho, h, vel, pos, n, dim, h_lo, hten, tensors):
+    """How many of slots [0, n) have u, rho or h not finite and > 0, v or x not finite, or (`tensors`:
+    ASPH) a smallest axis not finite and > 0 or H not finite."""
+    bad = 0
+    for i in range(n):
+        broken = not (u[i] > 0.0 and math.isfinite(u[i]) and rho[i] > 0.0 and math.isfinite(rho[i])
+                      and h[i] > 0.0 and math.isfinite(h[i]))
+        for d in range(dim):
+            if not (math.isfinite(vel[i, d]) and math.isfinite(pos[i, d])):
+                broken = True
+        if tensors:
+            if not (h_lo[i] > 0.0 and math.isfinite(h_lo[i])):
+                broken = True
+            for a in range(dim):
+                for b in range(dim):
+                    if not math.isfinite(hten[i, a, b]):
+                        broken = True
+        if broken:
+            bad += 1
+    return bad
+
+
+@njit(cache=True, error_model="numpy")
+def step_limits(length, vsig, acc, u, dudt, n, dim):
+    """(min length / v_sig, min sqrt(length / |a|) over a != 0, min u / -du/dt over cooling particles) of
+    slots [0, n); inf where no particle sets a limit, NaN where a NaN takes part (the driver then refuses
+    the step, as it refuses a NaN state).  Divisions by zero give inf, as in NumPy (a signal speed of 0
+    before the first force pass: no limit)."""
+    courant = math.inf
+    accel = math.inf
+    cooling = math.inf
+    for i in range(n):
+        courant = _min_nan(courant, length[i] / vsig[i])
+        a2 = 0.0
+        for d in range(dim):
+            a2 += acc[i, d] * acc[i, d]
+        if a2 > 0.0 or a2 != a2:
+            accel = _min_nan(accel, math.sqrt(length[i] / math.sqrt(a2)))
+        if dudt[i] < 0.0 or dudt[i] != dudt[i]:
+            cooling = _min_nan(cooling, u[i] / -dudt[i])
+    return courant, accel, cooling
+
+
+@njit(cache=True, inline="always")
+def _min_nan(m, x):
+    """min(m, x), NaN once either is NaN (Python's min drops a NaN second argument)."""
+    if x < m or x != x:
+        return x
+    return m
+
+
+@njit(cache=True)
+def slot_displacements(pos, pos_at_build, n, dim, box, periodic, out):
+    """|x - x_build| of slots [0, n) into `out` (minimum image on periodic axes); returns the largest."""
+    largest = 0.0
+    for i in range(n):
+        d2 = 0.0
+        for d in range(dim):
+            dx = pos[i, d] - pos_at_build[i, d]
+            if periodic[d]:
+                dx -= box[d] * round(dx / box[d])
+            d2 += dx * dx
+        out[i] = math.sqrt(d2)
+        largest = max(largest, out[i])
+    return largest

@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test test-mpiio bench bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory clean
+.PHONY: setup setup-parallel-hdf5 run test test-mpiio bench bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory bench-trade clean
 
 setup: $(STAMP)
 
@@ -68,6 +68,11 @@ bench-hdm: setup
 bench-memory: setup
 	$(BIN)/python bench/memory.py
 
+# Speed/accuracy fronts of six scenes (resolution, SPH/ASPH, kernels, switches, list upkeep), the fronts file
+# `pasph advise` reads, docs/figures/trade_*.png, and advise's pick rerun (~45-60 min; PASPH_TRADE_QUICK=1: minutes).
+bench-trade: setup
+	$(BIN)/python bench/trade.py
+
 # Toro's tests 1-5 and Sod tubes at pressure ratios 1e3-1e10, SPH and ASPH (tests/extremes runs them smaller).
 bench-extremes: setup
 	$(BIN)/python bench/extremes.py
@@ -78,4 +83,5 @@ bench-hdm-transfer:
 	.venv-camb/bin/python bench/hdm_transfer.py
 
 clean:
-	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md bench/hdm.json bench/hdm.md bench/extremes.json bench/extremes.md bench/memory.json bench/memory.md .pytest_cache
+	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md bench/hdm.json bench/hdm.md bench/extremes.json bench/extremes.md bench/memory.json bench/memory.md bench/trade.json bench/trade.md \
+		bench/trade_quick* .pytest_cache

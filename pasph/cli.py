@@ -1,4 +1,5 @@
-"""Command line: `pasph run`, `pasph scenes`, `pasph plot` (also `python -m pasph`).
+"""Command line: `pasph run`, `pasph scenes`, `pasph plot`, `pasph export`, `pasph advise` (also
+`python -m pasph`).
 
 Bad input (a malformed scene file, an unknown key, a wrong type, an impossible
 value, a corrupt snapshot) ends with one line naming the field and exit code 2,
@@ -28,6 +29,7 @@ from .io.snapshot import SnapshotError
 from .parallel.comm import Comm
 from .scenes import SCENES, get_scene, load_scene_file
 
+EXIT_NO_ADVICE = 1      # `pasph advise`: no measured or extrapolated setting meets the target or budget
 EXIT_BAD_INPUT = 2      # the input cannot be run: scene files, --set, snapshots, IC files, output paths
 EXIT_RUNTIME = 3        # the run failed on the way: a non-finite state, a timestep below its floor
 
@@ -239,6 +241,77 @@ def cmd_export(args, comm):
     return 0
 
 
+def cmd_advise(args, comm):
+    from .analysis.fronts import FrontsError, advise_budget, advise_target, load_fronts, scene_fronts
+
+    if not comm.is_root:
+        return 0
+    if args.scene not in SCENES:
+        lookup_scene(args.scene)             # the error lists the built-ins
+    try:
+        fronts = load_fronts(args.fronts) if args.fronts else load_fronts()
+        entry = scene_fronts(fronts, args.scene)
+    except FrontsError as exc:
+        raise ConfigError("advise", str(exc)) from None
+    label = entry.get("error_label", "error")
+    if args.target is not None:
+        advice = advise_target(entry, args.target)
+        ask, chosen = f"{label} <= {args.target:.3g}", "the cheapest measured setting that meets it"
+        missing = "no measured setting converges with resolution, so none can be extrapolated to it"
+    else:
+        advice = advise_budget(entry, args.budget)
+        ask, chosen = f"wall time <= {args.budget:.3g} s", "the most accurate measured setting within it"
+        cheapest = min(entry["front"], key=lambda p: p["wall_s"])
+        missing = f"the cheapest measured setting takes {cheapest['wall_s']:.3g} s"
+    if advice is None:
+        print(f"pasph: advise: nothing meets {ask} for {args.scene}: {missing}", file=sys.stderr)
+        return EXIT_NO_ADVICE
+    if advice.extrapolated is not None:
+        try:
+            load_scene(args.scene, advice.sets)
+        except ConfigError as exc:
+            print(f"pasph: advise: the setting extrapolated to {ask} for {args.scene} cannot run: {exc}",
+                  file=sys.stderr)
+            return EXIT_NO_ADVICE
+    print(advice_text(args.scene, entry, advice, ask, chosen, fronts.get("measured", {})))
+    return 0
+
+
+def advice_text(scene, entry, advice, ask, chosen, measured):
+    """The advice as a few lines: what was asked and how it was answered (`chosen` for a measured point,
+    else the extrapolation and the scaling it assumes), the command to paste, the expected cost and error,
+    and the error norm."""
+    import shlex
+
+    label, key, s = entry.get("error_label", "error"), entry["resolution"], advice.extrapolated
+    sets = " ".join(f"--set {shlex.quote(x)}" for x in advice.sets)
+    expected = f"  expected: {advice.wall_s:.3g} s wall, {label} {advice.error:.3g}"
+    if s is None:
+        where = ", ".join(str(measured[k]) for k in ("machine", "date") if measured.get(k))
+        lines = [f"{scene}: {ask} -- {chosen}", f"  pasph run {scene} {sets}",
+                 f"{expected} (measured{': ' + where if where else ''})"]
+    else:
+        levels = ", ".join(str(n) for n in s.levels)
+        lines = [f"{scene}: {ask} -- EXTRAPOLATED beyond the measured {key} = {levels}",
+                 f"  pasph run {scene} {sets}", f"{expected} (extrapolated)",
+                 f"  extrapolation: assumes {label} ~ {key}^-{s.rate:.2f} (convergence rate {s.rate:.2f}) and wall "
+                 f"time ~ {key}^{s.cost_exponent:.2f}, fitted to this setting at {key} = {levels} (measured "
+                 f"there: {label} {s.error_ref:.3g} in {s.wall_ref:.3g} s at {key} = {s.n_ref})"]
+    lines.append(f"  error norm: {entry.get('error_norm', label)}")
+    return "\n".join(lines)
+
+
+def positive_number(text):
+    """argparse type: a finite number > 0 (the target error, the budget in seconds)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive number, not {text!r}") from None
+    if not (value > 0 and np.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, not {text!r}")
+    return value
+
+
 class OneLineParser(argparse.ArgumentParser):
     """Command-line mistakes end like every other bad input: one line, exit 2."""
 
@@ -280,6 +353,16 @@ def build_parser():
     export.add_argument("dir", help="run directory holding snapshot_NNNN.h5")
     export.add_argument("--output", help="descriptor path (default DIR/run.xdmf)")
     export.set_defaults(func=cmd_export)
+    advise = sub.add_parser("advise", help="the cheapest measured setting that reaches an error, or the most "
+                            "accurate within a wall-time budget (from make bench-trade's fronts)")
+    advise.add_argument("scene", help="built-in scene name (one with measured fronts)")
+    goal = advise.add_mutually_exclusive_group(required=True)
+    goal.add_argument("--target", type=positive_number, metavar="ERROR",
+                      help="the error to reach, in the scene's error norm (printed with the advice)")
+    goal.add_argument("--budget", type=positive_number, metavar="SECONDS", help="the wall time to stay within")
+    advise.add_argument("--fronts", metavar="FILE", help="a fronts file (default: the measured one shipped with "
+                        "pasph, pasph/analysis/data/fronts.json)")
+    advise.set_defaults(func=cmd_advise)
     return parser
 
 

@@ -70,6 +70,15 @@ def choose_zoom(scene, cfg, a, pos, ids, grid=64):
     return best
 
 
+def shock_misclassification(scene, cfg, a, ids, shocked):
+    """The fraction of the gas whose shock flag disagrees with Zel'dovich shell crossing at its Lagrangian
+    site (shocked but a lambda_1 < 1, or a lambda_1 >= 1 but never shocked): the paper's claim, ASPH heats
+    the caustics and nothing else, as one number.  Zel'dovich is approximate after shell crossing, so even
+    a converged run keeps a floor."""
+    lam, _ = collapse_axes(scene, cfg, ids)
+    return float(np.mean((a * lam >= 1.0) != (np.asarray(shocked) == 1)))
+
+
 def collapse_alignment(scene, cfg, a, pos, H, ids, rho):
     """Median angle between H's short axis and the collapse direction of the collapsed gas (whole box and
     zoom), and the median axis ratio in bins of the gas density contrast."""

@@ -9,6 +9,9 @@ the adiabatic temperature each gas particle would have without shocks:
   shocked early and cooler, is not part of the transition);
 - preshock heated: heated and |d| > x_s;
 - width: from x_s to the largest |d| of a heated particle (0 for a one-particle jump).
+
+Against the 1D reference (`pancake_reference.py`), `postshock_misfit` is the mean |log10| ratio of T and of
+rho over the resolved postshock gas, the after-the-caustic judge of the tests (`docs/validation.md`).
 """
 import numpy as np
 
@@ -48,3 +51,14 @@ def shock_profile(d, T, rho_over_mean, T_i, a_start, a, per_row=1):
     out["preshock_heated"] = out["left"]["preshock_heated"] + out["right"]["preshock_heated"]
     out["width_max"] = max(out["left"]["width"], out["right"]["width"])
     return out
+
+
+def postshock_misfit(d, T, rho_over_mean, ref, u_per_kelvin):
+    """(T, rho) mean |log10| ratios to the reference `ref` (run_pancake_reference's dict) over the resolved
+    postshock gas, 1e-3 < |d| < 0.8 x_shock of the reference (inside 1e-3 lies the unresolved cold cusp)."""
+    d = np.abs(np.asarray(d))
+    post = (d > 1e-3) & (d < 0.8 * ref["x_shock"])
+    t_ref = np.interp(d[post], ref["x"], ref["u"]) / u_per_kelvin
+    rho_ref = np.interp(d[post], ref["x"], ref["rho"])
+    return (float(np.mean(np.abs(np.log10(np.asarray(T)[post] / t_ref)))),
+            float(np.mean(np.abs(np.log10(np.asarray(rho_over_mean)[post] / rho_ref)))))

@@ -6,9 +6,9 @@ import shutil
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
+from pasph.analysis.pancake import postshock_misfit as misfit
 from pasph.core.config import build_schema, resolve
 from pasph.io.snapshot import read_snapshot
 from pasph.scenes import get_scene
@@ -38,15 +38,10 @@ def test_pancake_matches_zeldovich_before_the_caustic(run_scene, scene):
 
 def postshock_misfit(scene, cfg, snap, ref):
     """Mean |log10| ratios of T and rho to the reference over the resolved postshock gas
-    (1e-3 < |d| < 0.8 x_shock: the core inside 1e-3 is the unresolved cold cusp)."""
+    (analysis/pancake.py)."""
     gas = snap.gas
-    d = np.abs(scene.distance(cfg, gas["Coordinates"]))
-    post = (d > 1e-3) & (d < 0.8 * ref["x_shock"])
-    t_ref = np.interp(d[post], ref["x"], ref["u"]) / scene.u_per_kelvin(cfg)
-    rho_ref = np.interp(d[post], ref["x"], ref["rho"])
-    rho = gas["Densities"][post] / cfg.initial.omega_b
-    return (float(np.mean(np.abs(np.log10(gas["Temperatures"][post] / t_ref)))),
-            float(np.mean(np.abs(np.log10(rho / rho_ref)))))
+    return misfit(scene.distance(cfg, gas["Coordinates"]), gas["Temperatures"],
+                  gas["Densities"] / cfg.initial.omega_b, ref, scene.u_per_kelvin(cfg))
 
 
 def test_tilted_pancake_after_the_caustic_asph_against_sph_and_the_reference(run_scene):

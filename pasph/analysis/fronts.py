@@ -1,0 +1,208 @@
+"""Speed/accuracy fronts: which measured settings are worth running, and `pasph advise`'s choice among them.
+
+A point is one measured run: its `--set` options (`sets`), its cost `wall_s` and its `error` against the
+scene's reference (the norm is the scene's, named in the fronts file).  A front is the points that no other
+point beats on both (Pareto non-dominated).  Each front point carries its `family`: the same settings
+measured at every resolution, from which the error's and the cost's scaling with resolution are fitted,
+so that a target beyond the measured points can be reached by extrapolation, labelled as such.
+
+The fronts file (`data/fronts.json`, written by `bench/trade.py`) holds, per scene: `error_norm` (what the
+error is), `resolution` (the `--set` key that sets it), `resolution_multiple` (its allowed step) and
+`front` (the points).  Nothing here knows about physics.
+"""
+import json
+import math
+import os
+from dataclasses import dataclass
+
+FRONTS_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "fronts.json")
+
+
+class FrontsError(Exception):
+    """The fronts file cannot answer: missing, unreadable, or without the scene asked for."""
+
+
+def pareto_front(points, cost="wall_s", error="error", rtol=1e-6):
+    """The non-dominated points (no other point is at most as costly and as wrong, and better in one),
+    cheapest first; points without a finite cost and error take no part.  A costlier point must lower the
+    error by more than `rtol` relative: runs equal but for round-off (a list rebuilt more often) are not
+    an improvement."""
+    usable = [p for p in points if _finite(p.get(cost)) and _finite(p.get(error))]
+    usable.sort(key=lambda p: (p[cost], p[error]))
+    front, best = [], math.inf
+    for p in usable:
+        if p[error] < best * (1.0 - rtol):
+            front.append(p)
+            best = p[error]
+    return front
+
+
+def _finite(x):
+    return isinstance(x, (int, float)) and math.isfinite(x)
+
+
+def interpolate_log(xs, ys, x):
+    """y at x by linear interpolation in log x and log y between the sorted points (xs, ys); None outside
+    them: a front says nothing beyond its ends."""
+    if not xs or x < xs[0] or x > xs[-1]:
+        return None
+    lx, ly = [math.log(v) for v in xs], [math.log(v) for v in ys]
+    t = math.log(x)
+    for k in range(len(xs) - 1):
+        if lx[k] <= t <= lx[k + 1]:
+            w = 0.0 if lx[k + 1] == lx[k] else (t - lx[k]) / (lx[k + 1] - lx[k])
+            return math.exp(ly[k] + w * (ly[k + 1] - ly[k]))
+    return ys[-1]
+
+
+def compare_fronts(a, b, samples=9):
+    """How front `a` stands against front `b` (lists of points, each its own method's front) where their
+    ranges overlap: the error ratio b / a at equal cost and the cost ratio b / a at equal error, each as
+    {"geometric_mean", "min", "max", "range"} over `samples` log-spaced values of the overlap; None for a
+    ratio whose ranges do not overlap."""
+    def ratios(xa, ya, xb, yb):
+        lo, hi = max(xa[0], xb[0]), min(xa[-1], xb[-1])
+        if lo > hi:
+            return None
+        grid = [lo] if lo == hi else [lo * (hi / lo) ** (k / (samples - 1)) for k in range(samples)]
+        r = [interpolate_log(xb, yb, x) / interpolate_log(xa, ya, x) for x in grid]
+        return {"geometric_mean": math.exp(sum(math.log(v) for v in r) / len(r)), "min": min(r), "max": max(r),
+                "range": [lo, hi]}
+
+    if not a or not b:
+        return {"error_ratio_at_equal_cost": None, "cost_ratio_at_equal_error": None}
+    ca, ea = [p["wall_s"] for p in a], [p["error"] for p in a]
+    cb, eb = [p["wall_s"] for p in b], [p["error"] for p in b]
+    # along the error axis the fronts run the other way (cheapest = least accurate): reverse to sort them
+    return {"error_ratio_at_equal_cost": ratios(ca, ea, cb, eb),
+            "cost_ratio_at_equal_error": ratios(ea[::-1], ca[::-1], eb[::-1], cb[::-1])}
+
+
+def fit_power(xs, ys):
+    """Least-squares exponent s of y ~ x^s (log-log); None with fewer than two distinct x."""
+    pairs = [(math.log(x), math.log(y)) for x, y in zip(xs, ys) if x > 0 and y > 0]
+    if len({x for x, _ in pairs}) < 2:
+        return None
+    mx = sum(x for x, _ in pairs) / len(pairs)
+    my = sum(y for _, y in pairs) / len(pairs)
+    return sum((x - mx) * (y - my) for x, y in pairs) / sum((x - mx) ** 2 for x, _ in pairs)
+
+
+@dataclass
+class Scaling:
+    """A family's measured scaling with resolution n: error ~ n^-rate, cost ~ n^cost_exponent, anchored
+    at its finest measured level (n_ref, error_ref, wall_ref)."""
+    rate: float
+    cost_exponent: float
+    n_ref: int
+    error_ref: float
+    wall_ref: float
+    levels: list
+
+    def error(self, n):
+        return self.error_ref * (n / self.n_ref) ** -self.rate
+
+    def wall(self, n):
+        return self.wall_ref * (n / self.n_ref) ** self.cost_exponent
+
+
+def family_scaling(family):
+    """The Scaling of a front point's family, or None where it cannot extrapolate: fewer than two levels,
+    or an error that does not fall with resolution (rate <= 0), or a cost that does not rise."""
+    n, err, wall = family["resolution"], family["error"], family["wall_s"]
+    slope, cost = fit_power(n, err), fit_power(n, wall)
+    if slope is None or cost is None or slope >= 0 or cost <= 0:
+        return None
+    k = max(range(len(n)), key=lambda i: n[i])
+    return Scaling(-slope, cost, n[k], err[k], wall[k], sorted(n))
+
+
+@dataclass
+class Advice:
+    """What to run: the `--set` options, the expected cost and error, and how they were obtained
+    (`extrapolated`: None for a measured point, else the Scaling assumed)."""
+    sets: list
+    wall_s: float
+    error: float
+    point: dict
+    extrapolated: Scaling | None = None
+
+
+def scene_fronts(fronts, scene):
+    """The fronts entry of `scene`, or FrontsError naming the scenes that have one."""
+    entry = fronts.get("scenes", {}).get(scene)
+    if not entry or not entry.get("front"):
+        have = ", ".join(sorted(fronts.get("scenes", {}))) or "none"
+        raise FrontsError(f"no measured fronts for {scene} (fronts exist for: {have}; `make bench-trade` "
+                          "measures them)")
+    return entry
+
+
+def load_fronts(path=FRONTS_PATH):
+    """The fronts file as a dict; FrontsError with one line if it is missing or not fronts JSON."""
+    try:
+        with open(path) as fh:
+            data = json.load(fh)
+    except OSError as exc:
+        raise FrontsError(f"cannot read the fronts file {path}: {exc.strerror or exc}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise FrontsError(f"{path} is not a fronts file (invalid JSON: {exc})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("scenes"), dict):
+        raise FrontsError(f"{path} is not a fronts file (no 'scenes' table)")
+    return data
+
+
+def with_resolution(sets, key, n):
+    """`sets` with the resolution option `key` set to n (replaced in place where present, else appended)."""
+    new = f"{key}={n}"
+    out = [new if s.startswith(f"{key}=") else s for s in sets]
+    return out if new in out else out + [new]
+
+
+def _round(n, multiple, up):
+    """n rounded up (or down) to a multiple of `multiple`; a value within round-off of one is that one."""
+    m = max(int(multiple), 1)
+    k = n / m
+    if abs(k - round(k)) <= 1e-6 * k:
+        k = round(k)
+    return max(math.ceil(k) if up else math.floor(k), 1) * m
+
+
+def advise_target(entry, target):
+    """The cheapest front point with error <= target; else the cheapest extrapolation along a front
+    point's resolution scaling that reaches it (None when no family converges)."""
+    meeting = [p for p in entry["front"] if p["error"] <= target]
+    if meeting:
+        p = min(meeting, key=lambda q: q["wall_s"])
+        return Advice(p["sets"], p["wall_s"], p["error"], p)
+    options = []
+    for p in entry["front"]:
+        s = family_scaling(p["family"]) if p.get("family") else None
+        if s is None:
+            continue
+        n = _round(s.n_ref * (s.error_ref / target) ** (1.0 / s.rate), entry.get("resolution_multiple", 1), up=True)
+        options.append(Advice(with_resolution(p["sets"], entry["resolution"], n), s.wall(n), s.error(n), p, s))
+    return min(options, key=lambda a: a.wall_s) if options else None
+
+
+def advise_budget(entry, budget):
+    """The most accurate front point costing <= budget; with a budget above every measured front point,
+    the extrapolation along a front point's scaling that fills it, where that is predicted to be more
+    accurate.  None when even the cheapest point costs more."""
+    front = entry["front"]
+    fits = [p for p in front if p["wall_s"] <= budget]
+    if not fits:
+        return None
+    best = min(fits, key=lambda q: q["error"])
+    advice = Advice(best["sets"], best["wall_s"], best["error"], best)
+    if len(fits) < len(front):
+        return advice
+    for p in front:
+        s = family_scaling(p["family"]) if p.get("family") else None
+        if s is None:
+            continue
+        n = _round(s.n_ref * (budget / s.wall_ref) ** (1.0 / s.cost_exponent), entry.get("resolution_multiple", 1),
+                   up=False)
+        if n > s.n_ref and s.error(n) < advice.error:
+            advice = Advice(with_resolution(p["sets"], entry["resolution"], n), s.wall(n), s.error(n), p, s)
+    return advice

@@ -1,0 +1,153 @@
+"""`pasph advise` and the front helpers on a small fixture fronts file: the cheapest setting that meets a
+target, the most accurate within a budget, extrapolation flagged with its scaling, and bad input as one
+line with its exit code."""
+import json
+
+import pytest
+
+from pasph.analysis.fronts import advise_budget, advise_target, compare_fronts, family_scaling, pareto_front
+from pasph.cli import EXIT_BAD_INPUT, EXIT_NO_ADVICE, main
+
+
+def point(n, method, wall, error, family):
+    return {"sets": [f"initial.n_dense={n}", f"smoothing.method={method}"], "method": method, "resolution": n,
+            "wall_s": wall, "error": error, "family": family}
+
+
+# SPH: error ~ n^-1, cost ~ n^2 (32 -> 0.02 in 1 s, 64 -> 0.01 in 4 s); ASPH one costlier, sharper point
+# whose family does not converge (its error rises with n), so it cannot be extrapolated
+SPH = {"resolution": [32, 64], "wall_s": [1.0, 4.0], "error": [0.02, 0.01]}
+ASPH = {"resolution": [32, 64], "wall_s": [6.0, 20.0], "error": [0.008, 0.009]}
+ENTRY = {"error_label": "L1(rho)", "error_norm": "a test norm", "resolution": "initial.n_dense",
+         "resolution_multiple": 8,
+         "front": [point(32, "sph", 1.0, 0.02, SPH), point(64, "sph", 4.0, 0.01, SPH),
+                   point(32, "asph", 6.0, 0.008, ASPH)]}
+
+
+@pytest.fixture
+def fronts(tmp_path):
+    path = tmp_path / "fronts.json"
+    path.write_text(json.dumps({"measured": {"machine": "test box", "date": "2024-01-01"},
+                                "scenes": {"sod2d": ENTRY}}))
+    return str(path)
+
+
+def advise(capsys, *args):
+    """Exit code, stdout lines and stderr lines of `pasph advise ARGS` (argparse's mistakes exit by SystemExit)."""
+    try:
+        code = main(["advise", *args])
+    except SystemExit as exc:
+        code = exc.code
+    out = capsys.readouterr()
+    return code, out.out.strip().splitlines(), out.err.strip().splitlines()
+
+
+def test_pareto_front_keeps_only_the_non_dominated_points():
+    pts = [{"wall_s": 1.0, "error": 0.5}, {"wall_s": 2.0, "error": 0.6}, {"wall_s": 3.0, "error": 0.2},
+           {"wall_s": 3.5, "error": 0.2 * (1 - 1e-9)}, {"wall_s": 0.5, "error": float("nan")},
+           {"wall_s": 4.0, "error": 0.1}]
+    front = pareto_front(pts)
+    assert [(p["wall_s"], p["error"]) for p in front] == [(1.0, 0.5), (3.0, 0.2), (4.0, 0.1)]
+
+
+def test_target_picks_the_cheapest_point_that_meets_it():
+    a = advise_target(ENTRY, 0.012)
+    assert a.extrapolated is None and a.point["resolution"] == 64 and a.point["method"] == "sph"
+    assert advise_target(ENTRY, 0.009).point["method"] == "asph"        # only ASPH reaches 0.009
+    assert advise_target(ENTRY, 0.5).wall_s == 1.0
+
+
+def test_budget_picks_the_most_accurate_point_within_it():
+    assert advise_budget(ENTRY, 5.0).point["resolution"] == 64
+    assert advise_budget(ENTRY, 6.2).point["method"] == "asph"     # SPH extrapolated to 6.2 s: 0.0089
+    assert advise_budget(ENTRY, 0.5) is None
+
+
+def test_extrapolation_follows_the_family_scaling():
+    s = family_scaling(SPH)
+    assert s.rate == pytest.approx(1.0) and s.cost_exponent == pytest.approx(2.0)
+    assert family_scaling(ASPH) is None                     # its error grows with resolution
+    a = advise_target(ENTRY, 0.004)                         # n = 64 * 0.01 / 0.004 = 160: a multiple of 8
+    assert a.extrapolated is not None and a.sets[0] == "initial.n_dense=160"
+    assert a.error == pytest.approx(0.004) and a.wall_s == pytest.approx(4.0 * 2.5 ** 2)
+    b = advise_budget(ENTRY, 100.0)                         # n = 64 * sqrt(25) = 320 fills 100 s
+    assert b.extrapolated is not None and "initial.n_dense=320" in b.sets and b.error == pytest.approx(0.002)
+
+
+def test_fronts_compared_at_equal_cost_and_equal_error():
+    a = [{"wall_s": 1.0, "error": 0.1}, {"wall_s": 10.0, "error": 0.01}]
+    b = [{"wall_s": 1.0, "error": 0.2}, {"wall_s": 100.0, "error": 0.02}]
+    c = compare_fronts(a, b)
+    assert c["error_ratio_at_equal_cost"]["min"] == pytest.approx(2.0)      # at 1 s
+    assert c["error_ratio_at_equal_cost"]["range"] == [1.0, 10.0]
+    assert c["cost_ratio_at_equal_error"]["range"] == [0.02, 0.1]
+    # at error 0.1 b needs 10^(2 log10 2) = 4 s against a's 1 s; at 0.02, 100 s against a's 5 s
+    assert c["cost_ratio_at_equal_error"]["min"] == pytest.approx(4.0)
+    assert c["cost_ratio_at_equal_error"]["max"] == pytest.approx(20.0)
+    assert compare_fronts(a, [{"wall_s": 50.0, "error": 0.5}])["error_ratio_at_equal_cost"] is None
+
+
+def test_cli_prints_the_measured_setting_ready_to_paste(capsys, fronts):
+    code, out, err = advise(capsys, "sod2d", "--target", "0.012", "--fronts", fronts)
+    assert code == 0 and err == []
+    assert out[1].strip() == "pasph run sod2d --set initial.n_dense=64 --set smoothing.method=sph"
+    assert "4 s wall" in out[2] and "L1(rho) 0.01" in out[2] and "measured: test box" in out[2]
+    assert not any("EXTRAPOLATED" in line for line in out)
+    code, out, _ = advise(capsys, "sod2d", "--budget", "2", "--fronts", fronts)
+    assert code == 0 and "initial.n_dense=32" in out[1]
+
+
+def test_cli_flags_an_extrapolation_with_its_rate(capsys, fronts):
+    code, out, _ = advise(capsys, "sod2d", "--target", "0.004", "--fronts", fronts)
+    assert code == 0
+    assert "EXTRAPOLATED beyond the measured initial.n_dense = 32, 64" in out[0]
+    assert "--set initial.n_dense=160" in out[1]
+    assert "(extrapolated)" in out[2]
+    assert "convergence rate 1.00" in out[3] and "initial.n_dense^2.00" in out[3]
+
+
+@pytest.mark.parametrize("args, code, names", [
+    (["nosuch", "--target", "0.1"], EXIT_BAD_INPUT, "unknown scene"),
+    (["sedov2d", "--target", "0.1"], EXIT_BAD_INPUT, "no measured fronts for sedov2d"),
+    (["sod2d", "--target", "0.1", "--budget", "5"], EXIT_BAD_INPUT, "not allowed with argument"),
+    (["sod2d"], EXIT_BAD_INPUT, "one of the arguments --target --budget is required"),
+    (["sod2d", "--target", "0"], EXIT_BAD_INPUT, "--target: must be a finite number > 0"),
+    (["sod2d", "--target", "-0.001"], EXIT_BAD_INPUT, "--target: must be a finite number > 0"),
+    (["sod2d", "--target", "nan"], EXIT_BAD_INPUT, "--target: must be a finite number > 0"),
+    (["sod2d", "--budget", "soon"], EXIT_BAD_INPUT, "--budget: must be a positive number"),
+    (["sod2d", "--budget", "0.5"], EXIT_NO_ADVICE, "the cheapest measured setting takes 1 s"),
+])
+def test_cli_bad_input_is_one_line_with_its_exit_code(capsys, fronts, args, code, names):
+    got, out, err = advise(capsys, *args, "--fronts", fronts)
+    assert got == code
+    assert out == [] and len(err) == 1 and names in err[0] and "Traceback" not in err[0]
+
+
+def test_cli_unreadable_fronts_file(capsys, tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    for path in (bad, tmp_path / "missing.json"):
+        code, out, err = advise(capsys, "sod2d", "--target", "0.1", "--fronts", str(path))
+        assert code == EXIT_BAD_INPUT and out == [] and len(err) == 1 and str(path) in err[0]
+
+
+def test_cli_refuses_an_extrapolation_the_scene_cannot_run(capsys, tmp_path):
+    entry = dict(ENTRY, resolution="initial.n_bogus",
+                 front=[dict(p, sets=["initial.n_bogus=32" if s.startswith("initial.") else s for s in p["sets"]])
+                        for p in ENTRY["front"]])
+    path = tmp_path / "fronts.json"
+    path.write_text(json.dumps({"scenes": {"sod2d": entry}}))
+    code, out, err = advise(capsys, "sod2d", "--target", "0.001", "--fronts", str(path))
+    assert code == EXIT_NO_ADVICE and out == [] and len(err) == 1 and "initial.n_bogus" in err[0]
+
+
+def test_the_shipped_fronts_answer_every_scene(capsys):
+    """The measured fronts file installed with pasph holds every scene of bench/trade.py, and advise reads it."""
+    from pasph.analysis.fronts import load_fronts
+
+    scenes = load_fronts()["scenes"]
+    assert set(scenes) >= {"plane_wave2d", "sod2d", "noh2d", "kelvin_helmholtz2d", "pancake2d_tilted", "hdm2d_small"}
+    for name, entry in scenes.items():
+        best = min(p["error"] for p in entry["front"])
+        code, out, _ = advise(capsys, name, "--target", repr(best))
+        assert code == 0 and out[1].startswith(f"  pasph run {name} --set ")

@@ -309,30 +309,31 @@ def fronts_entry(scene, points):
     points with their families (what `pasph advise` needs, nothing more)."""
     d = DESIGNS[scene]
     fam = families(points)
-    keep = ("sets", "method", "kernel", "switch", "neighbours", "time_stepping", "resolution", "wall_s", "error")
+    keep = ("sets", "method", "kernel", "switch", "neighbours", "time_stepping", "resolution", "wall_s", "cpu_s",
+            "error")
     front = [dict({k: p[k] for k in keep}, family=fam[family_key(p)]) for p in pareto_front(points)]
     return {"error_label": d.error_label, "error_norm": d.error_norm, "resolution": d.resolution,
             "resolution_multiple": d.multiple, "front": front}
 
 
-def dominated_share(a, b):
+def dominated_share(a, b, cost):
     """The fraction of front `b`'s points that some point of front `a` dominates."""
     def beats(p, q):
-        return p["wall_s"] <= q["wall_s"] and p["error"] <= q["error"] and (p["wall_s"], p["error"]) != (
-            q["wall_s"], q["error"])
+        return p[cost] <= q[cost] and p["error"] <= q["error"] and (p[cost], p["error"]) != (q[cost], q["error"])
     return sum(any(beats(p, q) for p in a) for q in b) / len(b) if b else None
 
 
-def method_comparison(points):
-    """ASPH against SPH on their own fronts: compare_fronts' ratios (SPH / ASPH: above 1, ASPH is better)
-    and the share of each front the other dominates."""
-    sph = pareto_front([p for p in points if p["method"] == "sph"])
-    asph = pareto_front([p for p in points if p["method"] == "asph"])
-    out = compare_fronts(asph, sph)
-    out.update({"sph_front": len(sph), "asph_front": len(asph), "sph_dominated_by_asph": dominated_share(asph, sph),
-                "asph_dominated_by_sph": dominated_share(sph, asph),
-                "sph_cost_range": [sph[0]["wall_s"], sph[-1]["wall_s"]] if sph else None,
-                "asph_cost_range": [asph[0]["wall_s"], asph[-1]["wall_s"]] if asph else None,
+def method_comparison(points, cost="wall_s"):
+    """ASPH against SPH on their own fronts, cost `cost`: compare_fronts' ratios (SPH / ASPH: above 1,
+    ASPH is better) and the share of each front the other dominates."""
+    sph = pareto_front([p for p in points if p["method"] == "sph"], cost=cost)
+    asph = pareto_front([p for p in points if p["method"] == "asph"], cost=cost)
+    out = compare_fronts(asph, sph, cost=cost)
+    out.update({"sph_front": len(sph), "asph_front": len(asph),
+                "sph_dominated_by_asph": dominated_share(asph, sph, cost),
+                "asph_dominated_by_sph": dominated_share(sph, asph, cost),
+                "sph_cost_range": [sph[0][cost], sph[-1][cost]] if sph else None,
+                "asph_cost_range": [asph[0][cost], asph[-1][cost]] if asph else None,
                 "sph_best_error": sph[-1]["error"] if sph else None,
                 "asph_best_error": asph[-1]["error"] if asph else None})
     return out
@@ -348,12 +349,13 @@ def advise_check(scene, entry):
     row = {"scene": scene, "target": target, "sets": advice.sets, "predicted_wall_s": advice.wall_s,
            "predicted_error": advice.error}
     try:
-        errors, _, summary, _ = measure(scene, advice.sets)
+        errors, _, summary, cpu = measure(scene, advice.sets)
     except (ConfigError, SimulationError) as exc:
         return dict(row, failed=str(exc))
     wall = summary["wall_s"]
     return dict(row, measured_wall_s=wall, measured_error=errors[p["method"]], ratio=wall / advice.wall_s,
-                within_20_percent=abs(wall / advice.wall_s - 1.0) <= 0.2)
+                within_20_percent=abs(wall / advice.wall_s - 1.0) <= 0.2, predicted_cpu_s=p["cpu_s"],
+                measured_cpu_s=cpu, cpu_ratio=cpu / p["cpu_s"])
 
 
 # ---- output --------------------------------------------------------------------------------------------------
@@ -405,8 +407,22 @@ def ratio_text(r):
     return f"{r['geometric_mean']:.2f} ({r['min']:.2f}-{r['max']:.2f}) over {r['range'][0]:.3g}-{r['range'][1]:.3g}"
 
 
-def markdown(points, comparisons, checks):
-    """bench/trade.md: per scene its front, then ASPH against SPH, the advise check and every point."""
+def comparison_table(comparisons, cost):
+    """ASPH against SPH, one row per scene, on fronts of cost `cost`."""
+    lines = [f"| scene | front points SPH / ASPH | error SPH / ASPH at equal {cost} (range, over {cost}) | "
+             f"{cost} SPH / ASPH at equal error (range, over error) | SPH front dominated by ASPH | ASPH front "
+             "dominated by SPH | best error SPH / ASPH |", "|---|---|---|---|---|---|---|"]
+    for scene, c in comparisons.items():
+        lines.append(f"| {scene} | {c['sph_front']} / {c['asph_front']} | {ratio_text(c['error_ratio_at_equal_cost'])} | "
+                     f"{ratio_text(c['cost_ratio_at_equal_error'])} | {fmt(c['sph_dominated_by_asph'], '.0%')} | "
+                     f"{fmt(c['asph_dominated_by_sph'], '.0%')} | {fmt(c['sph_best_error'])} / "
+                     f"{fmt(c['asph_best_error'])} |")
+    return lines
+
+
+def markdown(points, comparisons, cpu_comparisons, checks):
+    """bench/trade.md: per scene its front, then ASPH against SPH (wall and CPU time), the advise check and
+    every point."""
     lines = []
     for scene in [s for s in DESIGNS if any(p["scene"] == s for p in points)]:
         mine = [p for p in points if p["scene"] == scene]
@@ -419,23 +435,19 @@ def markdown(points, comparisons, checks):
                          f"{p['resolution']} | {p['n_particles']} | {p['n_steps']} | {p['wall_s']:.2f} | "
                          f"{p['cpu_s']:.2f} | {p['error']:.3g} | {p['variation']} |")
         lines.append("")
-    lines += ["### ASPH against SPH, along each method's own front", "",
-              "| scene | front points SPH / ASPH | error SPH / ASPH at equal cost (range, over wall [s]) | "
-              "cost SPH / ASPH at equal error (range, over error) | SPH front dominated by ASPH | ASPH front "
-              "dominated by SPH | best error SPH / ASPH |", "|---|---|---|---|---|---|---|"]
-    for scene, c in comparisons.items():
-        lines.append(f"| {scene} | {c['sph_front']} / {c['asph_front']} | {ratio_text(c['error_ratio_at_equal_cost'])} | "
-                     f"{ratio_text(c['cost_ratio_at_equal_error'])} | {fmt(c['sph_dominated_by_asph'], '.0%')} | "
-                     f"{fmt(c['asph_dominated_by_sph'], '.0%')} | {fmt(c['sph_best_error'])} / "
-                     f"{fmt(c['asph_best_error'])} |")
+    lines += ["### ASPH against SPH, along each method's own front (wall time)", ""]
+    lines += comparison_table(comparisons, "wall_s")
+    lines += ["", "### The same on CPU time (less sensitive to the shared machine's load)", ""]
+    lines += comparison_table(cpu_comparisons, "cpu_s")
     lines += ["", "### `pasph advise` against a rerun", "",
               "| scene | target | advised setting | predicted wall [s] | measured wall [s] | measured / predicted | "
-              "within 20% | predicted / measured error |", "|---|---|---|---|---|---|---|---|"]
+              "within 20% | CPU measured / predicted | predicted / measured error |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for c in checks:
         lines.append(f"| {c['scene']} | {c['target']:.3g} | {' '.join(c['sets'])} | {c['predicted_wall_s']:.2f} | "
                      f"{fmt(c.get('measured_wall_s'), '.2f')} | {fmt(c.get('ratio'), '.2f')} | "
-                     f"{c.get('within_20_percent', c.get('failed'))} | {c['predicted_error']:.3g} / "
-                     f"{fmt(c.get('measured_error'))} |")
+                     f"{c.get('within_20_percent', c.get('failed'))} | {fmt(c.get('cpu_ratio'), '.2f')} | "
+                     f"{c['predicted_error']:.3g} / {fmt(c.get('measured_error'))} |")
     lines += ["", "### Every point", "", "| scene | method | varied | kernel | switch | neighbours | resolution | "
               "wall [s] | CPU [s] | load | error |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for p in points:
@@ -505,13 +517,16 @@ def main():
     fronts["scenes"] = {s: fronts["scenes"][s] for s in order}
     comparisons = {s: method_comparison([p for p in points if p["scene"] == s and p.get("error") is not None])
                    for s in order}
+    cpu_comparisons = {s: method_comparison([p for p in points if p["scene"] == s and p.get("error") is not None],
+                                            "cpu_s") for s in order}
     with open(json_path, "w") as fh:
         json.dump({"meta": meta(), "design": {s: vars(DESIGNS[s]) for s in DESIGNS}, "points": points,
-                   "comparison": comparisons, "advise_check": checks}, fh, indent=1)
+                   "comparison": comparisons, "comparison_cpu": cpu_comparisons, "advise_check": checks}, fh,
+                  indent=1)
     with open(fronts_path, "w") as fh:
         json.dump(fronts, fh, indent=1)
         fh.write("\n")
-    text = markdown(points, comparisons, checks)
+    text = markdown(points, comparisons, cpu_comparisons, checks)
     with open(md_path, "w") as fh:
         fh.write(text)
     print(text)

@@ -22,11 +22,11 @@ class FrontsError(Exception):
     """The fronts file cannot answer: missing, unreadable, or without the scene asked for."""
 
 
-def pareto_front(points, cost="wall_s", error="error", rtol=1e-6):
+def pareto_front(points, cost="wall_s", error="error", rtol=1e-3):
     """The non-dominated points (no other point is at most as costly and as wrong, and better in one),
     cheapest first; points without a finite cost and error take no part.  A costlier point must lower the
-    error by more than `rtol` relative: runs equal but for round-off (a list rebuilt more often) are not
-    an improvement."""
+    error by more than `rtol` relative (0.1%): runs equal but for round-off (a list rebuilt more often,
+    grown by a chaotic flow) are not an improvement worth paying for."""
     usable = [p for p in points if _finite(p.get(cost)) and _finite(p.get(error))]
     usable.sort(key=lambda p: (p[cost], p[error]))
     front, best = [], math.inf
@@ -55,7 +55,7 @@ def interpolate_log(xs, ys, x):
     return ys[-1]
 
 
-def compare_fronts(a, b, samples=9):
+def compare_fronts(a, b, samples=9, cost="wall_s"):
     """How front `a` stands against front `b` (lists of points, each its own method's front) where their
     ranges overlap: the error ratio b / a at equal cost and the cost ratio b / a at equal error, each as
     {"geometric_mean", "min", "max", "range"} over `samples` log-spaced values of the overlap; None for a
@@ -71,8 +71,8 @@ def compare_fronts(a, b, samples=9):
 
     if not a or not b:
         return {"error_ratio_at_equal_cost": None, "cost_ratio_at_equal_error": None}
-    ca, ea = [p["wall_s"] for p in a], [p["error"] for p in a]
-    cb, eb = [p["wall_s"] for p in b], [p["error"] for p in b]
+    ca, ea = [p[cost] for p in a], [p["error"] for p in a]
+    cb, eb = [p[cost] for p in b], [p["error"] for p in b]
     # along the error axis the fronts run the other way (cheapest = least accurate): reverse to sort them
     return {"error_ratio_at_equal_cost": ratios(ca, ea, cb, eb),
             "cost_ratio_at_equal_error": ratios(ea[::-1], ca[::-1], eb[::-1], cb[::-1])}

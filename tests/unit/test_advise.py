@@ -44,7 +44,7 @@ def advise(capsys, *args):
 
 def test_pareto_front_keeps_only_the_non_dominated_points():
     pts = [{"wall_s": 1.0, "error": 0.5}, {"wall_s": 2.0, "error": 0.6}, {"wall_s": 3.0, "error": 0.2},
-           {"wall_s": 3.5, "error": 0.2 * (1 - 1e-9)}, {"wall_s": 0.5, "error": float("nan")},
+           {"wall_s": 3.5, "error": 0.2 * (1 - 1e-4)}, {"wall_s": 0.5, "error": float("nan")},
            {"wall_s": 4.0, "error": 0.1}]
     front = pareto_front(pts)
     assert [(p["wall_s"], p["error"]) for p in front] == [(1.0, 0.5), (3.0, 0.2), (4.0, 0.1)]

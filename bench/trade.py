@@ -1,12 +1,13 @@
 """`make bench-trade`: speed/accuracy fronts of six scenes, and a check of the settings `pasph advise` picks.
 
 Design (per scene, `DESIGNS`; docs/performance.md explains it):
-- a full grid of resolution (2-3 levels) x method (SPH, ASPH) x the grid kernels, each method at its
-  baseline (`methods`: the scene's switch, except that the pancake and the HDM universe run SPH as the
-  project's standard SPH, always-on Monaghan viscosity, as `make run` and the tests do);
-- one-at-a-time variations from each method's baseline at one resolution (`oat_level`): every other kernel,
-  every other viscosity switch, and the neighbour list rebuilt every step (`neighbours.rebuild_every=1`)
-  instead of reused within the default skin 0.2;
+- a full grid of resolution (3 levels) x method (SPH, ASPH) x kernel (all four: cubic spline, Gaussian,
+  Wendland C2 and C4, at the scene's eta), each method at its baseline (`methods`: the scene's switch,
+  except that the pancake and the HDM universe run SPH as the project's standard SPH, always-on Monaghan
+  viscosity, as `make run` and the tests do);
+- one-at-a-time variations from each method's baseline (the scene's kernel) at one resolution
+  (`oat_level`): every other viscosity switch, and the neighbour list rebuilt every step
+  (`neighbours.rebuild_every=1`) instead of reused within the default skin 0.2;
 - time stepping is global only: block time steps are not built, and the axis stays in the data
   (`time_stepping`) so that they can be added as one more variation.
 The kinematic plane wave computes SPH and ASPH in one run (one cost, two errors) and has no viscosity or
@@ -21,7 +22,7 @@ points (min error, min wall time).
 Writes bench/trade.json (every point), bench/trade.md (the tables), docs/figures/trade_SCENE.png and the
 fronts `pasph advise` reads, pasph/analysis/data/fronts.json.  Then, per scene, it asks advise for one
 target error and reruns the advised setting: predicted against measured wall time.  PASPH_TRADE_QUICK=1 is
-a few-minute smoke run (small resolutions, one grid kernel, one variation of each kind) that writes only
+a few-minute smoke run (small resolutions, the scene's kernel, one variation of each kind) that writes only
 bench/trade_quick.json, bench/trade_quick.md, bench/trade_quick_fronts.json and bench/trade_quick_*.png.
 Arguments: scene names to run only those (the fronts file keeps the other scenes' entries).
 """
@@ -45,6 +46,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import pasph  # noqa: E402
+from pasph.analysis import kelvin_helmholtz as kh  # noqa: E402
 from pasph.analysis.fronts import FRONTS_PATH, advise_target, compare_fronts, pareto_front  # noqa: E402
 from pasph.analysis.hdm import shock_misclassification  # noqa: E402
 from pasph.analysis.pancake import postshock_misfit  # noqa: E402
@@ -62,8 +64,9 @@ TIME_STEPPING = ("global",)          # block steps: not built yet
 
 @dataclass
 class Design:
-    """One scene's measurements: the resolution key and levels, the grid kernels, where the one-at-a-time
-    variations sit, each method's baseline `--set` options, and what every run (and warm-up) adds."""
+    """One scene's measurements: the resolution key and levels, the kernels (the scene's first), where the
+    one-at-a-time variations sit, each method's baseline `--set` options, and what every run (and warm-up)
+    adds."""
     resolution: str
     levels: tuple
     quick_levels: tuple
@@ -77,7 +80,6 @@ class Design:
     warmup: tuple = ()
     multiple: int = 1
     kinematic: bool = False
-    oat_kernels: tuple = ()
 
 
 SPH_STANDARD = ("smoothing.method=sph", "viscosity.switch=monaghan")
@@ -95,49 +97,51 @@ DESIGNS = {
         "particle-averaged L1 norm of rho against the exact Riemann solution at t = 0.2 (summary.json "
         "errors.rho)", warmup=("time.t_end=0.01",)),
     "noh2d": Design(
-        "initial.n_side", (32, 48, 64), (32, 40), KERNELS[:2], 48, 32, BOTH, "L1(rho)/rho",
+        "initial.n_side", (32, 48, 64), (32, 40), KERNELS, 48, 32, BOTH, "L1(rho)/rho",
         "mean |rho - rho_exact| / mean rho_exact over the region the open box still models (r < r_valid: "
         "Noh2D.comparison_mask), at t = 0.4", fixed=("time.t_end=0.4", "output.snapshots=2"),
-        warmup=("time.t_end=0.02",), oat_kernels=KERNELS[2:]),
+        warmup=("time.t_end=0.02",)),
     "kelvin_helmholtz2d": Design(
-        "initial.n_side", (16, 24, 32), (16, 20), ("wendland_c4", "cubic_spline", "gaussian"), 24, 16, BOTH,
-        "|log10 M/M_ref|", "|log10| of the mode amplitude M(t = 1) (McNally et al. 2012, eqs. 10-13) over the "
-        "pyro 256^2 reference (summary.json diagnostics.mode_amplitude_ratio), dex",
-        fixed=("time.t_end=1.0", "output.snapshots=2"), warmup=("time.t_end=0.02",), oat_kernels=("wendland_c2",)),
+        "initial.n_side", (16, 24, 32), (16, 20), ("wendland_c4", "cubic_spline", "gaussian", "wendland_c2"), 24, 16,
+        BOTH,
+        "mean |log10 M/M_ref|", "mean |log10| ratio of the mode amplitude M(t) (McNally et al. 2012, eqs. "
+        "10-13; analysis/kelvin_helmholtz.py) to the pyro 256^2 reference at t = 0.5, 0.6, ..., 1.0 (the growth "
+        "phase), dex", fixed=("time.t_end=1.0", "output.snapshots=11"), warmup=("time.t_end=0.02",)),
     "pancake2d_tilted": Design(
-        "initial.n_side", (24, 32, 48), (16, 24), KERNELS[:2], 32, 16,
+        "initial.n_side", (24, 32, 48), (16, 24), KERNELS, 32, 16,
         {"sph": SPH_STANDARD, "asph": ("smoothing.method=asph",)}, "postshock misfit [dex]",
         "mean of the T and rho misfits, mean |log10| ratio to the 1D reference (1024 cells) over the resolved "
         "postshock gas, 1e-3 < |d| < 0.8 x_shock (analysis/pancake.py postshock_misfit), at a/a_c = 1.5",
-        warmup=("cosmology.a_end=0.04",), oat_kernels=KERNELS[2:]),
+        warmup=("cosmology.a_end=0.04",)),
     "hdm2d_small": Design(
-        "initial.n_side", (64, 96, 128), (64, 96), KERNELS[:2], 64, 64,
+        "initial.n_side", (64, 96, 128), (64, 96), KERNELS, 64, 64,
         {"sph": SPH_STANDARD + ("viscosity.caustic_persist=false",), "asph": ("smoothing.method=asph",)},
         "misclassified gas", "fraction of the gas whose shock flag (T > 10 T_ad at some time) disagrees with "
         "Zel'dovich shell crossing at its Lagrangian site at z = 0 (analysis/hdm.py shock_misclassification)",
-        warmup=("cosmology.a_end=0.045",), multiple=4, oat_kernels=KERNELS[2:]),
+        warmup=("cosmology.a_end=0.045",), multiple=4),
 }
 
 
-# ---- judges: (error of each method the run measured, extra numbers), reusing pasph.analysis -----------------
+# ---- judges: (error of each method the run measured, extra numbers), reusing pasph.analysis; each gets the
+# finished Simulation, its summary and its run directory ---------------------------------------------------
 
 def method_of(sim):
     return sim.config.smoothing.method
 
 
-def judge_plane_wave(sim, summary):
+def judge_plane_wave(sim, summary, out):
     """Both methods from the one kinematic run: L1(rho) at the last output."""
     last = summary["kinematic"][-1]["errors"]
     return {m: last[m]["rho"] for m in ("sph", "asph")}, {"L1_F_p": {m: last[m]["F_p"] for m in last}}
 
 
-def judge_sod(sim, summary):
+def judge_sod(sim, summary, out):
     """The run's own L1(rho) against the exact Riemann solution."""
     e = summary["errors"]
     return {method_of(sim): e["rho"]}, {"L1_v": e["v"], "L1_P": e["P"]}
 
 
-def judge_noh(sim, summary):
+def judge_noh(sim, summary, out):
     """Relative L1(rho) inside the region the finite box still models (as tests/extremes judges it)."""
     scene, cfg, gas = sim.scene, sim.config, sim.gas
     inside = scene.comparison_mask(cfg, gas["pos"])
@@ -146,11 +150,17 @@ def judge_noh(sim, summary):
     return {method_of(sim): error}, dict(summary["diagnostics"])
 
 
-def judge_kelvin_helmholtz(sim, summary):
-    """|log10| of the mode amplitude's ratio to the grid reference."""
-    d = summary["diagnostics"]
-    return ({method_of(sim): abs(math.log10(d["mode_amplitude_ratio"]))},
-            {"mode_amplitude": d["mode_amplitude"], "ratio": d["mode_amplitude_ratio"]})
+KH_TIMES = (0.5, 0.6, 0.7, 0.8, 0.9, 1.0)       # the growth phase, every snapshot of output.snapshots=11
+
+
+def judge_kelvin_helmholtz(sim, summary, out):
+    """Mean |log10| of the mode amplitude's ratio to the grid reference over the growth phase: a single
+    time would reward a noisy M(t) that happens to cross the reference there."""
+    series = dict((round(t, 6), m) for t, m in kh.mode_amplitude_series(out))
+    misfit = [abs(math.log10(series[t] / kh.reference_amplitude(t))) for t in KH_TIMES]
+    return ({method_of(sim): float(np.mean(misfit))},
+            {"mode_amplitude": [series[t] for t in KH_TIMES], "times": list(KH_TIMES),
+             "ratio_t_end": summary["diagnostics"]["mode_amplitude_ratio"]})
 
 
 @lru_cache(maxsize=None)
@@ -160,7 +170,7 @@ def pancake_reference(a_end, u_i):
     return run_pancake_reference(a_end, n_cells=1024, n_sheets=4096, u_i=u_i)
 
 
-def judge_pancake(sim, summary):
+def judge_pancake(sim, summary, out):
     """The postshock misfit against the 1D reference (T and rho averaged), as tests/regression judges it."""
     scene, cfg, gas = sim.scene, sim.config, sim.gas
     ref = pancake_reference(summary["final_scale_factor"], cfg.initial.T_i * scene.u_per_kelvin(cfg))
@@ -173,7 +183,7 @@ def judge_pancake(sim, summary):
              "preshock_heated": shock["preshock_heated"], "width_max": shock["width_max"]})
 
 
-def judge_hdm(sim, summary):
+def judge_hdm(sim, summary, out):
     """The gas shock-heated off the Zel'dovich caustics, or missed on them."""
     gas = sim.gas
     error = shock_misclassification(sim.scene, sim.config, summary["final_scale_factor"], gas["ids"], gas["shocked"])
@@ -206,12 +216,9 @@ def plan(scene):
     runs = [("grid", m, n, k, None, False) for m in methods for k in grid_kernels for n in levels]
     if d.kinematic:
         return runs
-    other_kernels = [k for k in d.kernels + d.oat_kernels if k not in grid_kernels]
-    every = 1 if QUICK else None
     for m in methods:
         switches = [s for s in SWITCHES if s != baseline_switch(scene, m)]
-        runs += [("kernel", m, oat_level, k, None, False) for k in other_kernels[:every]]
-        runs += [("switch", m, oat_level, d.kernels[0], s, False) for s in switches[:every]]
+        runs += [("switch", m, oat_level, d.kernels[0], s, False) for s in switches[:1 if QUICK else None]]
         runs.append(("neighbours", m, oat_level, d.kernels[0], None, True))
     return runs
 
@@ -229,20 +236,20 @@ def baseline_switch(scene, method):
 
 # ---- measuring -----------------------------------------------------------------------------------------------
 
-def run_once(scene, sets):
-    """One run in a temporary directory: (the Simulation, its summary, the CPU seconds of the run)."""
+def run_once(scene, sets, judge=None):
+    """One run in a temporary directory, judged there by `judge` if given: (summary, CPU seconds of the
+    run, the judge's (errors, extra) or None)."""
     sim = pasph.Simulation.from_scene(scene, sets=list(sets) + ["output.progress=false"])
     with tempfile.TemporaryDirectory() as out:
         cpu = time.process_time()
         summary = sim.run(out=out)
         cpu = time.process_time() - cpu
-    return sim, summary, cpu
+        return summary, cpu, judge(sim, summary, out) if judge else None
 
 
 def measure(scene, sets):
     """One judged run: (errors per method, extra numbers, summary, CPU seconds)."""
-    sim, summary, cpu = run_once(scene, sets)
-    errors, extra = JUDGES[scene](sim, summary)
+    summary, cpu, (errors, extra) = run_once(scene, sets, JUDGES[scene])
     return errors, extra, summary, cpu
 
 
@@ -361,7 +368,7 @@ def advise_check(scene, entry):
 # ---- output --------------------------------------------------------------------------------------------------
 
 COLOURS = {"sph": "tab:blue", "asph": "tab:red"}
-MARKERS = {"grid": "o", "kernel": "s", "switch": "^", "neighbours": "x"}
+MARKERS = {"grid": "o", "switch": "^", "neighbours": "x"}
 
 
 def plot_scene(scene, points, path):
@@ -384,7 +391,7 @@ def plot_scene(scene, points, path):
                     textcoords="offset points")
     for variation, marker in MARKERS.items():
         ax.scatter([], [], marker=marker, color="grey", label={"grid": "grid (resolution x kernel)",
-                   "kernel": "other kernel", "switch": "other switch", "neighbours": "list rebuilt every step"}[variation])
+                   "switch": "other switch", "neighbours": "list rebuilt every step"}[variation])
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("wall time [s] (one rank)")

@@ -102,7 +102,7 @@ DESIGNS = {
         "Noh2D.comparison_mask), at t = 0.4", fixed=("time.t_end=0.4", "output.snapshots=2"),
         warmup=("time.t_end=0.02",)),
     "kelvin_helmholtz2d": Design(
-        "initial.n_side", (16, 24, 32), (16, 20), ("wendland_c4", "cubic_spline", "gaussian", "wendland_c2"), 24, 16,
+        "initial.n_side", (24, 32, 48), (16, 20), ("wendland_c4", "cubic_spline", "gaussian", "wendland_c2"), 32, 16,
         BOTH,
         "mean |log10 M/M_ref|", "mean |log10| ratio of the mode amplitude M(t) (McNally et al. 2012, eqs. "
         "10-13; analysis/kelvin_helmholtz.py) to the pyro 256^2 reference at t = 0.5, 0.6, ..., 1.0 (the growth "
@@ -494,32 +494,36 @@ def meta():
             "cost": "summary.json wall_s: one rank, one Numba thread, after a warm-up of the same code path"}
 
 
+def measure_scene(scene):
+    """Every planned point of one scene, each printed as it is measured."""
+    points = []
+    for run in plan(scene):
+        for p in run_points(scene, *run):
+            points.append(p)
+            print(f"{scene} {p['method']} {run[0]} {p['kernel']} {p['switch']} {p['neighbours']} "
+                  f"{p['resolution']}: wall {fmt(p['wall_s'], '.2f')} s, error {fmt(p['error'])}"
+                  f"{' FAILED ' + p['failed'] if p.get('failed') else ''}", flush=True)
+    return points
+
+
 def main():
     scenes = sys.argv[1:] or list(DESIGNS)
     unknown = [s for s in scenes if s not in DESIGNS]
     if unknown:
         sys.exit(f"unknown scene(s) {unknown}; the design covers {list(DESIGNS)}")
     json_path, md_path, fronts_path, figure = outputs()
-    new = []
-    for scene in scenes:
-        for run in plan(scene):
-            pts = run_points(scene, *run)
-            new += pts
-            for p in pts:
-                print(f"{scene} {p['method']} {run[0]} {p['kernel']} {p['switch']} {p['neighbours']} "
-                      f"{p['resolution']}: wall {fmt(p['wall_s'], '.2f')} s, error {fmt(p['error'])}"
-                      f"{' FAILED ' + p['failed'] if p.get('failed') else ''}", flush=True)
     data = read_json(json_path, {"points": [], "advise_check": []})
-    points = [p for p in data["points"] if p["scene"] not in scenes] + new
-    fronts = read_json(fronts_path, {"scenes": {}})
-    fronts["measured"] = meta()
+    points = [p for p in data["points"] if p["scene"] not in scenes]
     checks = [c for c in data.get("advise_check", []) if c["scene"] not in scenes]
+    fronts = read_json(fronts_path, {"scenes": {}})
     for scene in scenes:
-        mine = [p for p in points if p["scene"] == scene]
+        mine = measure_scene(scene)
+        points += mine
         fronts["scenes"][scene] = fronts_entry(scene, mine)
         plot_scene(scene, mine, figure.format(scene))
-        checks.append(advise_check(scene, fronts["scenes"][scene]))
+        checks.append(advise_check(scene, fronts["scenes"][scene]))     # minutes after its prediction
         print(checks[-1], flush=True)
+    fronts["measured"] = meta()
     order = [s for s in DESIGNS if s in fronts["scenes"]]
     fronts["scenes"] = {s: fronts["scenes"][s] for s in order}
     comparisons = {s: method_comparison([p for p in points if p["scene"] == s and p.get("error") is not None])

@@ -24,7 +24,9 @@ fronts `pasph advise` reads, pasph/analysis/data/fronts.json.  Then, per scene, 
 target error and reruns the advised setting: predicted against measured wall time.  PASPH_TRADE_QUICK=1 is
 a few-minute smoke run (small resolutions, the scene's kernel, one variation of each kind) that writes only
 bench/trade_quick.json, bench/trade_quick.md, bench/trade_quick_fronts.json and bench/trade_quick_*.png.
-Arguments: scene names to run only those (the fronts file keeps the other scenes' entries).
+Arguments: scene names to run only those (their points replace theirs in bench/trade.json; the fronts
+file keeps the other scenes' entries), or --report to rebuild the tables, figures, comparisons and fronts
+from bench/trade.json without running anything.
 """
 import json
 import math
@@ -409,8 +411,13 @@ def fmt(x, spec=".3g"):
 
 
 def ratio_text(r):
+    """A compare_fronts ratio as text: mean (min-max) over its range, or the bound the fronts' ends give."""
     if r is None:
-        return "no overlap"
+        return "-"
+    if "lower_bound" in r:
+        return f"> {r['lower_bound']:.2f} (no common error: SPH's best is worse than ASPH's worst)"
+    if "upper_bound" in r:
+        return f"< {r['upper_bound']:.2f} (no common error: ASPH's best is worse than SPH's worst)"
     return f"{r['geometric_mean']:.2f} ({r['min']:.2f}-{r['max']:.2f}) over {r['range'][0]:.3g}-{r['range'][1]:.3g}"
 
 
@@ -507,31 +514,34 @@ def measure_scene(scene):
 
 
 def main():
-    scenes = sys.argv[1:] or list(DESIGNS)
+    args = sys.argv[1:]
+    report_only = args == ["--report"]
+    scenes = [] if report_only else args or list(DESIGNS)
     unknown = [s for s in scenes if s not in DESIGNS]
     if unknown:
-        sys.exit(f"unknown scene(s) {unknown}; the design covers {list(DESIGNS)}")
+        sys.exit(f"unknown scene(s) {unknown}; the design covers {list(DESIGNS)} (or --report)")
     json_path, md_path, fronts_path, figure = outputs()
     data = read_json(json_path, {"points": [], "advise_check": []})
     points = [p for p in data["points"] if p["scene"] not in scenes]
     checks = [c for c in data.get("advise_check", []) if c["scene"] not in scenes]
-    fronts = read_json(fronts_path, {"scenes": {}})
     for scene in scenes:
         mine = measure_scene(scene)
         points += mine
+        checks.append(advise_check(scene, fronts_entry(scene, mine)))     # minutes after its prediction
+        print(checks[-1], flush=True)
+    present = [s for s in DESIGNS if any(p["scene"] == s for p in points)]
+    fronts = read_json(fronts_path, {"scenes": {}})      # a scene measured before keeps its entry
+    fronts["measured"] = data.get("meta", meta()) if report_only else meta()
+    for scene in present:
+        mine = [p for p in points if p["scene"] == scene]
         fronts["scenes"][scene] = fronts_entry(scene, mine)
         plot_scene(scene, mine, figure.format(scene))
-        checks.append(advise_check(scene, fronts["scenes"][scene]))     # minutes after its prediction
-        print(checks[-1], flush=True)
-    fronts["measured"] = meta()
-    order = [s for s in DESIGNS if s in fronts["scenes"]]
-    fronts["scenes"] = {s: fronts["scenes"][s] for s in order}
-    comparisons = {s: method_comparison([p for p in points if p["scene"] == s and p.get("error") is not None])
-                   for s in order}
-    cpu_comparisons = {s: method_comparison([p for p in points if p["scene"] == s and p.get("error") is not None],
-                                            "cpu_s") for s in order}
+    fronts["scenes"] = {s: fronts["scenes"][s] for s in DESIGNS if s in fronts["scenes"]}
+    judged = {s: [p for p in points if p["scene"] == s and p.get("error") is not None] for s in present}
+    comparisons = {s: method_comparison(judged[s]) for s in present}
+    cpu_comparisons = {s: method_comparison(judged[s], "cpu_s") for s in present}
     with open(json_path, "w") as fh:
-        json.dump({"meta": meta(), "design": {s: vars(DESIGNS[s]) for s in DESIGNS}, "points": points,
+        json.dump({"meta": fronts["measured"], "design": {s: vars(DESIGNS[s]) for s in DESIGNS}, "points": points,
                    "comparison": comparisons, "comparison_cpu": cpu_comparisons, "advise_check": checks}, fh,
                   indent=1)
     with open(fronts_path, "w") as fh:

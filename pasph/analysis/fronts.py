@@ -43,7 +43,7 @@ def _finite(x):
 
 def interpolate_log(xs, ys, x):
     """y at x by linear interpolation in log x and log y between the sorted points (xs, ys); None outside
-    them: a front says nothing beyond its ends."""
+    them."""
     if not xs or x < xs[0] or x > xs[-1]:
         return None
     lx, ly = [math.log(v) for v in xs], [math.log(v) for v in ys]
@@ -55,27 +55,49 @@ def interpolate_log(xs, ys, x):
     return ys[-1]
 
 
-def compare_fronts(a, b, samples=9, cost="wall_s"):
-    """How front `a` stands against front `b` (lists of points, each its own method's front) where their
-    ranges overlap: the error ratio b / a at equal cost and the cost ratio b / a at equal error, each as
-    {"geometric_mean", "min", "max", "range"} over `samples` log-spaced values of the overlap; None for a
-    ratio whose ranges do not overlap."""
-    def ratios(xa, ya, xb, yb):
-        lo, hi = max(xa[0], xb[0]), min(xa[-1], xb[-1])
-        if lo > hi:
-            return None
-        grid = [lo] if lo == hi else [lo * (hi / lo) ** (k / (samples - 1)) for k in range(samples)]
-        r = [interpolate_log(xb, yb, x) / interpolate_log(xa, ya, x) for x in grid]
-        return {"geometric_mean": math.exp(sum(math.log(v) for v in r) / len(r)), "min": min(r), "max": max(r),
-                "range": [lo, hi]}
+def error_within(front, budget, cost="wall_s"):
+    """The error a front reaches for `budget`: interpolated (log-log) between its points, its best beyond
+    its costliest point (a larger budget still runs that setting); None below its cheapest point."""
+    xs, ys = [p[cost] for p in front], [p["error"] for p in front]
+    if not xs or budget < xs[0]:
+        return None
+    return ys[-1] if budget >= xs[-1] else interpolate_log(xs, ys, budget)
 
+
+def _log_grid(lo, hi, samples):
+    return [lo] if lo == hi else [lo * (hi / lo) ** (k / (samples - 1)) for k in range(samples)]
+
+
+def _summary(ratios, lo, hi):
+    return {"geometric_mean": math.exp(sum(math.log(v) for v in ratios) / len(ratios)), "min": min(ratios),
+            "max": max(ratios), "range": [lo, hi]}
+
+
+def compare_fronts(a, b, samples=9, cost="wall_s"):
+    """How front `a` stands against front `b` (each one method's front, cheapest first), as ratios b / a:
+    - error at equal cost, at `samples` log-spaced budgets from where both can afford a point to the
+      costliest point of either (error_within: beyond its own front a method keeps its best error);
+    - cost at equal error, over the errors both fronts reach; where they reach none in common, the bound
+      the measured ends give instead ({"lower_bound"}: a is more accurate everywhere, so b needs more than
+      its costliest point to match a's cheapest; {"upper_bound"}: the reverse).
+    Each ratio is {"geometric_mean", "min", "max", "range"}; None where a front is empty."""
     if not a or not b:
         return {"error_ratio_at_equal_cost": None, "cost_ratio_at_equal_error": None}
     ca, ea = [p[cost] for p in a], [p["error"] for p in a]
     cb, eb = [p[cost] for p in b], [p["error"] for p in b]
-    # along the error axis the fronts run the other way (cheapest = least accurate): reverse to sort them
-    return {"error_ratio_at_equal_cost": ratios(ca, ea, cb, eb),
-            "cost_ratio_at_equal_error": ratios(ea[::-1], ca[::-1], eb[::-1], cb[::-1])}
+    lo, hi = max(ca[0], cb[0]), max(ca[-1], cb[-1])
+    grid = _log_grid(lo, hi, samples)
+    at_cost = _summary([error_within(b, x, cost) / error_within(a, x, cost) for x in grid], lo, hi)
+    lo, hi = max(ea[-1], eb[-1]), min(ea[0], eb[0])
+    if lo <= hi:
+        # along the error axis a front runs the other way (cheapest = least accurate): reversed, it is sorted
+        at_error = _summary([interpolate_log(eb[::-1], cb[::-1], e) / interpolate_log(ea[::-1], ca[::-1], e)
+                             for e in _log_grid(lo, hi, samples)], lo, hi)
+    elif ea[0] < eb[-1]:
+        at_error = {"lower_bound": cb[-1] / ca[0]}
+    else:
+        at_error = {"upper_bound": cb[0] / ca[-1]}
+    return {"error_ratio_at_equal_cost": at_cost, "cost_ratio_at_equal_error": at_error}
 
 
 def fit_power(xs, ys):

@@ -78,13 +78,19 @@ def test_fronts_compared_at_equal_cost_and_equal_error():
     a = [{"wall_s": 1.0, "error": 0.1}, {"wall_s": 10.0, "error": 0.01}]
     b = [{"wall_s": 1.0, "error": 0.2}, {"wall_s": 100.0, "error": 0.02}]
     c = compare_fronts(a, b)
-    assert c["error_ratio_at_equal_cost"]["min"] == pytest.approx(2.0)      # at 1 s
-    assert c["error_ratio_at_equal_cost"]["range"] == [1.0, 10.0]
+    at_cost = c["error_ratio_at_equal_cost"]
+    assert at_cost["range"] == [1.0, 100.0]              # beyond 10 s a keeps its best error, 0.01
+    assert at_cost["min"] == pytest.approx(2.0)          # at 1 s and at 100 s
+    assert at_cost["max"] == pytest.approx(0.02 * 10 ** 0.5 / 0.01)   # at 10 s b is at 0.02 x 10^(1/2)
     assert c["cost_ratio_at_equal_error"]["range"] == [0.02, 0.1]
     # at error 0.1 b needs 10^(2 log10 2) = 4 s against a's 1 s; at 0.02, 100 s against a's 5 s
     assert c["cost_ratio_at_equal_error"]["min"] == pytest.approx(4.0)
     assert c["cost_ratio_at_equal_error"]["max"] == pytest.approx(20.0)
-    assert compare_fronts(a, [{"wall_s": 50.0, "error": 0.5}])["error_ratio_at_equal_cost"] is None
+    # a front that never reaches the other's errors: bounds from the measured ends
+    worse = [{"wall_s": 50.0, "error": 0.5}]
+    assert compare_fronts(a, worse)["cost_ratio_at_equal_error"] == {"lower_bound": 50.0}
+    assert compare_fronts(worse, a)["cost_ratio_at_equal_error"] == {"upper_bound": 1.0 / 50.0}
+    assert compare_fronts(a, worse)["error_ratio_at_equal_cost"]["min"] == pytest.approx(50.0)   # 0.5 / 0.01
 
 
 def test_cli_prints_the_measured_setting_ready_to_paste(capsys, fronts):

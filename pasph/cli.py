@@ -6,7 +6,8 @@ value, a corrupt snapshot) ends with one line naming the field and exit code 2,
 before any output file is created; a run that fails on the way (a non-finite
 state, a timestep below its floor) ends with one line and exit 3; SIGINT and
 SIGTERM end it with one line and exit 128 + the signal (130, 143), leaving no
-temporary file.
+temporary file.  `pasph advise` that finds no setting meeting the request says so
+in one line and exits 1.
 """
 import argparse
 import contextlib

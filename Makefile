@@ -69,7 +69,7 @@ bench-memory: setup
 	$(BIN)/python bench/memory.py
 
 # Speed/accuracy fronts of six scenes (resolution, SPH/ASPH, kernels, switches, list upkeep), the fronts file
-# `pasph advise` reads, docs/figures/trade_*.png, and advise's pick rerun (~45-60 min; PASPH_TRADE_QUICK=1: minutes).
+# `pasph advise` reads, docs/figures/trade_*.png, and advise's pick rerun (~40 min; PASPH_TRADE_QUICK=1: ~4).
 bench-trade: setup
 	$(BIN)/python bench/trade.py
 

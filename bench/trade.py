@@ -106,7 +106,7 @@ DESIGNS = {
     "kelvin_helmholtz2d": Design(
         "initial.n_side", (24, 32, 48), (16, 20), ("wendland_c4", "cubic_spline", "gaussian", "wendland_c2"), 32, 16,
         BOTH,
-        "mean |log10 M/M_ref|", "mean |log10| ratio of the mode amplitude M(t) (McNally et al. 2012, eqs. "
+        "M misfit [dex]", "mean |log10| ratio of the mode amplitude M(t) (McNally et al. 2012, eqs. "
         "10-13; analysis/kelvin_helmholtz.py) to the pyro 256^2 reference at t = 0.5, 0.6, ..., 1.0 (the growth "
         "phase), dex", fixed=("time.t_end=1.0", "output.snapshots=11"), warmup=("time.t_end=0.02",)),
     "pancake2d_tilted": Design(
@@ -128,6 +128,7 @@ DESIGNS = {
 # finished Simulation, its summary and its run directory ---------------------------------------------------
 
 def method_of(sim):
+    """The method a dynamic run used (its error is that method's)."""
     return sim.config.smoothing.method
 
 
@@ -313,14 +314,19 @@ def families(points):
     return out
 
 
+def rounded(x):
+    """Four significant digits: what a single timing on a shared machine, or an error norm, can claim."""
+    return x if isinstance(x, int) else float(f"{x:.4g}")
+
+
 def fronts_entry(scene, points):
     """The scene's entry of the fronts file: the error norm, the resolution key, and the non-dominated
     points with their families (what `pasph advise` needs, nothing more)."""
     d = DESIGNS[scene]
-    fam = families(points)
-    keep = ("sets", "method", "kernel", "switch", "neighbours", "time_stepping", "resolution", "wall_s", "cpu_s",
-            "error")
-    front = [dict({k: p[k] for k in keep}, family=fam[family_key(p)]) for p in pareto_front(points)]
+    fam = {k: {name: [rounded(x) for x in values] for name, values in f.items()} for k, f in families(points).items()}
+    keep = ("sets", "method", "kernel", "switch", "neighbours", "time_stepping", "resolution")
+    front = [dict({k: p[k] for k in keep}, wall_s=rounded(p["wall_s"]), cpu_s=rounded(p["cpu_s"]),
+                  error=rounded(p["error"]), family=fam[family_key(p)]) for p in pareto_front(points)]
     return {"error_label": d.error_label, "error_norm": d.error_norm, "resolution": d.resolution,
             "resolution_multiple": d.multiple, "front": front}
 
@@ -407,6 +413,7 @@ def plot_scene(scene, points, path):
 
 
 def fmt(x, spec=".3g"):
+    """A table cell: x formatted, or '-' for a missing value."""
     return "-" if x is None else format(x, spec)
 
 
@@ -513,6 +520,17 @@ def measure_scene(scene):
     return points
 
 
+def fronts_text(fronts):
+    """The fronts file as JSON with one front point per line: compact, and a re-measurement diffs point by
+    point."""
+    scenes = []
+    for name, entry in fronts["scenes"].items():
+        head = json.dumps({k: v for k, v in entry.items() if k != "front"})[:-1]
+        points = ",\n".join("   " + json.dumps(p) for p in entry["front"])
+        scenes.append(f'  {json.dumps(name)}: {head}, "front": [\n{points}]}}')
+    return (f'{{"measured": {json.dumps(fronts["measured"])},\n "scenes": {{\n' + ",\n".join(scenes) + "}}\n")
+
+
 def main():
     args = sys.argv[1:]
     report_only = args == ["--report"]
@@ -521,6 +539,7 @@ def main():
     if unknown:
         sys.exit(f"unknown scene(s) {unknown}; the design covers {list(DESIGNS)} (or --report)")
     json_path, md_path, fronts_path, figure = outputs()
+    started = meta()            # the code that measures: the commit at the start
     data = read_json(json_path, {"points": [], "advise_check": []})
     points = [p for p in data["points"] if p["scene"] not in scenes]
     checks = [c for c in data.get("advise_check", []) if c["scene"] not in scenes]
@@ -531,7 +550,7 @@ def main():
         print(checks[-1], flush=True)
     present = [s for s in DESIGNS if any(p["scene"] == s for p in points)]
     fronts = read_json(fronts_path, {"scenes": {}})      # a scene measured before keeps its entry
-    fronts["measured"] = data.get("meta", meta()) if report_only else meta()
+    fronts["measured"] = data.get("meta", started) if report_only else started
     for scene in present:
         mine = [p for p in points if p["scene"] == scene]
         fronts["scenes"][scene] = fronts_entry(scene, mine)
@@ -545,8 +564,7 @@ def main():
                    "comparison": comparisons, "comparison_cpu": cpu_comparisons, "advise_check": checks}, fh,
                   indent=1)
     with open(fronts_path, "w") as fh:
-        json.dump(fronts, fh, indent=1)
-        fh.write("\n")
+        fh.write(fronts_text(fronts))
     text = markdown(points, comparisons, cpu_comparisons, checks)
     with open(md_path, "w") as fh:
         fh.write(text)

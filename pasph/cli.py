@@ -293,11 +293,13 @@ def advice_text(scene, entry, advice, ask, chosen, measured):
                  f"{expected} (measured{': ' + where if where else ''})"]
     else:
         levels = ", ".join(str(n) for n in s.levels)
-        lines = [f"{scene}: {ask} -- EXTRAPOLATED beyond the measured {key} = {levels}",
+        n = int(next(x for x in advice.sets if x.startswith(f"{key}=")).split("=", 1)[1])
+        lines = [f"{scene}: {ask} -- EXTRAPOLATED to {key} = {n}, {n / s.n_ref:.2g}x the finest measured "
+                 f"({levels})",
                  f"  pasph run {scene} {sets}", f"{expected} (extrapolated)",
-                 f"  extrapolation: assumes {label} ~ {key}^-{s.rate:.2f} (convergence rate {s.rate:.2f}) and wall "
-                 f"time ~ {key}^{s.cost_exponent:.2f}, fitted to this setting at {key} = {levels} (measured "
-                 f"there: {label} {s.error_ref:.3g} in {s.wall_ref:.3g} s at {key} = {s.n_ref})"]
+                 f"  extrapolation: assumes {label} ~ {key}^-{s.rate:.2f} (convergence rate {s.rate:.2f}, fitted to "
+                 f"this setting at {key} = {levels}) and wall time ~ {key}^{s.cost_exponent:.2f} (fitted to its two "
+                 f"finest), from {label} {s.error_ref:.3g} in {s.wall_ref:.3g} s measured at {key} = {s.n_ref}"]
     lines.append(f"  error norm: {entry.get('error_norm', label)}")
     return "\n".join(lines)
 

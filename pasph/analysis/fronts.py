@@ -130,13 +130,15 @@ class Scaling:
 
 def family_scaling(family):
     """The Scaling of a front point's family, or None where it cannot extrapolate: fewer than two levels,
-    or an error that does not fall with resolution (rate <= 0), or a cost that does not rise."""
-    n, err, wall = family["resolution"], family["error"], family["wall_s"]
-    slope, cost = fit_power(n, err), fit_power(n, wall)
+    or an error that does not fall with resolution (rate <= 0), or a cost that does not rise.  The rate is
+    fitted to every level; the cost exponent to the two finest, where fixed costs (start-up, output) weigh
+    least: fitted to all it would understate what more resolution costs."""
+    order = sorted(range(len(family["resolution"])), key=lambda i: family["resolution"][i])
+    n, err, wall = ([family[key][i] for i in order] for key in ("resolution", "error", "wall_s"))
+    slope, cost = fit_power(n, err), fit_power(n[-2:], wall[-2:])
     if slope is None or cost is None or slope >= 0 or cost <= 0:
         return None
-    k = max(range(len(n)), key=lambda i: n[i])
-    return Scaling(-slope, cost, n[k], err[k], wall[k], sorted(n))
+    return Scaling(-slope, cost, n[-1], err[-1], wall[-1], n)
 
 
 @dataclass

@@ -66,6 +66,9 @@ def test_budget_picks_the_most_accurate_point_within_it():
 def test_extrapolation_follows_the_family_scaling():
     s = family_scaling(SPH)
     assert s.rate == pytest.approx(1.0) and s.cost_exponent == pytest.approx(2.0)
+    # three levels, the coarsest dominated by a fixed cost: the rate fits all, the cost the two finest
+    three = family_scaling({"resolution": [64, 16, 32], "wall_s": [4.0, 0.9, 1.0], "error": [0.01, 0.04, 0.02]})
+    assert three.rate == pytest.approx(1.0) and three.cost_exponent == pytest.approx(2.0) and three.n_ref == 64
     assert family_scaling(ASPH) is None                     # its error grows with resolution
     a = advise_target(ENTRY, 0.004)                         # n = 64 * 0.01 / 0.004 = 160: a multiple of 8
     assert a.extrapolated is not None and a.sets[0] == "initial.n_dense=160"
@@ -106,7 +109,7 @@ def test_cli_prints_the_measured_setting_ready_to_paste(capsys, fronts):
 def test_cli_flags_an_extrapolation_with_its_rate(capsys, fronts):
     code, out, _ = advise(capsys, "sod2d", "--target", "0.004", "--fronts", fronts)
     assert code == 0
-    assert "EXTRAPOLATED beyond the measured initial.n_dense = 32, 64" in out[0]
+    assert "EXTRAPOLATED to initial.n_dense = 160, 2.5x the finest measured (32, 64)" in out[0]
     assert "--set initial.n_dense=160" in out[1]
     assert "(extrapolated)" in out[2]
     assert "convergence rate 1.00" in out[3] and "initial.n_dense^2.00" in out[3]

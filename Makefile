@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test test-mpiio bench bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory bench-peers clean
+.PHONY: setup setup-parallel-hdf5 run test test-mpiio bench bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade clean
 
 setup: $(STAMP)
 
@@ -68,6 +68,11 @@ bench-hdm: setup
 bench-memory: setup
 	$(BIN)/python bench/memory.py
 
+# Speed/accuracy fronts of six scenes (resolution, SPH/ASPH, kernels, switches, list upkeep), the fronts file
+# `pasph advise` reads, docs/figures/trade_*.png, and advise's pick rerun (~40 min; PASPH_TRADE_QUICK=1: ~4).
+bench-trade: setup
+	$(BIN)/python bench/trade.py
+
 # Toro's tests 1-5 and Sod tubes at pressure ratios 1e3-1e10, SPH and ASPH (tests/extremes runs them smaller).
 bench-extremes: setup
 	$(BIN)/python bench/extremes.py
@@ -91,4 +96,5 @@ $(PYSPH)/.installed-stamp:
 	touch $@
 
 clean:
-	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md bench/hdm.json bench/hdm.md bench/extremes.json bench/extremes.md bench/memory.json bench/memory.md bench/peers.json bench/peers.md .pytest_cache
+	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md bench/hdm.json bench/hdm.md bench/extremes.json bench/extremes.md bench/memory.json bench/memory.md bench/peers.json bench/peers.md \
+		bench/trade.json bench/trade.md bench/trade_quick* .pytest_cache

@@ -47,11 +47,21 @@ def test_a_signal_stops_the_run_cleanly(tmp_path, sig, code, ranks):
     assert not (out / "summary.json").exists()
 
 
+def interpreter_start_s():
+    """How long this machine's Python takes to start and find a module to run (`python -m` of a stdlib
+    module): a signal before that lands in CPython's own start-up, before any code of pasph runs."""
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "this"], capture_output=True, check=True)
+    return time.perf_counter() - t
+
+
 @pytest.mark.parametrize("delay", [0.05, 0.3, 0.8])
 def test_a_signal_during_start_up_gives_one_line(tmp_path, delay):
-    """SIGINT while the imports and the set-up run (before or after the run's own handlers are in place)."""
+    """SIGINT while pasph's imports and the set-up run (before or after the run's own handlers are in
+    place), `delay` after the interpreter itself has started."""
+    start_up = interpreter_start_s()
     proc = start(tmp_path / "run", 0)
-    time.sleep(delay)
+    time.sleep(start_up + delay)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err

@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test test-mpiio bench bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade clean
+.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade clean
 
 setup: $(STAMP)
 
@@ -49,7 +49,11 @@ run: setup
 		--set smoothing.method=sph --set viscosity.switch=monaghan
 	$(BIN)/pasph plot $(OUT)/asph --compare $(OUT)/sph --output $(OUT)/fig3.png
 
+# The fast default (under ~10 minutes on 2 cores); `make test-all` adds the cases marked slow (minutes each).
 test: setup
+	$(BIN)/python -m pytest tests -m "not slow" $(PYTEST_ARGS)
+
+test-all: setup
 	$(BIN)/python -m pytest tests $(PYTEST_ARGS)
 
 bench: setup

@@ -116,7 +116,9 @@ class ASPHSmoothing(SPHSmoothing):
         super().__init__(cfg, dim, kid, h_max)
         sm = cfg.smoothing
         self.mode = sm.h_evolution
-        self.ideal_weight = IDEAL_MODES.get(self.mode, sm.ideal_weight)
+        self.ideal_weight = IDEAL_MODES.get(self.mode, sm.ideal_weight)     # per step
+        self.ideal_every = sm.ideal_every
+        self.correcting = self.ideal_weight > 0      # whether this step ends with the ideal-H correction
         self.corrected_gradient = sm.velocity_gradient == "corrected"
         self.limiter = Limiter(sm.h_min, h_max, sm.min_axis_ratio)
         # the ideal H's shape: the original normalised-moment step (ideal_correction), or a shape
@@ -175,7 +177,9 @@ class ASPHSmoothing(SPHSmoothing):
         run_chunks(lambda c: aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, p.n_local,
                                            sim.nlist.offsets, sim.nlist.neighbours, self.dim, box3, per3, self.kid,
                                            *chunks[c]), len(chunks))
-        if self.shape_estimate:
+        # the correction comes every `ideal_every` steps, by the step count (a restart keeps the schedule)
+        self.correcting = self.ideal_weight > 0 and (sim.step + 1) % self.ideal_every == 0
+        if self.shape_estimate and self.correcting:
             self.shape_targets(sim)
 
     def shape_targets(self, sim):
@@ -243,19 +247,22 @@ class ASPHSmoothing(SPHSmoothing):
         self.set_metric(p, self.advect(p.M0[:n], p.L0[:n], dt), limit=False)
 
     def finish(self, p, dt):
-        """M over the step with L at its start and end (half each), ideal-H correction, limiter."""
+        """M over the step with L at its start and end (half each), ideal-H correction (every
+        `ideal_every` steps, by the weight of that many steps), limiter."""
         n = p.n_local
         if self.mode != "ideal":
             metric = self.advect(self.advect(p.M0[:n], p.L0[:n], 0.5 * dt),
                                  self.velocity_gradient(p, n), 0.5 * dt)
-            self.set_metric(p, metric, limit=self.ideal_weight == 0)
-        if self.ideal_weight > 0:
+            self.set_metric(p, metric, limit=not self.correcting)
+        if self.correcting:
+            weight = self.ideal_weight
+            if self.ideal_every > 1:
+                weight = 1.0 - (1.0 - weight) ** self.ideal_every
             metric = np.empty((n, self.dim, self.dim))
             if self.shape_estimate:
-                blend_to_shape(p.H, self.shape_target, p.mass, p.rho, n, self.dim, self.eta_k, self.ideal_weight,
-                               metric)
+                blend_to_shape(p.H, self.shape_target, p.mass, p.rho, n, self.dim, self.eta_k, weight, metric)
             else:
-                ideal_correction(p.H, p.moment, p.mass, p.rho, n, self.dim, self.eta_k, self.ideal_weight, metric)
+                ideal_correction(p.H, p.moment, p.mass, p.rho, n, self.dim, self.eta_k, weight, metric)
             self.set_metric(p, metric, limit=True)
 
     def set_metric(self, p, metric, limit):

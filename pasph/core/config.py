@@ -132,9 +132,10 @@ BASE_SCHEMA = {
                          "the ideal H, or set the ideal H every step", choices=("evolve", "evolve_correct", "ideal")),
         "ideal_weight": Param(float, 0.05, "ASPH evolve_correct: fraction of the way to the ideal H per step",
                               check=lambda v: 0 < v <= 1, requirement="in (0, 1]"),
-        "ideal_every": pos_int(1, "ASPH evolve_correct: correct H toward the ideal H every this many steps, by "
+        "ideal_every": pos_int(4, "ASPH evolve_correct: correct H toward the ideal H every this many steps, by "
                                "1 - (1 - ideal_weight)^ideal_every (the same relaxation per step; the shape "
-                               "estimate, ~half of ASPH's H upkeep, is computed only on those steps)"),
+                               "estimate, most of ASPH's H upkeep, is computed only on those steps; "
+                               "h_evolution = ideal corrects every step)"),
         "ideal_shape": P(str, "inverse_newton", "ASPH ideal H, its shape estimator: normalised_moment (the "
                          "original step, H psi^-1/2 with psi = sum w^2 eta_hat eta_hat in the particle's frame "
                          "eta = G r), normalised_newton (that psi made isotropic by a Newton step on its own "
@@ -255,9 +256,6 @@ def check_cross_fields(cfg):
         raise ConfigError("viscosity.beta", "must be 0 when viscosity.alpha is 0 (beta scales with alpha)")
     if "cosmology" in cfg.values and cfg.cosmology.a_end <= cfg.cosmology.a_start:
         raise ConfigError("cosmology.a_end", f"must be > cosmology.a_start = {cfg.cosmology.a_start}")
-    if cfg.smoothing.ideal_every > 1 and cfg.smoothing.h_evolution != "evolve_correct":
-        raise ConfigError("smoothing.ideal_every", "applies to smoothing.h_evolution = evolve_correct only "
-                          f"(here {cfg.smoothing.h_evolution}): set it to 1")
 
 
 def build_schema(scene):

@@ -117,7 +117,7 @@ class ASPHSmoothing(SPHSmoothing):
         sm = cfg.smoothing
         self.mode = sm.h_evolution
         self.ideal_weight = IDEAL_MODES.get(self.mode, sm.ideal_weight)     # per step
-        self.ideal_every = sm.ideal_every
+        self.ideal_every = sm.ideal_every if self.mode == "evolve_correct" else 1
         self.correcting = self.ideal_weight > 0      # whether this step ends with the ideal-H correction
         self.corrected_gradient = sm.velocity_gradient == "corrected"
         self.limiter = Limiter(sm.h_min, h_max, sm.min_axis_ratio)

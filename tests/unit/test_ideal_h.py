@@ -76,7 +76,8 @@ class LatticeCentre:
         self.dim = dim
         self.spacing = lattice_spacing(dim, ratio)
         cfg = resolve(BASE_SCHEMA, {"smoothing": {
-            "method": "asph", "h_evolution": "evolve_correct", "ideal_weight": weight, "ideal_shape": shape,
+            "method": "asph", "h_evolution": "evolve_correct", "ideal_weight": weight, "ideal_every": 1,
+            "ideal_shape": shape,
             "ideal_average": average, "min_axis_ratio": min_axis_ratio}})
         self.smoothing = ASPHSmoothing(cfg, dim, KID, math.inf)
         self.p = Particles(dim, 1, capacity=1)
@@ -110,8 +111,8 @@ class LatticeCentre:
         p.mass[1:len(pts) + 1] = 1.0
         nlist = SimpleNamespace(offsets=np.array([0, len(pts)]), neighbours=np.arange(1, len(pts) + 1))
         box3, per3 = np.ones(3), np.zeros(3, dtype=np.bool_)
-        self.smoothing.density(SimpleNamespace(p=p, nlist=nlist, geometry3=(box3, per3), refresh_ghosts=self.refresh,
-                                              threads=1))
+        self.smoothing.density(SimpleNamespace(p=p, nlist=nlist, step=0, geometry3=(box3, per3),
+                                               refresh_ghosts=self.refresh, threads=1))
         self.smoothing.finish(p, 1.0)
 
     def iterate(self, steps):
@@ -127,14 +128,15 @@ class LatticeCentre:
 class Box:
     """A periodic particle set with the driver's ASPH smoothing, iterated toward its ideal H."""
 
-    def __init__(self, pos, box, shape, average, weight=1.0, min_axis_ratio=0.05):
+    def __init__(self, pos, box, shape, average, weight=1.0, min_axis_ratio=0.05, every=1):
         n, dim = pos.shape
         self.dim, self.n, self.box = dim, n, np.asarray(box, dtype=float)
         self.p = p = Particles(dim, n)
         p.pos[:n] = pos
         p.mass[:n] = np.prod(self.box) / n          # unit density
         cfg = resolve(BASE_SCHEMA, {"smoothing": {
-            "method": "asph", "h_evolution": "evolve_correct", "ideal_weight": weight, "ideal_shape": shape,
+            "method": "asph", "h_evolution": "evolve_correct", "ideal_weight": weight, "ideal_every": every,
+            "ideal_shape": shape,
             "ideal_average": average, "min_axis_ratio": min_axis_ratio}})
         # the driver's periodic-box cap on every axis (skin 0.1)
         self.smoothing = ASPHSmoothing(cfg, dim, KID, 0.45 * self.box.min() / (KAPPA[KID] * 1.1))
@@ -142,7 +144,8 @@ class Box:
         box3[:dim] = self.box
         per3 = np.zeros(3, dtype=np.bool_)
         per3[:dim] = True
-        self.sim = SimpleNamespace(p=p, geometry3=(box3, per3), refresh_ghosts=lambda names: None, threads=1)
+        self.sim = SimpleNamespace(p=p, geometry3=(box3, per3), refresh_ghosts=lambda names: None, threads=1,
+                                   step=0)
         self.set_h(np.eye(dim) * ETA * (np.prod(self.box) / n) ** (1.0 / dim))
 
     def set_h(self, hten):
@@ -164,6 +167,7 @@ class Box:
         self.neighbours()
         self.smoothing.density(self.sim)
         self.smoothing.finish(self.p, 1.0)
+        self.sim.step += 1
 
     def iterate(self, steps):
         for _ in range(steps):
@@ -289,6 +293,24 @@ def test_stretched_glass_ratio_is_recovered(glass2d, shape, average):
     within 5% (a real-space moment does not: see docs/validation.md)."""
     b = Box(glass2d * np.array([4.0, 1.0]), np.array([4.0, 1.0]), shape, average).iterate(50)
     assert b.long_axis_ratio() == pytest.approx(4.0, rel=0.05)
+
+
+def test_correction_every_k_steps_is_one_step_of_the_compound_weight(glass2d):
+    """smoothing.ideal_every = 4: H stays through three steps of a static gas, and the fourth moves it as
+    one step of weight 1 - (1 - w)^4 does (the relaxation per step is kept)."""
+    h = ETA / 32
+    start = np.diag([h * math.sqrt(2.0), h / math.sqrt(2.0)])
+    every = Box(glass2d, np.ones(2), "inverse_newton", "neighbours", weight=0.1, every=4)
+    every.set_h(start)
+    for _ in range(3):
+        every.step()
+        assert np.allclose(every.p.H[: every.n], start, rtol=1e-12, atol=1e-14 * h)
+    every.step()
+    once = Box(glass2d, np.ones(2), "inverse_newton", "neighbours", weight=1.0 - 0.9 ** 4)
+    once.set_h(start)
+    once.step()
+    assert not np.allclose(every.p.H[: every.n], start, rtol=1e-3)
+    assert np.allclose(every.p.H[: every.n], once.p.H[: once.n], rtol=1e-12, atol=1e-14 * h)
 
 
 def test_original_step_is_unchanged(glass2d):

@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade clean
+.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-blocks clean
 
 setup: $(STAMP)
 
@@ -76,6 +76,10 @@ bench-memory: setup
 # `pasph advise` reads, docs/figures/trade_*.png, and advise's pick rerun (~40 min; PASPH_TRADE_QUICK=1: ~4).
 bench-trade: setup
 	$(BIN)/python bench/trade.py
+
+# What block timesteps could save at most on the pancake and the HDM universe, from their global-step runs (~4 min).
+bench-blocks: setup
+	$(BIN)/python bench/block_potential.py
 
 # Toro's tests 1-5 and Sod tubes at pressure ratios 1e3-1e10, SPH and ASPH (tests/extremes runs them smaller).
 bench-extremes: setup

@@ -1,5 +1,7 @@
 """`python -m pasph` and the `pasph` command.  A signal during start-up (the imports take a second or two,
-before the run's own handlers are in place) ends it with one line, not a traceback."""
+before the run's own handlers are in place) ends it with one line, not a traceback; so does a reader that
+closes the pipe early (`pasph scenes | head`): exit 141, as a shell tool killed by SIGPIPE."""
+import os
 import signal
 import sys
 
@@ -14,7 +16,15 @@ def run():
         signal.signal(sig, _stopped_at_start)
     from .cli import main
 
-    return main()
+    try:
+        code = main()
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # nothing more reaches the reader; point stdout at /dev/null so the interpreter's own final
+        # flush does not raise again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
+    return code
 
 
 if __name__ == "__main__":

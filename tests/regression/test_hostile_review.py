@@ -57,3 +57,16 @@ def test_plot_to_an_unwritable_output_and_complex_ic(tmp_path):
         g["Masses"] = np.full(10, 0.1)
         g["InternalEnergy"] = np.ones(10)
     refused(pasph("run", str(ic), "--out", str(tmp_path / "c")), "Coordinates must hold real numbers")
+
+
+@pytest.mark.parametrize("args", [("scenes",), ("scenes", "sod2d")])
+def test_a_reader_that_closes_the_pipe_gets_no_traceback(args):
+    """`pasph scenes | head -1`: the reader goes away before pasph writes; exit 141 (SIGPIPE's), stderr empty."""
+    import subprocess
+    import sys
+
+    child = subprocess.Popen([sys.executable, "-m", "pasph", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    child.stdout.close()            # before the child has imported anything: its first write finds no reader
+    err = child.stderr.read().decode()
+    assert child.wait(timeout=120) == 141, err
+    assert err == ""

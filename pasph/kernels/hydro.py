@@ -291,6 +291,24 @@ def heating_share(heat_i, heat_j, inversion_i, inversion_j, unheated, visc):
     return 0.0, visc != 0.0
 
 
+@njit(cache=True, inline="always")
+def pair_energy(own_term, q_press, symmetric_energy, share, visc, gv, gv_h):
+    """One member's du/dt from a pair, per unit mass of the other: the pressure work (its own P/rho^2, or
+    half the pair's with `symmetric_energy`) on v_ij . grad W, and its share of the viscous heating."""
+    return (0.5 * q_press if symmetric_energy else own_term) * gv + share * 0.5 * visc * gv_h
+
+
+@njit(cache=True, inline="always")
+def conduction(alpha_u, rho_i, rho_j, p_i, p_j, du_ij, gr, r):
+    """Price (2008) artificial conductivity of a pair, per unit mass of the other member, for i (j takes
+    minus it): alpha_u v_u (u_i - u_j) / rho_ij (r . grad W) / r with v_u = sqrt(|P_i - P_j| / rho_ij)."""
+    if alpha_u <= 0.0:
+        return 0.0
+    rho_ij = 0.5 * (rho_i + rho_j)
+    v_u = math.sqrt(abs(p_i - p_j) / rho_ij)
+    return alpha_u * v_u * du_ij / rho_ij * gr / r
+
+
 def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat,
                  inversion, n_local, offsets, neighbours, dim, box, periodic, kid, aniso, tensor_average,
                  alpha_beta_ratio, eps2, symmetric_energy, alpha_u, want_gradient, hubble, unheated,
@@ -484,12 +502,8 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
             # the pair's viscous dissipation goes to its heated members: halves when both are, all to
             # one when only it is (energy is lost only between two unheated particles)
             share_i, lost_i = heating_share(heat[i], heat[j], inversion[i], inversion[j], unheated, visc)
-            du_i = (0.5 * q_press if symmetric_energy else pi_term) * gv + share_i * 0.5 * visc * gv_h
-            cond = 0.0
-            if alpha_u > 0.0:
-                rho_ij = 0.5 * (rho[i] + rho[j])
-                v_u = math.sqrt(abs(pressure[i] - pressure[j]) / rho_ij)
-                cond = alpha_u * v_u * (u[i] - u[j]) / rho_ij * gr / r
+            du_i = pair_energy(pi_term, q_press, symmetric_energy, share_i, visc, gv, gv_h)
+            cond = conduction(alpha_u, rho[i], rho[j], pressure[i], pressure[j], u[i] - u[j], gr, r)
             if v_sig > vs:
                 vs = v_sig
             ax -= mj * g * dx0
@@ -527,7 +541,7 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
             if not local_j:
                 continue
             share_j, lost_j = heating_share(heat[j], heat[i], inversion[j], inversion[i], unheated, visc)
-            du_j = (0.5 * q_press if symmetric_energy else pj_term) * gv + share_j * 0.5 * visc * gv_h
+            du_j = pair_energy(pj_term, q_press, symmetric_energy, share_j, visc, gv, gv_h)
             if v_sig > vsig[j]:
                 vsig[j] = v_sig
             acc[j, 0] += mi * g * dx0
@@ -688,12 +702,8 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
             # the pair's viscous dissipation goes to its heated members: halves when both are, all to
             # one when only it is (energy is lost only between two unheated particles)
             share_i, lost_i = heating_share(heat[i], heat[j], inversion[i], inversion[j], unheated, visc)
-            du_i = (0.5 * q_press if symmetric_energy else pi_term) * gv + share_i * 0.5 * visc * gv_h
-            cond = 0.0
-            if alpha_u > 0.0:
-                rho_ij = 0.5 * (rho[i] + rho[j])
-                v_u = math.sqrt(abs(pressure[i] - pressure[j]) / rho_ij)
-                cond = alpha_u * v_u * (u[i] - u[j]) / rho_ij * gr / r
+            du_i = pair_energy(pi_term, q_press, symmetric_energy, share_i, visc, gv, gv_h)
+            cond = conduction(alpha_u, rho[i], rho[j], pressure[i], pressure[j], u[i] - u[j], gr, r)
             if v_sig > vs:
                 vs = v_sig
             ax -= mj * g * gbar[0]
@@ -711,7 +721,7 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
             if not local_j:
                 continue
             share_j, lost_j = heating_share(heat[j], heat[i], inversion[j], inversion[i], unheated, visc)
-            du_j = (0.5 * q_press if symmetric_energy else pj_term) * gv + share_j * 0.5 * visc * gv_h
+            du_j = pair_energy(pj_term, q_press, symmetric_energy, share_j, visc, gv, gv_h)
             if v_sig > vsig[j]:
                 vsig[j] = v_sig
             for a in range(dim):

@@ -136,7 +136,7 @@ class KinematicRun:
             aniso = method == "asph"
             if aniso:
                 aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, n, offsets, neighbours, dim,
-                              box3, per3, self.kid)
+                              box3, per3, self.kid, False)
             else:
                 density_h(p.pos, p.mass, p.h, p.rho, n, offsets, neighbours, support, dim, box3, per3,
                           self.kid, 1.0, 1.0, 1, 0.0, math.inf, np.zeros(n, np.int8))      # one pass at the given h

@@ -753,36 +753,58 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
 
 @njit(cache=True, nogil=True)
 def aniso_density(pos, mass, gten, det_g, rho, moment, n_local, offsets, neighbours, dim, box, periodic, kid,
-                  row_lo=0, row_hi=-1):
-    """ASPH summation density rho_i = sum_j m_j W(r_ij, G_i) (own tensor, self term included), and the
-    second moment of the neighbours in the particle's normalised frame,
-    psi_i = sum_j w(eta_ij)^2 eta_hat eta_hat^T, eta = G_i r_ij: isotropic exactly when H
-    matches the local particle spacing in every direction (the ideal-H shape test).  Rows
-    [row_lo, row_hi) only (all local rows by default)."""
+                  want_moment=True, row_lo=0, row_hi=-1):
+    """ASPH summation density rho_i = sum_j m_j W(r_ij, G_i) (own tensor, self term included), and with
+    `want_moment` the second moment of the neighbours in the particle's normalised frame,
+    psi_i = sum_j w(eta_ij)^2 eta_hat eta_hat^T, eta = G_i r_ij: isotropic exactly when H matches the
+    local particle spacing in every direction (the original ideal-H step reads it).  G and the vectors as
+    scalar components (1.x faster than 3-arrays; the same numbers).  Rows [row_lo, row_hi) only (all local
+    rows by default)."""
     if row_hi < 0:
         row_hi = n_local
     norm = NORM[kid, dim - 1]
-    kappa = KAPPA[kid]
+    kappa2 = KAPPA[kid] * KAPPA[kid]
     w0, _ = w_dw(kid, dim, 0.0)
-    dx = np.zeros(3)
-    eta = np.zeros(3)
-    m2 = np.zeros((3, 3))
+    y_axis = dim > 1
+    z_axis = dim > 2
     for i in range(row_lo, row_hi):
+        g00 = gten[i, 0, 0]
+        g01 = gten[i, 0, 1] if y_axis else 0.0
+        g02 = gten[i, 0, 2] if z_axis else 0.0
+        g11 = gten[i, 1, 1] if y_axis else 0.0
+        g12 = gten[i, 1, 2] if z_axis else 0.0
+        g22 = gten[i, 2, 2] if z_axis else 0.0
+        xi0, xi1, xi2 = pos[i, 0], (pos[i, 1] if y_axis else 0.0), (pos[i, 2] if z_axis else 0.0)
         s = mass[i] * w0
-        m2[:, :] = 0.0
+        m00 = m01 = m02 = m11 = m12 = m22 = 0.0
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbours[k]
-            for d in range(dim):
-                dx[d] = min_image(pos[i, d] - pos[j, d], box, periodic, d)
-            q2 = frame_vector(gten, i, dim, dx, eta)
-            if q2 <= 0.0 or q2 >= kappa * kappa:
+            dx0 = min_image(xi0 - pos[j, 0], box, periodic, 0)
+            dx1 = min_image(xi1 - pos[j, 1], box, periodic, 1) if y_axis else 0.0
+            dx2 = min_image(xi2 - pos[j, 2], box, periodic, 2) if z_axis else 0.0
+            e0 = g00 * dx0 + g01 * dx1 + g02 * dx2
+            e1 = g01 * dx0 + g11 * dx1 + g12 * dx2
+            e2 = g02 * dx0 + g12 * dx1 + g22 * dx2
+            q2 = e0 * e0 + e1 * e1 + e2 * e2
+            if q2 <= 0.0 or q2 >= kappa2:
                 continue
             w, _ = w_dw(kid, dim, math.sqrt(q2))
             s += mass[j] * w
-            for a in range(dim):
-                for b in range(dim):
-                    m2[a, b] += w * w * eta[a] * eta[b] / q2
+            if want_moment:
+                f = w * w / q2
+                m00 += f * e0 * e0
+                m01 += f * e0 * e1
+                m02 += f * e0 * e2
+                m11 += f * e1 * e1
+                m12 += f * e1 * e2
+                m22 += f * e2 * e2
         rho[i] = norm * det_g[i] * s
-        for a in range(dim):
-            for b in range(dim):
-                moment[i, a, b] = m2[a, b]
+        if want_moment:
+            moment[i, 0, 0] = m00
+            if y_axis:
+                moment[i, 0, 1] = moment[i, 1, 0] = m01
+                moment[i, 1, 1] = m11
+            if z_axis:
+                moment[i, 0, 2] = moment[i, 2, 0] = m02
+                moment[i, 1, 2] = moment[i, 2, 1] = m12
+                moment[i, 2, 2] = m22

@@ -173,12 +173,13 @@ class ASPHSmoothing(SPHSmoothing):
     def density(self, sim):
         p = sim.p
         box3, per3 = sim.geometry3
+        # the correction comes every `ideal_every` steps, by the step count (a restart keeps the schedule)
+        self.correcting = self.ideal_weight > 0 and (sim.step + 1) % self.ideal_every == 0
+        want_moment = self.correcting and not self.shape_estimate      # the original step reads the pass's moment
         chunks = row_chunks(sim.nlist.offsets, p.n_local, sim.threads)
         run_chunks(lambda c: aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, p.n_local,
                                            sim.nlist.offsets, sim.nlist.neighbours, self.dim, box3, per3, self.kid,
-                                           *chunks[c]), len(chunks))
-        # the correction comes every `ideal_every` steps, by the step count (a restart keeps the schedule)
-        self.correcting = self.ideal_weight > 0 and (sim.step + 1) % self.ideal_every == 0
+                                           want_moment, *chunks[c]), len(chunks))
         if self.shape_estimate and self.correcting:
             self.shape_targets(sim)
 

@@ -171,30 +171,13 @@ def metric_squares(gten, n, dim, out):
 
 
 @njit(cache=True, inline="always")
-def metric_quadratic(mten, i, dim, dx, out):
-    """out = M_i r; returns r . M_i r."""
-    q2 = 0.0
-    for a in range(dim):
-        s = 0.0
-        for b in range(dim):
-            s += mten[i, a, b] * dx[b]
-        out[a] = s
-        q2 += s * dx[a]
-    return q2
-
-
-@njit(cache=True, inline="always")
-def metric_gradient(kid, dim, norm, det_g, q2, mr, out):
-    """grad_r W(r, G) = det(G) C w'(q) M r / q with q^2 = r . M r, from M r; zero outside the support."""
-    if q2 <= 0.0 or q2 >= KAPPA[kid] * KAPPA[kid]:
-        for a in range(dim):
-            out[a] = 0.0
-        return
+def gradient_factor(kid, dim, norm, det_g, q2, kappa2):
+    """f with grad_r W(r, G) = f M r: det(G) C w'(q) / q, q^2 = r . M r; 0 outside the support."""
+    if q2 <= 0.0 or q2 >= kappa2:
+        return 0.0
     q = math.sqrt(q2)
     _, dw = w_dw(kid, dim, q)
-    f = norm * det_g * dw / q
-    for a in range(dim):
-        out[a] = f * mr[a]
+    return norm * det_g * dw / q
 
 
 @njit(cache=True, inline="always")
@@ -605,70 +588,99 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
     """`hydro_forces` with tensors: the ASPH kernel W(r, G) = det(G) C w(|G r|) of each member (their
     mean gradient, or with `tensor_average` that of W(r, (G_i + G_j) / 2)) and the viscosity's
     eta_ij = Hbar^-1 r.  Sums the full velocity gradient (`want_gradient` >= 1 always: H evolves
-    with it) and its correction matrix (2) un-normalised; `finish_velocity_derivatives` divides."""
+    with it) and its correction matrix (2) un-normalised; `finish_velocity_derivatives` divides.  Vectors,
+    M_i and the sums as scalar components (registers, not memory); the tensor-averaged kernel and the
+    viscosity's mean H, which need small matrix inverses, use scratch arrays."""
     kappa = KAPPA[kid]
     norm = NORM[kid, dim - 1]
     half_kappa = 0.5 * kappa
     kappa2 = kappa * kappa
+    y_axis = dim > 1
+    z_axis = dim > 2
     dx = np.zeros(3)
     dv = np.zeros(3)
-    gi = np.zeros(3)
-    gj = np.zeros(3)
-    mri = np.zeros(3)
-    mrj = np.zeros(3)
     gbar = np.zeros(3)
     hbar = np.zeros((3, 3))
     hinv = np.zeros((3, 3))
     gmean = np.zeros((3, 3))
     eta = np.zeros(3)
-    lmat = np.zeros((3, 3))
-    cmat = np.zeros((3, 3))
     for i in range(row_lo, row_hi):
         mi = mass[i]
         pi_term = pressure[i] / (rho[i] * rho[i])
+        xi0, xi1, xi2 = pos[i, 0], (pos[i, 1] if y_axis else 0.0), (pos[i, 2] if z_axis else 0.0)
+        vi0, vi1, vi2 = vel[i, 0], (vel[i, 1] if y_axis else 0.0), (vel[i, 2] if z_axis else 0.0)
+        a00 = mten[i, 0, 0]
+        a01 = mten[i, 0, 1] if y_axis else 0.0
+        a02 = mten[i, 0, 2] if z_axis else 0.0
+        a10 = mten[i, 1, 0] if y_axis else 0.0
+        a11 = mten[i, 1, 1] if y_axis else 0.0
+        a12 = mten[i, 1, 2] if z_axis else 0.0
+        a20 = mten[i, 2, 0] if z_axis else 0.0
+        a21 = mten[i, 2, 1] if z_axis else 0.0
+        a22 = mten[i, 2, 2] if z_axis else 0.0
         ax = 0.0
         ay = 0.0
         az = 0.0
         du = 0.0
         du_lost = 0.0
         vs = 0.0
-        lmat[:, :] = 0.0
-        cmat[:, :] = 0.0
+        l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0     # -sum m_j v_ij (x) grad W_i
+        c00 = c01 = c02 = c10 = c11 = c12 = c20 = c21 = c22 = 0.0     # -sum m_j r_ij (x) grad W_i
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbours[k]
             local_j = j < n_local
             if local_j and j < i:
                 continue                    # visited from j's row
-            r2 = 0.0
-            vr = 0.0
-            for d in range(dim):
-                dx[d] = min_image(pos[i, d] - pos[j, d], box, periodic, d)
-                dv[d] = vel[i, d] - vel[j, d]
-                r2 += dx[d] * dx[d]
-                vr += dx[d] * dv[d]
+            dx0 = min_image(xi0 - pos[j, 0], box, periodic, 0)
+            dx1 = min_image(xi1 - pos[j, 1], box, periodic, 1) if y_axis else 0.0
+            dx2 = min_image(xi2 - pos[j, 2], box, periodic, 2) if z_axis else 0.0
+            dv0 = vi0 - vel[j, 0]
+            dv1 = vi1 - vel[j, 1] if y_axis else 0.0
+            dv2 = vi2 - vel[j, 2] if z_axis else 0.0
+            r2 = dx0 * dx0 + dx1 * dx1 + dx2 * dx2
+            vr = dx0 * dv0 + dx1 * dv1 + dx2 * dv2
             if r2 == 0.0:
                 continue
             r = math.sqrt(r2)
-            qi2 = metric_quadratic(mten, i, dim, dx, mri)
-            qj2 = metric_quadratic(mten, j, dim, dx, mrj)
+            # M r of each member, and |G r|^2 = r . M r
+            mi0 = a00 * dx0 + a01 * dx1 + a02 * dx2
+            mi1 = a10 * dx0 + a11 * dx1 + a12 * dx2
+            mi2 = a20 * dx0 + a21 * dx1 + a22 * dx2
+            qi2 = mi0 * dx0 + mi1 * dx1 + mi2 * dx2
+            mj0 = mten[j, 0, 0] * dx0
+            mj1 = 0.0
+            mj2 = 0.0
+            if y_axis:
+                mj0 += mten[j, 0, 1] * dx1
+                mj1 = mten[j, 1, 0] * dx0 + mten[j, 1, 1] * dx1
+            if z_axis:
+                mj0 += mten[j, 0, 2] * dx2
+                mj1 += mten[j, 1, 2] * dx2
+                mj2 = mten[j, 2, 0] * dx0 + mten[j, 2, 1] * dx1 + mten[j, 2, 2] * dx2
+            qj2 = mj0 * dx0 + mj1 * dx1 + mj2 * dx2
             if qi2 >= kappa2 and qj2 >= kappa2:
                 continue
-            metric_gradient(kid, dim, norm, det_g[i], qi2, mri, gi)
-            metric_gradient(kid, dim, norm, det_g[j], qj2, mrj, gj)
+            # gi, gj: grad W(r_ij) of i's and of j's own kernel (j's own gradient at r_ji is -gj)
+            fi = gradient_factor(kid, dim, norm, det_g[i], qi2, kappa2)
+            fj = gradient_factor(kid, dim, norm, det_g[j], qj2, kappa2)
+            gi0, gi1, gi2 = fi * mi0, fi * mi1, fi * mi2
+            gj0, gj1, gj2 = fj * mj0, fj * mj1, fj * mj2
             if tensor_average:
+                dx[0], dx[1], dx[2] = dx0, dx1, dx2
                 for a in range(dim):
                     for b in range(dim):
                         gmean[a, b] = 0.5 * (gten[i, a, b] + gten[j, a, b])
                 det_mean = inverse_small(gmean, dim, hinv)
                 aniso_gradient(kid, dim, norm, gmean, det_mean, dx, gbar, eta)
+                gb0, gb1, gb2 = gbar[0], gbar[1], gbar[2]
             else:
-                for a in range(dim):
-                    gbar[a] = 0.5 * (gi[a] + gj[a])
-            # gi, gj: grad W(r_ij) of i's and of j's own kernel (j's own gradient at r_ji is -gj)
+                gb0, gb1, gb2 = 0.5 * (gi0 + gj0), 0.5 * (gi1 + gj1), 0.5 * (gi2 + gj2)
             visc = 0.0
             vr_h = vr + hubble * r2        # physical approach speed x r
             if vr_h < 0.0:
                 # eta_ij = Hbar^-1 r in support-2h units; mu = v . eta / (|eta|^2 + eps^2)
+                dx[0], dx[1], dx[2] = dx0, dx1, dx2
+                dv[0], dv[1], dv[2] = dv0, dv1, dv2
                 for a in range(dim):
                     for b in range(dim):
                         hbar[a, b] = 0.5 * (hten[i, a, b] + hten[j, a, b]) * half_kappa
@@ -693,11 +705,8 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
             pj_term = pressure[j] / (rho[j] * rho[j])
             q_press = pi_term + pj_term
             g = q_press + visc
-            gv = 0.0
-            gr = 0.0
-            for a in range(dim):
-                gv += gbar[a] * dv[a]
-                gr += gbar[a] * dx[a]
+            gv = gb0 * dv0 + gb1 * dv1 + gb2 * dv2
+            gr = gb0 * dx0 + gb1 * dx1 + gb2 * dx2
             gv_h = gv + hubble * gr
             # the pair's viscous dissipation goes to its heated members: halves when both are, all to
             # one when only it is (energy is lost only between two unheated particles)
@@ -706,49 +715,66 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
             cond = conduction(alpha_u, rho[i], rho[j], pressure[i], pressure[j], u[i] - u[j], gr, r)
             if v_sig > vs:
                 vs = v_sig
-            ax -= mj * g * gbar[0]
-            ay -= mj * g * gbar[1]
-            az -= mj * g * gbar[2]
+            ax -= mj * g * gb0
+            ay -= mj * g * gb1
+            az -= mj * g * gb2
             du += mj * (du_i + cond)
             if lost_i:
                 du_lost += 0.5 * mj * visc * gv_h
             # own-kernel velocity gradient (for j both r and v flip sign: the same products with gj)
-            for a in range(dim):
-                for b in range(dim):
-                    lmat[a, b] -= mj * dv[a] * gi[b]
-                    if want_gradient > 1:
-                        cmat[a, b] -= mj * dx[a] * gi[b]
+            l00 -= mj * dv0 * gi0
+            l01 -= mj * dv0 * gi1
+            l02 -= mj * dv0 * gi2
+            l10 -= mj * dv1 * gi0
+            l11 -= mj * dv1 * gi1
+            l12 -= mj * dv1 * gi2
+            l20 -= mj * dv2 * gi0
+            l21 -= mj * dv2 * gi1
+            l22 -= mj * dv2 * gi2
+            if want_gradient > 1:
+                c00 -= mj * dx0 * gi0
+                c01 -= mj * dx0 * gi1
+                c02 -= mj * dx0 * gi2
+                c10 -= mj * dx1 * gi0
+                c11 -= mj * dx1 * gi1
+                c12 -= mj * dx1 * gi2
+                c20 -= mj * dx2 * gi0
+                c21 -= mj * dx2 * gi1
+                c22 -= mj * dx2 * gi2
             if not local_j:
                 continue
             share_j, lost_j = heating_share(heat[j], heat[i], inversion[j], inversion[i], unheated, visc)
             du_j = pair_energy(pj_term, q_press, symmetric_energy, share_j, visc, gv, gv_h)
             if v_sig > vsig[j]:
                 vsig[j] = v_sig
-            for a in range(dim):
-                acc[j, a] += mi * g * gbar[a]
+            acc[j, 0] += mi * g * gb0
+            if y_axis:
+                acc[j, 1] += mi * g * gb1
+            if z_axis:
+                acc[j, 2] += mi * g * gb2
             dudt[j] += mi * (du_j - cond)
             if lost_j:
                 dudt_lost[j] += 0.5 * mi * visc * gv_h
-            for a in range(dim):
-                for b in range(dim):
-                    vgrad[j, a, b] -= mi * dv[a] * gj[b]
-                    if want_gradient > 1:
-                        vcorr[j, a, b] -= mi * dx[a] * gj[b]
+            add_outer(vgrad, j, dim, -mi, dv0, dv1, dv2, gj0, gj1, gj2)
+            if want_gradient > 1:
+                add_outer(vcorr, j, dim, -mi, dx0, dx1, dx2, gj0, gj1, gj2)
         # earlier rows have added their pairs with i already; later rows skip it
         if vs > vsig[i]:
             vsig[i] = vs
         acc[i, 0] += ax
-        if dim > 1:
+        if y_axis:
             acc[i, 1] += ay
-        if dim > 2:
+        if z_axis:
             acc[i, 2] += az
         dudt[i] += du
         dudt_lost[i] += du_lost
-        for a in range(dim):
-            for b in range(dim):
-                vgrad[i, a, b] += lmat[a, b]
-                if want_gradient > 1:
-                    vcorr[i, a, b] += cmat[a, b]
+        add_outer(vgrad, i, dim, 1.0, 1.0, 0.0, 0.0, l00, l01, l02)
+        add_outer(vgrad, i, dim, 1.0, 0.0, 1.0, 0.0, l10, l11, l12)
+        add_outer(vgrad, i, dim, 1.0, 0.0, 0.0, 1.0, l20, l21, l22)
+        if want_gradient > 1:
+            add_outer(vcorr, i, dim, 1.0, 1.0, 0.0, 0.0, c00, c01, c02)
+            add_outer(vcorr, i, dim, 1.0, 0.0, 1.0, 0.0, c10, c11, c12)
+            add_outer(vcorr, i, dim, 1.0, 0.0, 0.0, 1.0, c20, c21, c22)
 
 
 @njit(cache=True, nogil=True)

@@ -180,19 +180,6 @@ def gradient_factor(kid, dim, norm, det_g, q2, kappa2):
     return norm * det_g * dw / q
 
 
-@njit(cache=True, inline="always")
-def frame_vector(gten, i, dim, dx, eta):
-    """eta = G_i r (the separation in slot i's normalised frame) into `eta`; returns |eta|^2."""
-    q2 = 0.0
-    for a in range(dim):
-        e = 0.0
-        for b in range(dim):
-            e += gten[i, a, b] * dx[b]
-        eta[a] = e
-        q2 += e * e
-    return q2
-
-
 @njit(cache=True)
 def aniso_gradient(kid, dim, norm, g, det_g, dx, out, eta):
     """grad_r W(r, G) = det(G) C w'(|eta|) G eta / |eta|, eta = G r, into `out`; returns |eta|.

@@ -8,7 +8,6 @@ import math
 import numpy as np
 from numba import njit
 
-from .hydro import frame_vector
 from .neighbours import min_image
 from .sph_kernel import KAPPA, w_dw
 
@@ -323,6 +322,15 @@ def _pow_half_dim(x, dim):
     return math.sqrt(x)
 
 
+@njit(cache=True, inline="always")
+def symmetric_components(gten, i, dim):
+    """The six independent components of slot i's symmetric tensor, 0 beyond `dim` (scalars: registers)."""
+    y_axis = dim > 1
+    z_axis = dim > 2
+    return (gten[i, 0, 0], gten[i, 0, 1] if y_axis else 0.0, gten[i, 0, 2] if z_axis else 0.0,
+            gten[i, 1, 1] if y_axis else 0.0, gten[i, 1, 2] if z_axis else 0.0, gten[i, 2, 2] if z_axis else 0.0)
+
+
 @njit(cache=True, nogil=True)
 def shape_moment(pos, gten, n, offsets, neighbours, dim, box, periodic, kid, kind, out, quartic,
                  row_lo=0, row_hi=-1):
@@ -368,17 +376,23 @@ def shape_moment(pos, gten, n, offsets, neighbours, dim, box, periodic, kid, kin
                             slot[idx[p1], idx[p2], idx[p3], idx[p4]] = k
     floor_dim = _pow_half_dim(_ETA_FLOOR2, dim)
     for i in range(row_lo, row_hi):
+        g00, g01, g02, g11, g12, g22 = symmetric_components(gten, i, dim)
         m2[:, :] = 0.0
         m4[:] = 0.0
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbours[k]
-            r2 = 0.0
-            for d in range(dim):
-                dx[d] = min_image(pos[i, d] - pos[j, d], box, periodic, d)
-                r2 += dx[d] * dx[d]
-            q2 = frame_vector(gten, i, dim, dx, eta)
+            dx0 = min_image(pos[i, 0] - pos[j, 0], box, periodic, 0)
+            dx1 = min_image(pos[i, 1] - pos[j, 1], box, periodic, 1) if dim > 1 else 0.0
+            dx2 = min_image(pos[i, 2] - pos[j, 2], box, periodic, 2) if dim > 2 else 0.0
+            r2 = dx0 * dx0 + dx1 * dx1 + dx2 * dx2
+            e0 = g00 * dx0 + g01 * dx1 + g02 * dx2
+            e1 = g01 * dx0 + g11 * dx1 + g12 * dx2
+            e2 = g02 * dx0 + g12 * dx1 + g22 * dx2
+            q2 = e0 * e0 + e1 * e1 + e2 * e2
             if q2 <= 0.0 or q2 >= kappa * kappa:
                 continue
+            dx[0], dx[1], dx[2] = dx0, dx1, dx2
+            eta[0], eta[1], eta[2] = e0, e1, e2
             q = math.sqrt(q2)
             w, dw = w_dw(kid, dim, q)
             if kind == 2:
@@ -631,19 +645,22 @@ def neighbour_mean(pos, gten, field, n, offsets, neighbours, dim, box, periodic,
     i's support (|G_i r| < kappa); rows [row_lo, row_hi) only (all n by default)."""
     if row_hi < 0:
         row_hi = n
-    kappa = KAPPA[kid]
+    kappa2 = KAPPA[kid] * KAPPA[kid]
     width = field.shape[1]
-    dx = np.zeros(3)
-    eta = np.zeros(3)
     for i in range(row_lo, row_hi):
+        g00, g01, g02, g11, g12, g22 = symmetric_components(gten, i, dim)
         count = 1.0
         for c in range(width):
             out[i, c] = field[i, c]
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbours[k]
-            for d in range(dim):
-                dx[d] = min_image(pos[i, d] - pos[j, d], box, periodic, d)
-            if frame_vector(gten, i, dim, dx, eta) >= kappa * kappa:
+            dx0 = min_image(pos[i, 0] - pos[j, 0], box, periodic, 0)
+            dx1 = min_image(pos[i, 1] - pos[j, 1], box, periodic, 1) if dim > 1 else 0.0
+            dx2 = min_image(pos[i, 2] - pos[j, 2], box, periodic, 2) if dim > 2 else 0.0
+            e0 = g00 * dx0 + g01 * dx1 + g02 * dx2
+            e1 = g01 * dx0 + g11 * dx1 + g12 * dx2
+            e2 = g02 * dx0 + g12 * dx1 + g22 * dx2
+            if e0 * e0 + e1 * e1 + e2 * e2 >= kappa2:
                 continue
             count += 1.0
             for c in range(width):

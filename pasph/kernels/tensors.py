@@ -323,12 +323,13 @@ def _pow_half_dim(x, dim):
 
 
 @njit(cache=True, inline="always")
-def symmetric_components(gten, i, dim):
-    """The six independent components of slot i's symmetric tensor, 0 beyond `dim` (scalars: registers)."""
+def tensor_components(gten, i, dim):
+    """Slot i's D x D tensor as nine scalars (row by row), 0 beyond `dim`: registers, not memory."""
     y_axis = dim > 1
     z_axis = dim > 2
     return (gten[i, 0, 0], gten[i, 0, 1] if y_axis else 0.0, gten[i, 0, 2] if z_axis else 0.0,
-            gten[i, 1, 1] if y_axis else 0.0, gten[i, 1, 2] if z_axis else 0.0, gten[i, 2, 2] if z_axis else 0.0)
+            gten[i, 1, 0] if y_axis else 0.0, gten[i, 1, 1] if y_axis else 0.0, gten[i, 1, 2] if z_axis else 0.0,
+            gten[i, 2, 0] if z_axis else 0.0, gten[i, 2, 1] if z_axis else 0.0, gten[i, 2, 2] if z_axis else 0.0)
 
 
 @njit(cache=True, nogil=True)
@@ -376,7 +377,7 @@ def shape_moment(pos, gten, n, offsets, neighbours, dim, box, periodic, kid, kin
                             slot[idx[p1], idx[p2], idx[p3], idx[p4]] = k
     floor_dim = _pow_half_dim(_ETA_FLOOR2, dim)
     for i in range(row_lo, row_hi):
-        g00, g01, g02, g11, g12, g22 = symmetric_components(gten, i, dim)
+        g00, g01, g02, g10, g11, g12, g20, g21, g22 = tensor_components(gten, i, dim)
         m2[:, :] = 0.0
         m4[:] = 0.0
         for k in range(offsets[i], offsets[i + 1]):
@@ -386,8 +387,8 @@ def shape_moment(pos, gten, n, offsets, neighbours, dim, box, periodic, kid, kin
             dx2 = min_image(pos[i, 2] - pos[j, 2], box, periodic, 2) if dim > 2 else 0.0
             r2 = dx0 * dx0 + dx1 * dx1 + dx2 * dx2
             e0 = g00 * dx0 + g01 * dx1 + g02 * dx2
-            e1 = g01 * dx0 + g11 * dx1 + g12 * dx2
-            e2 = g02 * dx0 + g12 * dx1 + g22 * dx2
+            e1 = g10 * dx0 + g11 * dx1 + g12 * dx2
+            e2 = g20 * dx0 + g21 * dx1 + g22 * dx2
             q2 = e0 * e0 + e1 * e1 + e2 * e2
             if q2 <= 0.0 or q2 >= kappa * kappa:
                 continue
@@ -648,7 +649,7 @@ def neighbour_mean(pos, gten, field, n, offsets, neighbours, dim, box, periodic,
     kappa2 = KAPPA[kid] * KAPPA[kid]
     width = field.shape[1]
     for i in range(row_lo, row_hi):
-        g00, g01, g02, g11, g12, g22 = symmetric_components(gten, i, dim)
+        g00, g01, g02, g10, g11, g12, g20, g21, g22 = tensor_components(gten, i, dim)
         count = 1.0
         for c in range(width):
             out[i, c] = field[i, c]
@@ -658,8 +659,8 @@ def neighbour_mean(pos, gten, field, n, offsets, neighbours, dim, box, periodic,
             dx1 = min_image(pos[i, 1] - pos[j, 1], box, periodic, 1) if dim > 1 else 0.0
             dx2 = min_image(pos[i, 2] - pos[j, 2], box, periodic, 2) if dim > 2 else 0.0
             e0 = g00 * dx0 + g01 * dx1 + g02 * dx2
-            e1 = g01 * dx0 + g11 * dx1 + g12 * dx2
-            e2 = g02 * dx0 + g12 * dx1 + g22 * dx2
+            e1 = g10 * dx0 + g11 * dx1 + g12 * dx2
+            e2 = g20 * dx0 + g21 * dx1 + g22 * dx2
             if e0 * e0 + e1 * e1 + e2 * e2 >= kappa2:
                 continue
             count += 1.0

@@ -171,6 +171,23 @@ def metric_squares(gten, n, dim, out):
 
 
 @njit(cache=True, inline="always")
+def tensor_components(gten, i, dim):
+    """Slot i's D x D tensor as nine scalars (row by row), 0 beyond `dim`: registers, not memory."""
+    y_axis = dim > 1
+    z_axis = dim > 2
+    return (gten[i, 0, 0], gten[i, 0, 1] if y_axis else 0.0, gten[i, 0, 2] if z_axis else 0.0,
+            gten[i, 1, 0] if y_axis else 0.0, gten[i, 1, 1] if y_axis else 0.0, gten[i, 1, 2] if z_axis else 0.0,
+            gten[i, 2, 0] if z_axis else 0.0, gten[i, 2, 1] if z_axis else 0.0, gten[i, 2, 2] if z_axis else 0.0)
+
+
+@njit(cache=True, inline="always")
+def tensor_times(t00, t01, t02, t10, t11, t12, t20, t21, t22, x0, x1, x2):
+    """T x of a tensor and a vector held as scalars (registers: a helper taking arrays would pay a
+    reference count per pair)."""
+    return (t00 * x0 + t01 * x1 + t02 * x2, t10 * x0 + t11 * x1 + t12 * x2, t20 * x0 + t21 * x1 + t22 * x2)
+
+
+@njit(cache=True, inline="always")
 def gradient_factor(kid, dim, norm, det_g, q2, kappa2):
     """f with grad_r W(r, G) = f M r: det(G) C w'(q) / q, q^2 = r . M r; 0 outside the support."""
     if q2 <= 0.0 or q2 >= kappa2:
@@ -596,15 +613,7 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
         pi_term = pressure[i] / (rho[i] * rho[i])
         xi0, xi1, xi2 = pos[i, 0], (pos[i, 1] if y_axis else 0.0), (pos[i, 2] if z_axis else 0.0)
         vi0, vi1, vi2 = vel[i, 0], (vel[i, 1] if y_axis else 0.0), (vel[i, 2] if z_axis else 0.0)
-        a00 = mten[i, 0, 0]
-        a01 = mten[i, 0, 1] if y_axis else 0.0
-        a02 = mten[i, 0, 2] if z_axis else 0.0
-        a10 = mten[i, 1, 0] if y_axis else 0.0
-        a11 = mten[i, 1, 1] if y_axis else 0.0
-        a12 = mten[i, 1, 2] if z_axis else 0.0
-        a20 = mten[i, 2, 0] if z_axis else 0.0
-        a21 = mten[i, 2, 1] if z_axis else 0.0
-        a22 = mten[i, 2, 2] if z_axis else 0.0
+        a00, a01, a02, a10, a11, a12, a20, a21, a22 = tensor_components(mten, i, dim)
         ax = 0.0
         ay = 0.0
         az = 0.0
@@ -630,9 +639,7 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
                 continue
             r = math.sqrt(r2)
             # M r of each member, and |G r|^2 = r . M r
-            mi0 = a00 * dx0 + a01 * dx1 + a02 * dx2
-            mi1 = a10 * dx0 + a11 * dx1 + a12 * dx2
-            mi2 = a20 * dx0 + a21 * dx1 + a22 * dx2
+            mi0, mi1, mi2 = tensor_times(a00, a01, a02, a10, a11, a12, a20, a21, a22, dx0, dx1, dx2)
             qi2 = mi0 * dx0 + mi1 * dx1 + mi2 * dx2
             mj0 = mten[j, 0, 0] * dx0
             mj1 = 0.0
@@ -781,15 +788,7 @@ def aniso_density(pos, mass, gten, det_g, rho, moment, n_local, offsets, neighbo
     y_axis = dim > 1
     z_axis = dim > 2
     for i in range(row_lo, row_hi):
-        g00 = gten[i, 0, 0]
-        g01 = gten[i, 0, 1] if y_axis else 0.0
-        g02 = gten[i, 0, 2] if z_axis else 0.0
-        g10 = gten[i, 1, 0] if y_axis else 0.0
-        g11 = gten[i, 1, 1] if y_axis else 0.0
-        g12 = gten[i, 1, 2] if z_axis else 0.0
-        g20 = gten[i, 2, 0] if z_axis else 0.0
-        g21 = gten[i, 2, 1] if z_axis else 0.0
-        g22 = gten[i, 2, 2] if z_axis else 0.0
+        g00, g01, g02, g10, g11, g12, g20, g21, g22 = tensor_components(gten, i, dim)
         xi0, xi1, xi2 = pos[i, 0], (pos[i, 1] if y_axis else 0.0), (pos[i, 2] if z_axis else 0.0)
         s = mass[i] * w0
         m00 = m01 = m02 = m11 = m12 = m22 = 0.0
@@ -798,9 +797,7 @@ def aniso_density(pos, mass, gten, det_g, rho, moment, n_local, offsets, neighbo
             dx0 = min_image(xi0 - pos[j, 0], box, periodic, 0)
             dx1 = min_image(xi1 - pos[j, 1], box, periodic, 1) if y_axis else 0.0
             dx2 = min_image(xi2 - pos[j, 2], box, periodic, 2) if z_axis else 0.0
-            e0 = g00 * dx0 + g01 * dx1 + g02 * dx2
-            e1 = g10 * dx0 + g11 * dx1 + g12 * dx2
-            e2 = g20 * dx0 + g21 * dx1 + g22 * dx2
+            e0, e1, e2 = tensor_times(g00, g01, g02, g10, g11, g12, g20, g21, g22, dx0, dx1, dx2)
             q2 = e0 * e0 + e1 * e1 + e2 * e2
             if q2 <= 0.0 or q2 >= kappa2:
                 continue

@@ -8,6 +8,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .hydro import tensor_components, tensor_times
 from .neighbours import min_image
 from .sph_kernel import KAPPA, w_dw
 
@@ -322,16 +323,6 @@ def _pow_half_dim(x, dim):
     return math.sqrt(x)
 
 
-@njit(cache=True, inline="always")
-def tensor_components(gten, i, dim):
-    """Slot i's D x D tensor as nine scalars (row by row), 0 beyond `dim`: registers, not memory."""
-    y_axis = dim > 1
-    z_axis = dim > 2
-    return (gten[i, 0, 0], gten[i, 0, 1] if y_axis else 0.0, gten[i, 0, 2] if z_axis else 0.0,
-            gten[i, 1, 0] if y_axis else 0.0, gten[i, 1, 1] if y_axis else 0.0, gten[i, 1, 2] if z_axis else 0.0,
-            gten[i, 2, 0] if z_axis else 0.0, gten[i, 2, 1] if z_axis else 0.0, gten[i, 2, 2] if z_axis else 0.0)
-
-
 @njit(cache=True, nogil=True)
 def shape_moment(pos, gten, n, offsets, neighbours, dim, box, periodic, kid, kind, out, quartic,
                  row_lo=0, row_hi=-1):
@@ -386,9 +377,7 @@ def shape_moment(pos, gten, n, offsets, neighbours, dim, box, periodic, kid, kin
             dx1 = min_image(pos[i, 1] - pos[j, 1], box, periodic, 1) if dim > 1 else 0.0
             dx2 = min_image(pos[i, 2] - pos[j, 2], box, periodic, 2) if dim > 2 else 0.0
             r2 = dx0 * dx0 + dx1 * dx1 + dx2 * dx2
-            e0 = g00 * dx0 + g01 * dx1 + g02 * dx2
-            e1 = g10 * dx0 + g11 * dx1 + g12 * dx2
-            e2 = g20 * dx0 + g21 * dx1 + g22 * dx2
+            e0, e1, e2 = tensor_times(g00, g01, g02, g10, g11, g12, g20, g21, g22, dx0, dx1, dx2)
             q2 = e0 * e0 + e1 * e1 + e2 * e2
             if q2 <= 0.0 or q2 >= kappa * kappa:
                 continue
@@ -658,9 +647,7 @@ def neighbour_mean(pos, gten, field, n, offsets, neighbours, dim, box, periodic,
             dx0 = min_image(pos[i, 0] - pos[j, 0], box, periodic, 0)
             dx1 = min_image(pos[i, 1] - pos[j, 1], box, periodic, 1) if dim > 1 else 0.0
             dx2 = min_image(pos[i, 2] - pos[j, 2], box, periodic, 2) if dim > 2 else 0.0
-            e0 = g00 * dx0 + g01 * dx1 + g02 * dx2
-            e1 = g10 * dx0 + g11 * dx1 + g12 * dx2
-            e2 = g20 * dx0 + g21 * dx1 + g22 * dx2
+            e0, e1, e2 = tensor_times(g00, g01, g02, g10, g11, g12, g20, g21, g22, dx0, dx1, dx2)
             if e0 * e0 + e1 * e1 + e2 * e2 >= kappa2:
                 continue
             count += 1.0

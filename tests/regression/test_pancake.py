@@ -91,42 +91,30 @@ def test_pancake1d_after_the_caustic_matches_the_reference(run_scene):
 MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
 
 
-def run_pancake3d_on_two_ranks(out, *sets):
-    """summary.json of pancake3d to a = 0.9 a_c on 2 ranks."""
+@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+@pytest.mark.parametrize("n_side,mesh,bounds", [
+    # the fast default's 16^3 on a 32^3 mesh (~15 s); measured: density L1 0.093, positions 0.019 (gas) and
+    # 0.015 (dark matter), velocities 0.11 and 0.06 of the maximum
+    (16, 32, (0.12, 0.025, 0.14)),
+    # the scene's default 40^3 (2-6 minutes on 2 ranks), the tight bounds
+    pytest.param(40, None, (0.02, 0.01, 0.05), marks=pytest.mark.slow),
+])
+def test_pancake3d_matches_zeldovich_before_the_caustic_on_two_ranks(tmp_path, n_side, mesh, bounds):
+    """The 3D pancake on 2 ranks to a = 0.9 a_c: the density, positions and velocities of both species
+    against Zel'dovich (relative L1, max errors)."""
+    out = tmp_path / "p3"
     cmd = [MPIEXEC, "-n", "2", sys.executable, "-m", "pasph", "run", "pancake3d", "--out", str(out), "--quiet",
-           "--set", f"cosmology.a_end={0.9 * A_C}", "--set", "output.snapshots=2"]
-    for s in sets:
-        cmd += ["--set", s]
+           "--set", f"cosmology.a_end={0.9 * A_C}", "--set", "output.snapshots=2", "--set", f"initial.n_side={n_side}"]
+    if mesh:
+        cmd += ["--set", f"gravity.mesh={mesh}"]
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env=env)
     assert done.returncode == 0, done.stderr[-2000:]
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["n_ranks"] == 2
-    return summary
-
-
-@pytest.mark.slow
-@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
-def test_pancake3d_matches_zeldovich_before_the_caustic_on_two_ranks(tmp_path):
-    """The 3D pancake at its default 40^3 (2-6 minutes on 2 ranks): density L1 <= 2%."""
-    summary = run_pancake3d_on_two_ranks(tmp_path / "p3")
     z = summary["diagnostics"]["zeldovich"]
-    assert summary["n_particles"] == 40 ** 3
-    assert z["density_l1_relative"] <= 0.02
+    assert summary["n_particles"] == n_side ** 3 and summary["n_ranks"] == 2
+    density, position, velocity = bounds
+    assert z["density_l1_relative"] <= density
     for species in ("gas", "dark_matter"):
-        assert z[f"{species}_position_error_max"] < 0.01
-        assert z[f"{species}_velocity_error_max"] < 0.05
-
-
-@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
-def test_small_pancake3d_follows_zeldovich_on_two_ranks(tmp_path):
-    """The fast default's 3D pancake: 16^3 on a 32^3 mesh (~15 s), to a = 0.9 a_c.  Measured: density L1
-    0.093, positions 0.019 (gas) and 0.015 (dark matter), velocities 0.11 and 0.06 of the maximum; the
-    40^3 case (slow) holds the tight bounds."""
-    summary = run_pancake3d_on_two_ranks(tmp_path / "p3", "initial.n_side=16", "gravity.mesh=32")
-    z = summary["diagnostics"]["zeldovich"]
-    assert summary["n_particles"] == 16 ** 3
-    assert z["density_l1_relative"] <= 0.12
-    for species in ("gas", "dark_matter"):
-        assert z[f"{species}_position_error_max"] < 0.025
-        assert z[f"{species}_velocity_error_max"] < 0.14
+        assert z[f"{species}_position_error_max"] < position
+        assert z[f"{species}_velocity_error_max"] < velocity

@@ -77,7 +77,7 @@ bench-memory: setup
 bench-trade: setup
 	$(BIN)/python bench/trade.py
 
-# What block timesteps could save at most on the pancake and the HDM universe, from their global-step runs (~4 min).
+# What block timesteps could save at most on the pancake and the HDM universe, from their global-step runs (~2 min).
 bench-blocks: setup
 	$(BIN)/python bench/block_potential.py
 

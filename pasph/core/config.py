@@ -316,6 +316,21 @@ def resolve(schema, overrides):
     return Config(schema, values)
 
 
+# Parameters added after snapshots existed, with the value that continues such a snapshot's run as it was
+# written (a restart from a file whose stored configuration lacks one takes this, not the new default).
+WRITTEN_BEFORE = {"smoothing": {"ideal_every": 1}}
+
+
+def as_written(values):
+    """A snapshot's stored parameter values, with WRITTEN_BEFORE filling what its version lacked."""
+    out = copy.deepcopy(values)
+    for section, entries in WRITTEN_BEFORE.items():
+        if isinstance(out.get(section), dict):
+            for key, value in entries.items():
+                out[section].setdefault(key, value)
+    return out
+
+
 def merge(base, extra):
     """Nested dict merge: values in `extra` win."""
     out = copy.deepcopy(base)

@@ -727,9 +727,9 @@ def peak_memory_mb():
 
 def scene_config_from_values(scene, values, overrides):
     """Rebuild a validated Config for `scene` from stored values plus overrides."""
-    from .config import build_schema, merge, resolve
+    from .config import as_written, build_schema, merge, resolve
 
-    return resolve(build_schema(scene), merge(values, overrides))
+    return resolve(build_schema(scene), merge(as_written(values), overrides))
 
 
 def write_json_atomic(path, obj):

@@ -81,3 +81,23 @@ def test_swiftsimio_reads_a_run_with_units(run_scene):
     assert data.gas.densities.units.dimensions == (data.gas.masses.units / data.gas.coordinates.units ** 2).dimensions
     assert float(data.metadata.time.value) == pytest.approx(0.02)
     assert float(np.ravel(data.metadata.gas_gamma)[0]) == pytest.approx(1.4)
+
+
+def test_a_snapshot_written_before_ideal_every_restarts_correcting_every_step(run_scene, tmp_path):
+    """A parameter added after a snapshot was written (config.WRITTEN_BEFORE): the restart continues the run
+    as it was written (smoothing.ideal_every = 1, the per-step correction), not with the new default (4);
+    a snapshot that stores the parameter keeps its own value."""
+    import h5py
+
+    from pasph.api import Simulation
+
+    _, out = run_scene("sod2d", "initial.n_dense=32", "time.t_end=0.02", "smoothing.method='asph'",
+                       "output.snapshots=3")
+    path = out / "snapshot_0001.h5"
+    assert Simulation.from_snapshot(str(path)).config.smoothing.ideal_every == 4
+    with h5py.File(path, "r+") as fh:
+        meta = json.loads(fh["pasph/metadata_json"][()].decode())
+        del meta["config"]["smoothing"]["ideal_every"]
+        del fh["pasph/metadata_json"]
+        fh["pasph/metadata_json"] = np.bytes_(json.dumps(meta).encode())
+    assert Simulation.from_snapshot(str(path)).config.smoothing.ideal_every == 1

@@ -93,11 +93,8 @@ def measure(scene, sets):
         tally["k_max"] = max(tally["k_max"], int(k.max()))
         tally["global"] += n
         tally["block"] += float((dt / (top * 2.0 ** -k)).sum())
-        if d.nlist.offsets is not None:
-            k_lim = limited_bins(k, d.nlist.offsets, d.nlist.neighbours, n)
-            tally["block_limited"] += float((dt / (top * 2.0 ** -k_lim)).sum())
-        else:
-            tally["block_limited"] += float((dt / (top * 2.0 ** -k)).sum())
+        k_lim = k if d.nlist.offsets is None else limited_bins(k, d.nlist.offsets, d.nlist.neighbours, n)
+        tally["block_limited"] += float((dt / (top * 2.0 ** -k_lim)).sum())
         tally["top_steps"] += dt / top
         advance(dt)
 

@@ -22,13 +22,17 @@ class Boundaries:
         self.box = self.hi - self.lo
         self.periodic = np.array([k == "periodic" for k in kinds])
 
-    def apply(self, pos, vel):
-        """Wrap periodic axes into [lo, hi); reflect particles that crossed a wall."""
+    def apply(self, pos, vel, keep_x=False):
+        """Wrap periodic axes into [lo, hi); reflect particles that crossed a wall.
+
+        keep_x: leave a periodic x as it is.  On N ranks x is split into slabs whose periodic images are
+        shifted ghosts: a particle wrapped across the box between two list builds would jump a box
+        length in that geometry and force a rebuild, so its x is wrapped at the next build instead."""
         for d, kind in enumerate(self.kinds):
             x = pos[:, d]
             if kind == "periodic":
-                np.subtract(x, self.box[d] * np.floor((x - self.lo[d]) / self.box[d]), out=x)
-                x[x >= self.hi[d]] = self.lo[d]
+                if not (keep_x and d == 0):
+                    self._wrap(x, d)
             elif kind == "reflecting":
                 below = x < self.lo[d]
                 x[below] = 2 * self.lo[d] - x[below]
@@ -36,6 +40,15 @@ class Boundaries:
                 above = x > self.hi[d]
                 x[above] = 2 * self.hi[d] - x[above]
                 vel[above, d] = -vel[above, d]
+
+    def wrap_x(self, pos):
+        """The wrap that `apply(keep_x=True)` left out: a periodic x of pos (N, dim) into [lo, hi), in place."""
+        if self.kinds[0] == "periodic":
+            self._wrap(pos[:, 0], 0)
+
+    def _wrap(self, x, d):
+        np.subtract(x, self.box[d] * np.floor((x - self.lo[d]) / self.box[d]), out=x)
+        x[x >= self.hi[d]] = self.lo[d]
 
     def add_wall_ghosts(self, particles, cutoff):
         """Mirror every particle within `cutoff` of a reflecting wall (corners included).

@@ -49,6 +49,7 @@ class NeighbourList:
         """Make the wall ghosts and the list for the current positions and h."""
         particles.clear_ghosts()
         if self.decomposition is not None:
+            boundaries.wrap_x(particles.pos[: particles.n_local])     # deferred to the build: Boundaries.apply
             self.rebalance_and_migrate(particles)
         n_loc = particles.n_local
         reach = (1.0 + self.skin) * self.support(particles, n_loc)

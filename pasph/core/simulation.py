@@ -353,7 +353,8 @@ class Simulation:
         u += half * p.dudt[:n]
         self.count_viscous_loss(half)
         p.pos[:n] += drift * vel
-        self.boundaries.apply(p.pos[:n], vel)   # walls flip the half-step velocity of reflected particles
+        # walls flip the half-step velocity of reflected particles; on N ranks x wraps at the list builds
+        self.boundaries.apply(p.pos[:n], vel, keep_x=self.decomposition is not None)
         p.vel_half[:n] = vel
         p.u_half[:n] = u
         vel += half * p.acc[:n]
@@ -515,6 +516,13 @@ class Simulation:
         self.last_checkpoint = path
         return path
 
+    def wrap_x(self):
+        """Every local particle's x back in the box (on N ranks it wraps only at list builds:
+        `Boundaries.apply`), as a snapshot holds it; the list is rebuilt after a snapshot anyway."""
+        if self.decomposition is not None:
+            for q in [self.p] + [m.collisionless for m in self.modules if m.collisionless is not None]:
+                self.boundaries.wrap_x(q.pos[: q.n_local])
+
     def write_state(self, path, next_output):
         """One file on one rank; on N ranks every rank writes its own file (NAME.rankRRRR.h5) and rank 0
         then writes NAME.h5, whose datasets are virtual datasets over the rank files: readers see one
@@ -522,6 +530,7 @@ class Simulation:
         complete is complete.  A restart from it continues with output `next_output`."""
         p = self.p
         n = p.n_local
+        self.wrap_x()
         gas = {ds: p.arrays[name][:n] for ds, name in self.snapshot_fields.items()}
         gas.update(self.smoothing.tensor_datasets(p, n))
         temperature = self.scene.temperature(self.cfg, p.u[:n])
@@ -613,6 +622,7 @@ class Simulation:
         self.last_checkpoint = None
         wall = wallclock.perf_counter() - t0
         steps = self.step - start_step
+        self.wrap_x()
         summary = self.summary(n_global, steps, wall)
         if self.comm.is_root:
             write_json_atomic(os.path.join(out_dir, "summary.json"), summary)

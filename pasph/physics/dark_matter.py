@@ -54,6 +54,7 @@ class DarkMatter(PhysicsModule):
 
     def after_rebuild(self, sim):
         if sim.decomposition is not None:
+            sim.boundaries.wrap_x(self.collisionless.pos[: self.collisionless.n_local])
             sim.decomposition.migrate(self.collisionless, count_empty=False)
 
     def dt_limit(self, sim):
@@ -80,7 +81,7 @@ class DarkMatter(PhysicsModule):
         m = dm.n_local
         dm.vel_half[:m] = a0 * dm.vel[:m] + half * dm.acc[:m]
         dm.pos[:m] += drift * dm.vel_half[:m]
-        sim.boundaries.apply(dm.pos[:m], dm.vel_half[:m])
+        sim.boundaries.apply(dm.pos[:m], dm.vel_half[:m], keep_x=sim.decomposition is not None)
 
     def closing_kick(self, sim, a1, half):
         dm = self.collisionless

@@ -154,8 +154,8 @@ class PMGravity:
     def accelerations(self, species):
         """-grad phi at this rank's particles: species = [(pos (N, dim), mass (N,)), ...] -> [acc (N, dim)].
 
-        Collective: every rank calls it, with its own particles (anywhere in the box; positions
-        outside it are wrapped periodically)."""
+        Collective: every rank calls it, with its own particles (anywhere: positions outside the box are
+        taken periodically)."""
         parts = self._checked(species)
         if not self.interlace:
             return self._solve(parts, self.box_lo)
@@ -204,6 +204,11 @@ class PMGravity:
             raise ValueError(f"species[{s}] masses must be {len(pos)} finite non-negative numbers, "
                              f"got shape {mass.shape}")
         wrapped = self.box_lo + np.mod(pos - self.box_lo, self.box_size)
+        # the window's x-planes are taken mod the mesh, so an x up to a box outside stays as it is (on N
+        # ranks x wraps only at list builds, and wrapping it here would stretch the window over the mesh)
+        x = pos[:, 0]
+        near = (x >= self.box_lo[0] - self.box_size[0]) & (x < self.box_lo[0] + 2.0 * self.box_size[0])
+        wrapped[near, 0] = x[near]
         return np.ascontiguousarray(wrapped), np.ascontiguousarray(mass)
 
 

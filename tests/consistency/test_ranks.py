@@ -138,13 +138,21 @@ def run_species(out, scene, sets, ranks):
 
 @pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
 def test_pancake_gas_and_dark_matter_agree_on_one_two_three_ranks(tmp_path):
-    """The tilted pancake (PM gravity on the distributed slab FFT, comoving), 51 steps: 1e-10."""
+    """The tilted pancake (PM gravity on the distributed slab FFT, comoving), 51 steps: 1e-10.  Its flow
+    crosses the periodic x boundary all the time, and N ranks rebuild the list no more often than one
+    (x wraps at the builds, so a crossing is no jump in the slabs' geometry)."""
     sets = ["cosmology.a_end=0.0589"]
     one, one_snap = run_species(tmp_path / "n1", "pancake2d_tilted", sets, 1)
     assert one_snap.metadata["step"] >= 50
+    builds = json.loads((tmp_path / "n1" / "summary.json").read_text())["neighbour_list_rebuilds"]
     for ranks in (2, 3):
         many, many_snap = run_species(tmp_path / f"n{ranks}", "pancake2d_tilted", sets, ranks)
         assert many_snap.metadata["step"] == one_snap.metadata["step"]
+        summary = json.loads((tmp_path / f"n{ranks}" / "summary.json").read_text())
+        assert summary["neighbour_list_rebuilds"] == builds, f"{ranks} ranks"
+        for species in many:
+            x = many[species]["Coordinates"]
+            assert np.all((x >= 0.0) & (x < many_snap.box_size)), f"{ranks} ranks: {species} outside the box"
         for species in one:
             assert np.array_equal(one[species]["ParticleIDs"], many[species]["ParticleIDs"])
             for name in FIELDS:

@@ -548,6 +548,8 @@ def main():
         points += mine
         checks.append(advise_check(scene, fronts_entry(scene, mine)))     # minutes after its prediction
         print(checks[-1], flush=True)
+        with open(json_path, "w") as fh:      # kept as it goes: the report can be rebuilt (--report) from any point on
+            json.dump(dict(data, meta=started, points=points, advise_check=checks), fh, indent=1)
     present = [s for s in DESIGNS if any(p["scene"] == s for p in points)]
     fronts = read_json(fronts_path, {"scenes": {}})      # a scene measured before keeps its entry
     fronts["measured"] = data.get("meta", started) if report_only else started

@@ -65,7 +65,8 @@ def error_within(front, budget, cost="wall_s"):
 
 
 def _log_grid(lo, hi, samples):
-    return [lo] if lo == hi else [lo * (hi / lo) ** (k / (samples - 1)) for k in range(samples)]
+    """`samples` log-spaced values from lo to hi, both ends exact (lo (hi/lo)^1 may round past hi)."""
+    return [lo] if lo == hi else [lo * (hi / lo) ** (k / (samples - 1)) for k in range(samples - 1)] + [hi]
 
 
 def _summary(ratios, lo, hi):

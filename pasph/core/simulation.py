@@ -46,11 +46,12 @@ SNAPSHOT_FIELDS = {
     "HTensor": "H", "InverseHTensor": "G", "InverseHDeterminants": "det_g",
     "CausticFlag": "caustic", "VelocityGradients": "vgrad",
     "PreviousVelocityDivergences": "divv_old", "ViscousHeatLossRates": "dudt_lost",
-    "SmallestHAxes": "h_lo", "LargestHAxes": "h_hi",
+    "SmallestHAxes": "h_lo", "LargestHAxes": "h_hi", "VelocityGradientCorrections": "vcorr",
 }
 # Restart fields a snapshot may lack (earlier versions; SPH runs that did not compute the gradient, restarted
 # with a switch or ASPH that reads it): zeros, or (the H axes) computed from H.
-OPTIONAL_RESTART_FIELDS = {"ViscousHeatLossRates", "SmallestHAxes", "LargestHAxes", "VelocityGradients"}
+OPTIONAL_RESTART_FIELDS = {"ViscousHeatLossRates", "SmallestHAxes", "LargestHAxes", "VelocityGradients",
+                           "VelocityGradientCorrections"}
 
 register_field("VelocityDivergences", time=-1, a_scale=-1, description="SPH estimate of div v (comoving gradient)")
 register_field("VelocityCurls", time=-1, a_scale=-1, description="SPH estimate of |curl v| (comoving gradient)")
@@ -61,6 +62,9 @@ register_field("InverseHTensor", length=-1, a_scale=-1, shape="tensor", descript
 register_field("InverseHDeterminants", length_per_dim=-1, description="det G (restart state)")
 register_field("VelocityGradients", time=-1, a_scale=-1, shape="tensor",
                description="SPH velocity gradient dv_a/dx_b (comoving x)")
+register_field("VelocityGradientCorrections", shape="tensor",
+               description="C of the linearly corrected velocity gradient L C^-1 "
+                           "(smoothing.velocity_gradient = corrected; restart state)")
 register_field("PreviousVelocityDivergences", time=-1, a_scale=-1,
                description="div v of the step before (Cullen-Dehnen; comoving gradient)")
 register_field("ViscousHeatLossRates", length=2, time=-3,

@@ -359,9 +359,30 @@ def ideal_correction(hten, moment, mass, rho, n, dim, eta_k, weight, out):
 
 
 @njit(cache=True)
+def _collapse_rates_2d(vgrad, hten, n, along_axes, out):
+    """`collapse_rates` in 2D with the tensors as scalars: the same operations in the same order (the same
+    bits)."""
+    for i in range(n):
+        l00, l01, l10, l11 = vgrad[i, 0, 0], vgrad[i, 0, 1], vgrad[i, 1, 0], vgrad[i, 1, 1]
+        s00, s01, s10, s11 = 0.5 * (l00 + l00), 0.5 * (l01 + l10), 0.5 * (l10 + l01), 0.5 * (l11 + l11)
+        if not along_axes:
+            out[i] = _eig2(s00, 0.5 * (s01 + s10), s11)[0]
+            continue
+        _, _, c, s = _eig2(hten[i, 0, 0], 0.5 * (hten[i, 0, 1] + hten[i, 1, 0]), hten[i, 1, 1])
+        # along the axes (-s, c) and (c, s)
+        along0 = -s * s00 * -s + -s * s01 * c + c * s10 * -s + c * s11 * c
+        along1 = c * s00 * c + c * s01 * s + s * s10 * c + s * s11 * s
+        best = min(math.inf, along0)
+        out[i] = min(best, along1)
+
+
+@njit(cache=True)
 def collapse_rates(vgrad, hten, n, dim, along_axes, out):
     """Shrink rate of the fastest-collapsing axis: min_k e_k . S . e_k (S = sym L, e_k the axes of H),
     or the smallest eigenvalue of S when not `along_axes` (isotropic SPH)."""
+    if dim == 2:
+        _collapse_rates_2d(vgrad, hten, n, along_axes, out)
+        return
     vals = np.empty(3)
     vecs = np.empty((3, 3))
     strain = np.empty((3, 3))

@@ -14,6 +14,8 @@ from pasph.io.snapshot import read_snapshot
     ("sod2d", ["initial.n_dense=64", "time.t_end=0.03", "smoothing.method='asph'", "viscosity.switch='caustic'"]),
     ("noh2d", ["initial.n_side=24", "time.t_end=0.05", "smoothing.method='asph'",
                "viscosity.switch='cullen_dehnen'"]),
+    ("sod2d", ["initial.n_dense=48", "time.t_end=0.03", "smoothing.method='asph'",
+               "smoothing.velocity_gradient='corrected'"]),
 ])
 def test_restart_from_a_middle_snapshot_is_bit_identical(run_scene, tmp_path, scene, sets):
     full, out = run_scene(scene, *sets, "output.snapshots=4")

@@ -2,6 +2,7 @@
 target, the most accurate within a budget, extrapolation flagged with its scaling, and bad input as one
 line with its exit code."""
 import json
+import math
 
 import pytest
 
@@ -94,6 +95,20 @@ def test_fronts_compared_at_equal_cost_and_equal_error():
     assert compare_fronts(a, worse)["cost_ratio_at_equal_error"] == {"lower_bound": 50.0}
     assert compare_fronts(worse, a)["cost_ratio_at_equal_error"] == {"upper_bound": 1.0 / 50.0}
     assert compare_fronts(a, worse)["error_ratio_at_equal_cost"]["min"] == pytest.approx(50.0)   # 0.5 / 0.01
+
+
+def test_fronts_whose_common_errors_end_where_rounding_bites_compare():
+    """The common error range [0.137, 0.339]: 0.137 x (0.339 / 0.137) rounds above 0.339, outside both
+    fronts; the equal-error grid must end at 0.339 exactly (a make bench-trade run once died here)."""
+    assert 0.137 * (0.339 / 0.137) > 0.339
+    a = [{"wall_s": 1.0, "error": 0.339}, {"wall_s": 4.0, "error": 0.137}]
+    b = [{"wall_s": 2.0, "error": 0.4}, {"wall_s": 8.0, "error": 0.339}, {"wall_s": 30.0, "error": 0.1}]
+    at_error = compare_fronts(a, b)["cost_ratio_at_equal_error"]
+    assert at_error["range"] == [0.137, 0.339]
+    assert at_error["max"] == pytest.approx(8.0)         # at 0.339: 8 s against 1 s
+    # at 0.137: b's cost log-log between 8 s (0.339) and 30 s (0.1), against a's 4 s
+    b_cost = 8.0 * (30.0 / 8.0) ** (math.log(0.137 / 0.339) / math.log(0.1 / 0.339))
+    assert at_error["min"] == pytest.approx(b_cost / 4.0)
 
 
 def test_cli_prints_the_measured_setting_ready_to_paste(capsys, fronts):

@@ -66,13 +66,19 @@ def assign_cells(pos, n_total, dim, lo, cs, ncell):
 
 
 @njit(cache=True)
-def _scan_range(c, k, n, periodic):
-    """Cell offsets to visit: (start, stop, wrap) covering c-k..c+k once."""
+def _scan_span(x, s, lo, cs, n, periodic):
+    """Cells to visit along one axis: (start, stop, wrap), those that [x - s, x + s] overlaps (padded by
+    1e-9 of a cell against rounding at a cell edge), taken mod n on a periodic axis.  Only the cells the
+    interval reaches: a radius just above the cell size visits 3 or 4 cells, not the 5 of +-ceil(s/cs)."""
+    u = (x - lo) / cs
+    reach = s / cs + 1e-9
+    first = int(math.floor(u - reach))
+    last = int(math.floor(u + reach))
     if periodic:
-        if 2 * k + 1 >= n:
+        if 2 * int(math.ceil(s / cs)) + 1 >= n:      # a few cells around: all of them, in order
             return 0, n, False
-        return c - k, c + k + 1, True
-    return max(c - k, 0), min(c + k + 1, n), False
+        return first, last + 1, True
+    return max(first, 0), min(last + 1, n), False
 
 
 @njit(cache=True, nogil=True)
@@ -88,21 +94,15 @@ def find_pairs(pos, n_total, n_local, radius, dim, box, periodic,
         p_hi = n_total
     cap = owner.shape[0]
     count = 0
-    cp = np.zeros(3, dtype=np.int64)
-    kk = np.zeros(3, dtype=np.int64)
     for p in range(p_lo, p_hi):
         sp = radius[p]
         sp2 = sp * sp
-        for d in range(3):
-            if d < dim:
-                cp[d] = _cell_coord(pos[p, d], lo[d], cs[d], ncell[d])
-                kk[d] = int(math.ceil(sp / cs[d]))
-            else:
-                cp[d] = 0
-                kk[d] = 0
-        a0, b0, w0 = _scan_range(cp[0], kk[0], ncell[0], periodic[0])
-        a1, b1, w1 = _scan_range(cp[1], kk[1], ncell[1], periodic[1])
-        a2, b2, w2 = _scan_range(cp[2], kk[2], ncell[2], periodic[2])
+        a0, b0, w0 = _scan_span(pos[p, 0], sp, lo[0], cs[0], ncell[0], periodic[0])
+        a1, b1, w1, a2, b2, w2 = 0, 1, False, 0, 1, False
+        if dim > 1:
+            a1, b1, w1 = _scan_span(pos[p, 1], sp, lo[1], cs[1], ncell[1], periodic[1])
+        if dim > 2:
+            a2, b2, w2 = _scan_span(pos[p, 2], sp, lo[2], cs[2], ncell[2], periodic[2])
         for c0 in range(a0, b0):
             i0 = c0 % ncell[0] if w0 else c0
             for c1 in range(a1, b1):

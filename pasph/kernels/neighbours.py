@@ -179,6 +179,20 @@ class CellGrid:
             self.cs[d] = extent[d] / nd if extent[d] > 0 else 1.0
 
 
+def _inside_periodic_box(pos, dim, box_lo, box, periodic):
+    """pos, or a copy wrapped into the box on the periodic axes where some coordinate lies outside it (a
+    cell holds a coordinate outside at the box's edge, and a scan from the far side, which visits the
+    cells its radius overlaps, would miss it there; the minimum image makes the wrap free)."""
+    outside = [d for d in range(dim) if periodic[d] and (pos[:, d].min() < box_lo[d]
+                                                         or pos[:, d].max() >= box_lo[d] + box[d])]
+    if not outside:
+        return pos
+    pos = pos.copy()
+    for d in outside:
+        pos[:, d] = box_lo[d] + np.mod(pos[:, d] - box_lo[d], box[d])
+    return pos
+
+
 def neighbour_pairs(pos, n_local, radius, dim, box_lo, box, periodic, capacity_hint=0, threads=1):
     """CSR neighbour list of the local particles for search radii `radius` (local + ghosts), the slots'
     scans split between `threads` threads.
@@ -198,6 +212,7 @@ def neighbour_pairs(pos, n_local, radius, dim, box_lo, box, periodic, capacity_h
             raise ValueError(
                 f"a kernel support ({radius.max():.4g}) reaches half the periodic box "
                 f"along axis {d} ({box[d]:.4g}): use more particles or a larger box")
+    pos = _inside_periodic_box(pos, dim, box_lo, box, periodic)
     grid = CellGrid(pos, radius, dim, box_lo, box, periodic)
     cell_start, cell_particles = assign_cells(pos, n_total, dim, grid.lo, grid.cs, grid.ncell)
     parts = max(1, min(int(threads), n_total))

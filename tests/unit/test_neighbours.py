@@ -54,6 +54,25 @@ def test_periodic_wrap_finds_pairs_across_the_edge():
     assert as_sets(offsets, neighbours, 4) == [set(), set(), set(), set()]
 
 
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_coordinates_just_outside_a_periodic_box_still_pair(dim):
+    """A coordinate a little outside [lo, hi) (inputs are accepted to 1e-9 of the box outside it) pairs
+    with its neighbours across the edge: the scan from the far side visits only the cells its radius
+    reaches, and must find it there."""
+    rng = np.random.default_rng(10 + dim)
+    n = 60
+    pos = rng.random((n, dim))
+    pos[0, 0], pos[1, 0] = -0.005, 0.93          # -0.005 is 0.995 across the edge: 0.065 from 0.93
+    pos[0, 1:], pos[1, 1:] = 0.5, 0.5
+    pos[2, -1] = 1.0 + 1e-10
+    radius = np.full(n, 0.068)
+    box, periodic = np.ones(dim), np.ones(dim, dtype=bool)
+    offsets, neighbours = neighbour_pairs(pos, n, radius, dim, np.zeros(dim), box, periodic)
+    sets = as_sets(offsets, neighbours, n)
+    assert 0 in sets[1] and 1 in sets[0]
+    assert sets == brute_force(pos, n, radius, box, periodic)
+
+
 def test_pair_found_when_only_the_larger_support_reaches():
     pos = np.array([[0.0], [0.3]])
     radius = np.array([0.05, 0.5])

@@ -71,11 +71,12 @@ def _scan_span(x, s, lo, cs, n, periodic):
     1e-9 of a cell against rounding at a cell edge), taken mod n on a periodic axis.  Only the cells the
     interval reaches: a radius just above the cell size visits 3 or 4 cells, not the 5 of +-ceil(s/cs)."""
     u = (x - lo) / cs
-    reach = s / cs + 1e-9
+    cells = s / cs
+    reach = cells + 1e-9
     first = int(math.floor(u - reach))
     last = int(math.floor(u + reach))
     if periodic:
-        if 2 * int(math.ceil(s / cs)) + 1 >= n:      # a few cells around: all of them, in order
+        if 2 * int(math.ceil(cells)) + 1 >= n:      # a few cells around: all of them, in order
             return 0, n, False
         return first, last + 1, True
     return max(first, 0), min(last + 1, n), False

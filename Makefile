@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-blocks clean
+.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-asph bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-blocks clean
 
 setup: $(STAMP)
 
@@ -59,6 +59,10 @@ test-all: setup
 bench: setup
 	$(BIN)/python bench/run_bench.py
 	$(BIN)/python bench/memory.py
+
+# ASPH's cost per update against SPH's (2D Sod 34k, sedov2d), three interleaved pairs each (~3 min; also in make bench).
+bench-asph: setup
+	$(BIN)/python bench/run_bench.py --asph
 
 # Every viscosity switch, SPH and ASPH, on Noh and Gresho (several minutes).
 bench-switches: setup

@@ -176,18 +176,46 @@ def pancake_trade(ranks=(1, 2)):
     return rows
 
 
-def asph_cost():
+def asph_cost(repeats=3):
     """ASPH against SPH at the same particles and neighbours: wall time per particle update on the
-    34k-particle 2D Sod lattice, and step counts on sedov2d 64^2 (the scene default), each pair in
-    one run of this script (ratios, not absolute figures, are what compare across machines)."""
+    34k-particle 2D Sod lattice, and step counts on sedov2d 64^2 (the scene default).  Each repeat runs
+    SPH then ASPH back to back; the figure is the median of the repeats' ratios (ratios, not absolute
+    figures, are what compare across machines, and a pair shares the machine's speed of the moment)."""
     rows = []
     for scene_name, sets in (("sod2d", SOD_34K), ("sedov2d", [])):
-        pair = {m: run_case(scene_name, sets + [f"smoothing.method={m}"]) for m in ("sph", "asph")}
+        pairs = [{m: run_case(scene_name, sets + [f"smoothing.method={m}"]) for m in ("sph", "asph")}
+                 for _ in range(repeats)]
+        ratios = [pair["sph"]["particle_updates_per_s"] / pair["asph"]["particle_updates_per_s"] for pair in pairs]
+        middle = pairs[int(np.argsort(ratios)[len(ratios) // 2])]
         rows.append({"scene": scene_name, "settings": sets,
-                     "sph": pair["sph"], "asph": pair["asph"],
-                     "cost_per_update_ratio": pair["sph"]["particle_updates_per_s"] / pair["asph"]["particle_updates_per_s"],
-                     "step_ratio": pair["asph"]["n_steps"] / pair["sph"]["n_steps"]})
+                     "sph": middle["sph"], "asph": middle["asph"],
+                     "cost_per_update_ratio": float(np.median(ratios)), "cost_per_update_ratios": ratios,
+                     "step_ratio": middle["asph"]["n_steps"] / middle["sph"]["n_steps"]})
     return rows
+
+
+def asph_table(asph):
+    lines = ["| ASPH against SPH | SPH steps | ASPH steps | step ratio | SPH updates/s | ASPH updates/s | "
+             "cost per update, ASPH / SPH (median; each pair) |", "|---|---|---|---|---|---|---|"]
+    for r in asph:
+        each = ", ".join(f"{x:.2f}" for x in r["cost_per_update_ratios"])
+        lines.append(f"| {r['scene']} ({r['sph']['n_particles']} particles) | {r['sph']['n_steps']} | "
+                     f"{r['asph']['n_steps']} | {r['step_ratio']:.2f} | {r['sph']['particle_updates_per_s']:.3g} | "
+                     f"{r['asph']['particle_updates_per_s']:.3g} | {r['cost_per_update_ratio']:.2f} ({each}) |")
+    return lines
+
+
+def asph_only():
+    """`make bench-asph`: the ASPH / SPH table alone (bench/asph_cost.json, bench/asph_cost.md)."""
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    run_case("sod2d", ["initial.n_dense=64", "time.t_end=0.01", "smoothing.method=asph"])     # warm-up
+    asph = asph_cost()
+    with open(os.path.join(HERE, "asph_cost.json"), "w") as fh:
+        json.dump({"date": time.strftime("%Y-%m-%d %H:%M:%S"), "asph_cost": asph}, fh, indent=2)
+    table = "\n".join(asph_table(asph))
+    with open(os.path.join(HERE, "asph_cost.md"), "w") as fh:
+        fh.write(table + "\n")
+    print(table)
 
 
 def main():
@@ -239,12 +267,7 @@ def main():
         lines.append(f"| {r['method']} | {r['ranks']} | {r['n_steps']} | {r['wall_s']:.1f} | {r['efficiency']:.2f} | "
                      f"{r['x_shock'][0]:.4f}, {r['x_shock'][1]:.4f} | {r['width_max']:.4f} | "
                      f"{r['intermediate_per_row']:.0f} | {r['preshock_heated']} |")
-    lines += ["", "| ASPH against SPH | SPH steps | ASPH steps | step ratio | SPH updates/s | ASPH updates/s | "
-              "cost per update, ASPH / SPH |", "|---|---|---|---|---|---|---|"]
-    for r in asph:
-        lines.append(f"| {r['scene']} ({r['sph']['n_particles']} particles) | {r['sph']['n_steps']} | "
-                     f"{r['asph']['n_steps']} | {r['step_ratio']:.2f} | {r['sph']['particle_updates_per_s']:.3g} | "
-                     f"{r['asph']['particle_updates_per_s']:.3g} | {r['cost_per_update_ratio']:.2f} |")
+    lines += [""] + asph_table(asph)
     table = "\n".join(lines)
     with open(os.path.join(HERE, "results.md"), "w") as fh:
         fh.write(table + "\n")
@@ -252,4 +275,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    asph_only() if sys.argv[1:] == ["--asph"] else main()

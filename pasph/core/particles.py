@@ -203,8 +203,10 @@ class Particles:
         self.n_ghost += n_new
         self.refresh_ghosts(["pos"] + list(GHOST_SCALARS + GHOST_VECTORS + GHOST_TENSORS), start=start)
 
-    def refresh_ghosts(self, names, start=None):
-        """Copy fields from their sources into the ghost slots [start, n_total)."""
+    def refresh_ghosts(self, names, start=None, mirrored=True):
+        """Copy fields from their sources into the ghost slots [start, n_total): positions, vectors and
+        D x D tensors mapped by each wall mirror's signs, other fields (and all, with `mirrored=False`)
+        as they are."""
         start = self.n_local if start is None else start
         stop = self.n_total
         if stop <= start:
@@ -215,6 +217,8 @@ class Particles:
             a = self.arrays[name]
             if name == "pos":
                 a[start:stop] = sign * a[src] + self.ghost_offset[start:stop]
+            elif not mirrored:
+                a[start:stop] = a[src]
             elif a.ndim == 3:
                 a[start:stop] = sign[:, :, None] * a[src] * sign[:, None, :]
             elif a.ndim == 2:

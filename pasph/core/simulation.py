@@ -314,14 +314,14 @@ class Simulation:
         self.viscosity.after_forces(p, self.smoothing, self.last_dt)
         nlist.steps_since_build += 1
 
-    def refresh_ghosts(self, names):
+    def refresh_ghosts(self, names, mirrored=True):
         """Remote ghosts first (their values come from other ranks), then the wall mirrors after
-        them (of local or remote slots)."""
+        them (of local or remote slots; `mirrored=False`: copied as they are, the caller maps them)."""
         if self.decomposition is None:
-            self.p.refresh_ghosts(names)
+            self.p.refresh_ghosts(names, mirrored=mirrored)
             return
         self.decomposition.refresh(self.p, names)
-        self.p.refresh_ghosts(names, start=max(self.decomposition.ghost_stop, self.p.n_local))
+        self.p.refresh_ghosts(names, start=max(self.decomposition.ghost_stop, self.p.n_local), mirrored=mirrored)
 
     def timestep(self):
         """Courant, acceleration and energy-rate limits (comoving: h a / v_sig, sqrt(h a^2 / |F|) for the

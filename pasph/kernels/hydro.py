@@ -145,6 +145,31 @@ def inverse_small(a, dim, out):
     return det
 
 
+@njit(cache=True, inline="always")
+def inverse_times(a00, a01, a02, a10, a11, a12, a20, a21, a22, dim, x0, x1, x2):
+    """A^-1 x of a D x D matrix and a vector held as scalars: `inverse_small`'s adjugate / determinant
+    and the product in the same order (the same bits), without the arrays."""
+    if dim == 1:
+        return 0.0 + 1.0 / a00 * x0, 0.0, 0.0
+    if dim == 2:
+        det = a00 * a11 - a01 * a10
+        i00, i01, i10, i11 = a11 / det, -a01 / det, -a10 / det, a00 / det
+        return 0.0 + i00 * x0 + i01 * x1, 0.0 + i10 * x0 + i11 * x1, 0.0
+    c00 = a11 * a22 - a12 * a21
+    c01 = a12 * a20 - a10 * a22
+    c02 = a10 * a21 - a11 * a20
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    i00, i10, i20 = c00 / det, c01 / det, c02 / det
+    i01 = (a02 * a21 - a01 * a22) / det
+    i11 = (a00 * a22 - a02 * a20) / det
+    i21 = (a01 * a20 - a00 * a21) / det
+    i02 = (a01 * a12 - a02 * a11) / det
+    i12 = (a02 * a10 - a00 * a12) / det
+    i22 = (a00 * a11 - a01 * a10) / det
+    return (0.0 + i00 * x0 + i01 * x1 + i02 * x2, 0.0 + i10 * x0 + i11 * x1 + i12 * x2,
+            0.0 + i20 * x0 + i21 * x1 + i22 * x2)
+
+
 @njit(cache=True)
 def aniso_value(kid, dim, g, det_g, dx):
     """W(r, G) = det(G) C w(|G r|)."""
@@ -593,8 +618,8 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
     mean gradient, or with `tensor_average` that of W(r, (G_i + G_j) / 2)) and the viscosity's
     eta_ij = Hbar^-1 r.  Sums the full velocity gradient (`want_gradient` >= 1 always: H evolves
     with it) and its correction matrix (2) un-normalised; `finish_velocity_derivatives` divides.  Vectors,
-    M_i and the sums as scalar components (registers, not memory); the tensor-averaged kernel and the
-    viscosity's mean H, which need small matrix inverses, use scratch arrays."""
+    M_i, the viscosity's mean H and the sums as scalar components (registers, not memory); the
+    tensor-averaged kernel, which needs a small matrix inverse, uses scratch arrays."""
     kappa = KAPPA[kid]
     norm = NORM[kid, dim - 1]
     half_kappa = 0.5 * kappa
@@ -602,9 +627,7 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
     y_axis = dim > 1
     z_axis = dim > 2
     dx = np.zeros(3)
-    dv = np.zeros(3)
     gbar = np.zeros(3)
-    hbar = np.zeros((3, 3))
     hinv = np.zeros((3, 3))
     gmean = np.zeros((3, 3))
     eta = np.zeros(3)
@@ -614,6 +637,7 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
         xi0, xi1, xi2 = pos[i, 0], (pos[i, 1] if y_axis else 0.0), (pos[i, 2] if z_axis else 0.0)
         vi0, vi1, vi2 = vel[i, 0], (vel[i, 1] if y_axis else 0.0), (vel[i, 2] if z_axis else 0.0)
         a00, a01, a02, a10, a11, a12, a20, a21, a22 = tensor_components(mten, i, dim)
+        h00, h01, h02, h10, h11, h12, h20, h21, h22 = tensor_components(hten, i, dim)
         ax = 0.0
         ay = 0.0
         az = 0.0
@@ -673,21 +697,28 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
             vr_h = vr + hubble * r2        # physical approach speed x r
             if vr_h < 0.0:
                 # eta_ij = Hbar^-1 r in support-2h units; mu = v . eta / (|eta|^2 + eps^2)
-                dx[0], dx[1], dx[2] = dx0, dx1, dx2
-                dv[0], dv[1], dv[2] = dv0, dv1, dv2
-                for a in range(dim):
-                    for b in range(dim):
-                        hbar[a, b] = 0.5 * (hten[i, a, b] + hten[j, a, b]) * half_kappa
-                inverse_small(hbar, dim, hinv)
-                ve = 0.0
-                e2 = 0.0
-                for a in range(dim):
-                    e = 0.0
-                    for b in range(dim):
-                        e += hinv[a, b] * dx[b]
-                    ve += e * (dv[a] + hubble * dx[a])
-                    e2 += e * e
-                mu = ve / (e2 + eps2)
+                b00 = 0.5 * (h00 + hten[j, 0, 0]) * half_kappa
+                b01 = b02 = b10 = b11 = b12 = b20 = b21 = b22 = 0.0
+                if y_axis:
+                    b01 = 0.5 * (h01 + hten[j, 0, 1]) * half_kappa
+                    b10 = 0.5 * (h10 + hten[j, 1, 0]) * half_kappa
+                    b11 = 0.5 * (h11 + hten[j, 1, 1]) * half_kappa
+                if z_axis:
+                    b02 = 0.5 * (h02 + hten[j, 0, 2]) * half_kappa
+                    b12 = 0.5 * (h12 + hten[j, 1, 2]) * half_kappa
+                    b20 = 0.5 * (h20 + hten[j, 2, 0]) * half_kappa
+                    b21 = 0.5 * (h21 + hten[j, 2, 1]) * half_kappa
+                    b22 = 0.5 * (h22 + hten[j, 2, 2]) * half_kappa
+                e0, e1, e2 = inverse_times(b00, b01, b02, b10, b11, b12, b20, b21, b22, dim, dx0, dx1, dx2)
+                ve = 0.0 + e0 * (dv0 + hubble * dx0)
+                eta2 = 0.0 + e0 * e0
+                if y_axis:
+                    ve += e1 * (dv1 + hubble * dx1)
+                    eta2 += e1 * e1
+                if z_axis:
+                    ve += e2 * (dv2 + hubble * dx2)
+                    eta2 += e2 * e2
+                mu = ve / (eta2 + eps2)
                 visc = monaghan_pi(mu, alpha[i], alpha[j], balsara[i], balsara[j], cs[i], cs[j], rho[i], rho[j],
                                    alpha_beta_ratio)
                 if unheated == UNHEATED_INVISCID and heat[i] + heat[j] == 0.0:

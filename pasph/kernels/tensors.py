@@ -65,8 +65,20 @@ def _eig2(p, q, r):
     mean = 0.5 * (p + r)
     big = mean + d if mean >= 0.0 else mean - d      # the larger-magnitude root, without cancellation
     small = (p * r - q * q) / big if big != 0.0 else mean - d
-    theta = 0.5 * math.atan2(q, half)                 # direction of the root p + r - ... at mean + d
-    c, s = math.cos(theta), math.sin(theta)
+    # (c, s) = (cos t, sin t), t = atan2(q, half) / 2 in (-pi/2, pi/2], without trigonometry: the root at
+    # mean + d has the eigenvector (d + half, q), parallel to (q, d - half); each normalised where it is
+    # the better conditioned, signed so that c >= 0 as the angle form has it
+    if d == 0.0:
+        c, s = 1.0, 0.0
+    elif half >= 0.0:
+        a = d + half
+        t = math.sqrt(a * a + q * q)
+        c, s = a / t, q / t
+    else:
+        sign = math.copysign(1.0, q)
+        b = d - half
+        t = math.sqrt(q * q + b * b)
+        c, s = abs(q) / t, sign * b / t
     if mean >= 0.0:
         return small, big, c, s
     return big, small, c, s
@@ -411,6 +423,8 @@ def collapse_rates(vgrad, hten, n, dim, along_axes, out):
 
 # smoothing.ideal_shape -> kind of `shape_moment` ("normalised_moment", the original step, is `ideal_correction`)
 SHAPE_KINDS = {"normalised_newton": 0, "inverse_newton": 1, "real_moment": 2}
+_R2 = 1.0 / math.sqrt(2.0)    # the traceless basis's entries (`_traceless_basis`)
+_R6 = 1.0 / math.sqrt(6.0)
 _ETA_FLOOR2 = 1e-4          # |eta| >= 0.01 in the 1/|eta|^D and 1/|r|^D weights (coincident particles)
 RESPONSE_MIN = 0.25         # Newton step: |response eigenvalue| floor (a lattice axis stretch gives ~3, a glass ~1)
 STEP_MAX = 0.35             # Newton step: |eigenvalues of delta| cap, a factor 2 in axis ratio per full step
@@ -428,8 +442,19 @@ def _pow_half_dim(x, dim):
     return math.sqrt(x)
 
 
+@njit(cache=True, inline="always")
+def _basis_projections(dim, e0, e1, e2):
+    """B_k : e e^T for the basis of `_traceless_basis` (2 components in 2D, 5 in 3D, none in 1D)."""
+    if dim == 2:
+        return _R2 * (e0 * e0 - e1 * e1), 2.0 * _R2 * e0 * e1, 0.0, 0.0, 0.0
+    if dim == 3:
+        return (_R2 * (e0 * e0 - e1 * e1), _R6 * (e0 * e0 + e1 * e1 - 2.0 * e2 * e2), 2.0 * _R2 * e0 * e1,
+                2.0 * _R2 * e0 * e2, 2.0 * _R2 * e1 * e2)
+    return 0.0, 0.0, 0.0, 0.0, 0.0
+
+
 @njit(cache=True, nogil=True)
-def shape_moment(pos, gten, n, offsets, neighbours, dim, box, periodic, kid, kind, out, quartic,
+def shape_moment(pos, gten, n, offsets, neighbours, dim, box, periodic, kid, kind, out, quartic, inside,
                  row_lo=0, row_hi=-1):
     """The second moment of particle i's neighbours (inside its own support, |eta| < kappa,
     eta = G_i r_ij) that its ideal-H shape is read from, psi = sum_j f(|eta|) e e^T:
@@ -438,92 +463,107 @@ def shape_moment(pos, gten, n, offsets, neighbours, dim, box, periodic, kid, kin
     kind 1 (inverse_newton):    f = w(|eta|) / |eta|^D, e = eta_hat
     kind 2 (real_moment):       f = w(|eta|) / |r|^D, e = r_hat   (real space, Owen et al. 1998)
 
-    For kinds 0 and 1 also the rank-4 moment quartic[i] = sum_j (q f'(q) - 2 f(q)) eta_hat^(x4),
-    q = |eta|, from which `shape_response` builds the response of psi to a change of H.
+    For kinds 0 and 1 also the rank-4 moment sum_j (q f'(q) - 2 f(q)) eta_hat^(x4), q = |eta|, in the
+    traceless basis B of `_traceless_basis`: quartic[i, k, l] = sum_j (...) (B_k : e e^T)(B_l : e e^T),
+    all that `shape_response` reads of it (3 numbers in 2D instead of the tensor's 16).
+    inside[k] = 1 where list entry k lies inside its row's support (|eta| < kappa, coincident included):
+    the neighbour means that follow read it instead of measuring every pair again.
     Rows [row_lo, row_hi) only (all n by default: rows are independent, threads may take ranges).
     """
     if row_hi < 0:
         row_hi = n
     kappa = KAPPA[kid]
-    dx = np.zeros(3)
-    eta = np.zeros(3)
-    m2 = np.zeros((3, 3))
-    # the rank-4 moment is fully symmetric: accumulate its components a <= b <= c <= d only
-    combos = np.zeros((15, 4), dtype=np.int64)
-    n_combo = 0
-    for a in range(dim):
-        for b in range(a, dim):
-            for c in range(b, dim):
-                for d in range(c, dim):
-                    combos[n_combo, 0] = a
-                    combos[n_combo, 1] = b
-                    combos[n_combo, 2] = c
-                    combos[n_combo, 3] = d
-                    n_combo += 1
-    m4 = np.zeros(15)
-    slot = np.zeros((3, 3, 3, 3), dtype=np.int64)
-    for k in range(n_combo):
-        a, b, c, d = combos[k, 0], combos[k, 1], combos[k, 2], combos[k, 3]
-        for p1 in range(4):
-            for p2 in range(4):
-                for p3 in range(4):
-                    for p4 in range(4):
-                        if p1 != p2 and p1 != p3 and p1 != p4 and p2 != p3 and p2 != p4 and p3 != p4:
-                            idx = (a, b, c, d)
-                            slot[idx[p1], idx[p2], idx[p3], idx[p4]] = k
+    y_axis = dim > 1
+    z_axis = dim > 2
     floor_dim = _pow_half_dim(_ETA_FLOOR2, dim)
     for i in range(row_lo, row_hi):
         g00, g01, g02, g10, g11, g12, g20, g21, g22 = tensor_components(gten, i, dim)
-        m2[:, :] = 0.0
-        m4[:] = 0.0
+        m00 = m01 = m02 = m11 = m12 = m22 = 0.0
+        q00 = q01 = q02 = q03 = q04 = q11 = q12 = q13 = q14 = q22 = q23 = q24 = q33 = q34 = q44 = 0.0
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbours[k]
             dx0 = min_image(pos[i, 0] - pos[j, 0], box, periodic, 0)
-            dx1 = min_image(pos[i, 1] - pos[j, 1], box, periodic, 1) if dim > 1 else 0.0
-            dx2 = min_image(pos[i, 2] - pos[j, 2], box, periodic, 2) if dim > 2 else 0.0
+            dx1 = min_image(pos[i, 1] - pos[j, 1], box, periodic, 1) if y_axis else 0.0
+            dx2 = min_image(pos[i, 2] - pos[j, 2], box, periodic, 2) if z_axis else 0.0
             r2 = dx0 * dx0 + dx1 * dx1 + dx2 * dx2
             e0, e1, e2 = tensor_times(g00, g01, g02, g10, g11, g12, g20, g21, g22, dx0, dx1, dx2)
             q2 = e0 * e0 + e1 * e1 + e2 * e2
+            inside[k] = q2 < kappa * kappa
             if q2 <= 0.0 or q2 >= kappa * kappa:
                 continue
-            dx[0], dx[1], dx[2] = dx0, dx1, dx2
-            eta[0], eta[1], eta[2] = e0, e1, e2
             q = math.sqrt(q2)
             w, dw = w_dw(kid, dim, q)
             if kind == 2:
                 f = w / (r2 * _pow_half_dim(r2 * max(1.0, _ETA_FLOOR2 / q2), dim))
-                for a in range(dim):
-                    for b in range(a, dim):
-                        m2[a, b] += f * dx[a] * dx[b]
+                m00 += f * dx0 * dx0
+                m01 += f * dx0 * dx1
+                m02 += f * dx0 * dx2
+                m11 += f * dx1 * dx1
+                m12 += f * dx1 * dx2
+                m22 += f * dx2 * dx2
                 continue
+            inv_q2 = 1.0 / q2       # one division per pair: f, df and g below multiply by it
             if kind == 0:
                 f = w * w
                 df = 2.0 * w * dw
             elif q2 > _ETA_FLOOR2:
-                qd = _pow_half_dim(q2, dim)
-                f = w / qd
-                df = (dw - dim * w / q) / qd
+                inv_qd = 1.0 / _pow_half_dim(q2, dim) if dim != 2 else inv_q2
+                f = w * inv_qd
+                df = (dw - dim * w * (q * inv_q2)) * inv_qd
             else:
                 f = w / floor_dim
                 df = dw / floor_dim
-            f /= q2
-            g = (q * df - 2.0 * f * q2) / (q2 * q2)
-            for a in range(dim):
-                for b in range(a, dim):
-                    m2[a, b] += f * eta[a] * eta[b]
-            for k2 in range(n_combo):
-                m4[k2] += g * eta[combos[k2, 0]] * eta[combos[k2, 1]] * eta[combos[k2, 2]] * eta[combos[k2, 3]]
-        for a in range(dim):
-            for b in range(a, dim):
-                out[i, a, b] = m2[a, b]
-                out[i, b, a] = m2[a, b]
-        if kind == 2:
+            f *= inv_q2
+            g = (q * df - 2.0 * f * q2) * (inv_q2 * inv_q2)
+            m00 += f * e0 * e0
+            m01 += f * e0 * e1
+            m02 += f * e0 * e2
+            m11 += f * e1 * e1
+            m12 += f * e1 * e2
+            m22 += f * e2 * e2
+            p0, p1, p2, p3, p4 = _basis_projections(dim, e0, e1, e2)
+            q00 += g * p0 * p0
+            q01 += g * p0 * p1
+            q11 += g * p1 * p1
+            if z_axis:
+                q02 += g * p0 * p2
+                q03 += g * p0 * p3
+                q04 += g * p0 * p4
+                q12 += g * p1 * p2
+                q13 += g * p1 * p3
+                q14 += g * p1 * p4
+                q22 += g * p2 * p2
+                q23 += g * p2 * p3
+                q24 += g * p2 * p4
+                q33 += g * p3 * p3
+                q34 += g * p3 * p4
+                q44 += g * p4 * p4
+        _store_symmetric(out, i, dim, m00, m01, m02, m11, m12, m22)
+        if kind == 2 or dim == 1:
             continue
-        for a in range(dim):
-            for b in range(dim):
-                for c in range(dim):
-                    for d in range(dim):
-                        quartic[i, a, b, c, d] = m4[slot[a, b, c, d]]
+        quartic[i, 0, 0] = q00
+        quartic[i, 0, 1] = quartic[i, 1, 0] = q01
+        quartic[i, 1, 1] = q11
+        if z_axis:
+            row = (q02, q03, q04, q12, q13, q14, q22, q23, q24, q33, q34, q44)
+            c = 0
+            for k in range(5):
+                for l in range(max(k, 2), 5):
+                    quartic[i, k, l] = quartic[i, l, k] = row[c]
+                    c += 1
+
+
+@njit(cache=True, inline="always")
+def _store_symmetric(out, i, dim, m00, m01, m02, m11, m12, m22):
+    """out[i] = the symmetric D x D matrix of the upper-triangle scalars."""
+    out[i, 0, 0] = m00
+    if dim > 1:
+        out[i, 0, 1] = out[i, 1, 0] = m01
+        out[i, 1, 1] = m11
+    if dim > 2:
+        out[i, 0, 2] = out[i, 2, 0] = m02
+        out[i, 1, 2] = out[i, 2, 1] = m12
+        out[i, 2, 2] = m22
 
 
 @njit(cache=True)
@@ -535,22 +575,20 @@ def _traceless_basis(dim, basis):
                 basis[k, a, b] = 0.0
     if dim == 1:
         return 0
-    r2 = 1.0 / math.sqrt(2.0)
-    basis[0, 0, 0] = r2
-    basis[0, 1, 1] = -r2
+    basis[0, 0, 0] = _R2
+    basis[0, 1, 1] = -_R2
     if dim == 2:
-        basis[1, 0, 1] = r2
-        basis[1, 1, 0] = r2
+        basis[1, 0, 1] = _R2
+        basis[1, 1, 0] = _R2
         return 2
-    r6 = 1.0 / math.sqrt(6.0)
-    basis[1, 0, 0] = r6
-    basis[1, 1, 1] = r6
-    basis[1, 2, 2] = -2.0 * r6
+    basis[1, 0, 0] = _R6
+    basis[1, 1, 1] = _R6
+    basis[1, 2, 2] = -2.0 * _R6
     k = 2
     for a in range(3):
         for b in range(a + 1, 3):
-            basis[k, a, b] = r2
-            basis[k, b, a] = r2
+            basis[k, a, b] = _R2
+            basis[k, b, a] = _R2
             k += 1
     return 5
 
@@ -593,12 +631,16 @@ def shape_response(moment, quartic, n, dim, y_out, resp_out):
     """Normalised frames (kinds 0, 1): the ideal H makes P = D psi / tr psi isotropic in the particle's
     own frame, which is exact for any affine image of an isotropic arrangement (lattice or glass).
     Per particle: y = dev ln P (eigenvalues of P clamped to [1/4, 4]) and its response to a change of
-    H -> H (I + delta) (eta -> (I - delta) eta, delta symmetric), dy = R : delta to first order, with
-    R_abcd = -(Q_abcd + I_ac psi_db + psi_ac I_bd) / (tr psi / D) symmetrised in (c, d), Q the rank-4
-    moment of `shape_moment`.  A particle with an empty moment gets y = 0 and R = 0."""
+    H -> H (I + delta), delta = sum_l c_l B_l traceless symmetric (eta -> (I - delta) eta), in the
+    traceless basis B: B_k : dy = sum_l A_kl c_l to first order, with
+    A_kl = -(Q_kl + 2 tr(B_k B_l psi)) / (tr psi / D), Q_kl the basis moment of `shape_moment`
+    (the rank-4 response -(Q_abcd + I_ac psi_db + psi_ac I_bd) / (tr psi / D), symmetrised in (c, d),
+    contracted with B_k and B_l).  A particle with an empty moment gets y = 0 and A = 0."""
     vals = np.empty(3)
     vecs = np.empty((3, 3))
     met = np.empty((3, 3))
+    basis = np.empty((5, 3, 3))
+    m = _traceless_basis(dim, basis)
     for i in range(n):
         trace = 0.0
         for a in range(dim):
@@ -607,9 +649,9 @@ def shape_response(moment, quartic, n, dim, y_out, resp_out):
             for a in range(dim):
                 for b in range(dim):
                     y_out[i, a, b] = 0.0
-                    for c in range(dim):
-                        for d in range(dim):
-                            resp_out[i, a, b, c, d] = 0.0
+            for k in range(m):
+                for l in range(m):
+                    resp_out[i, k, l] = 0.0
             continue
         scale = trace / dim
         for a in range(dim):
@@ -627,30 +669,93 @@ def shape_response(moment, quartic, n, dim, y_out, resp_out):
                 for k in range(dim):
                     s += vecs[a, k] * (vals[k] - mean) * vecs[b, k]
                 y_out[i, a, b] = s
-        for a in range(dim):
-            for b in range(dim):
-                for c in range(dim):
-                    for d in range(dim):
-                        r = 2.0 * quartic[i, a, b, c, d]
-                        if a == c:
-                            r += moment[i, d, b]
-                        if a == d:
-                            r += moment[i, c, b]
-                        if b == d:
-                            r += moment[i, a, c]
-                        if b == c:
-                            r += moment[i, a, d]
-                        resp_out[i, a, b, c, d] = -0.5 * r / scale
+        for k in range(m):
+            for l in range(k, m):
+                t = 0.0         # tr(B_k B_l psi)
+                for a in range(dim):
+                    for b in range(dim):
+                        for c in range(dim):
+                            t += basis[k, a, b] * basis[l, b, c] * moment[i, c, a]
+                r = -(quartic[i, k, l] + 2.0 * t) / scale
+                resp_out[i, k, l] = r
+                resp_out[i, l, k] = r
+
+
+def response_buffer(total, dim):
+    """Array for `shape_response`'s A (one row per slot, ghosts included, for the neighbour means)."""
+    m = dim * (dim + 1) // 2 - 1
+    return np.zeros((total, m, m))
+
+
+def mirror_response(field, signs):
+    """Wall-mirror ghosts of A (`shape_response`): the reflection diag(s) maps B_k to s_a s_b B_k, (a, b)
+    the basis element's off-diagonal entry (diagonal elements are kept), so A_kl picks up that factor
+    for k and for l (s = the slot's ghost sign; 1 for remote ghosts)."""
+    dim = signs.shape[1]
+    pairs = {2: [(0, 0), (0, 1)], 3: [(0, 0), (0, 0), (0, 1), (0, 2), (1, 2)]}.get(dim, [])
+    flip = np.stack([signs[:, a] * signs[:, b] for a, b in pairs], axis=1) if pairs else np.ones((len(signs), 0))
+    field *= flip[:, :, None] * flip[:, None, :]
+
+
+@njit(cache=True, inline="always")
+def _floored_response(a):
+    """A response eigenvalue kept at |a| >= RESPONSE_MIN with its sign (`newton_shape`)."""
+    if abs(a) < RESPONSE_MIN:
+        return RESPONSE_MIN if a >= 0.0 else -RESPONSE_MIN
+    return a
+
+
+@njit(cache=True, inline="always")
+def _from_eig2(f_lo, f_hi, c, s):
+    """The symmetric 2 x 2 V diag(f_lo, f_hi) V^T for `_eig2`'s eigenvectors (-s, c) and (c, s)."""
+    return f_lo * s * s + f_hi * c * c, -f_lo * s * c + f_hi * c * s, f_lo * c * c + f_hi * s * s
+
+
+@njit(cache=True)
+def _newton_shape_2d(gten, y, resp, n, out):
+    """`newton_shape` in 2D with every tensor as scalars (B_0 = diag(1, -1) / sqrt 2, B_1 the symmetric
+    off-diagonal one): the same step, closed-form eigen-decompositions."""
+    for i in range(n):
+        rhs0 = _R2 * (y[i, 0, 0] - y[i, 1, 1])
+        rhs1 = _R2 * (y[i, 0, 1] + y[i, 1, 0])
+        a_lo, a_hi, c, s = _eig2(resp[i, 0, 0], 0.5 * (resp[i, 0, 1] + resp[i, 1, 0]), resp[i, 1, 1])
+        coef_lo = -NEWTON_STEP * (c * rhs1 - s * rhs0) / _floored_response(a_lo)
+        coef_hi = -NEWTON_STEP * (c * rhs0 + s * rhs1) / _floored_response(a_hi)
+        d0 = c * coef_hi - s * coef_lo         # delta = d0 B_0 + d1 B_1
+        d1 = c * coef_lo + s * coef_hi
+        lo, hi, c, s = _eig2(_R2 * d0, _R2 * d1, -_R2 * d0)
+        e00, e01, e11 = _from_eig2(math.exp(-2.0 * min(max(lo, -STEP_MAX), STEP_MAX)),
+                                   math.exp(-2.0 * min(max(hi, -STEP_MAX), STEP_MAX)), c, s)
+        g00, g01, g10, g11 = gten[i, 0, 0], gten[i, 0, 1], gten[i, 1, 0], gten[i, 1, 1]
+        t00, t01 = e00 * g00 + e01 * g10, e00 * g01 + e01 * g11        # exp(-2 delta) G
+        t10, t11 = e01 * g00 + e11 * g10, e01 * g01 + e11 * g11
+        lo, hi, c, s = _eig2(g00 * t00 + g01 * t10, 0.5 * (g00 * t01 + g01 * t11 + g10 * t00 + g11 * t10),
+                             g10 * t01 + g11 * t11)
+        half = 0.25 * (math.log(hi) - math.log(lo))       # ln of H's axes are -ln(eigenvalue) / 2, about their mean
+        o00, o01, o11 = _from_eig2(half, -half, c, s)
+        out[i, 0, 0] = o00
+        out[i, 0, 1] = out[i, 1, 0] = o01
+        out[i, 1, 1] = o11
 
 
 @njit(cache=True)
 def newton_shape(gten, y, resp, n, dim, out):
-    """Log shape of the ideal H from y and its response (`shape_response`, possibly neighbour means):
-    one Newton step delta = -A^-1 y on the traceless symmetric matrices, A_kl = B_k : R : B_l in a
-    Frobenius-orthonormal basis B, the eigenvalues a of A kept at |a| >= RESPONSE_MIN with their sign
+    """Log shape of the ideal H from y and its response A (`shape_response`, possibly neighbour means):
+    one Newton step delta = -A^-1 y on the traceless symmetric matrices (A in the Frobenius-orthonormal
+    basis B), the eigenvalues a of A kept at |a| >= RESPONSE_MIN with their sign
     (a square lattice responds with opposite signs to a stretch along its axes and along its
     diagonals, so any fixed gain runs away along one of them), those of delta capped at STEP_MAX;
     the estimate's metric is G exp(-2 delta) G."""
+    if dim == 2:
+        _newton_shape_2d(gten, y, resp, n, out)
+    else:
+        _newton_shape_nd(gten, y, resp, n, dim, out)
+
+
+@njit(cache=True)
+def _newton_shape_nd(gten, y, resp, n, dim, out):
+    """`newton_shape` for any D with small arrays and Jacobi rotations (1D and 3D; 2D checks its
+    scalar form against it)."""
     vals = np.empty(3)
     vecs = np.empty((3, 3))
     delta = np.empty((3, 3))
@@ -671,18 +776,7 @@ def newton_shape(gten, y, resp, n, dim, out):
                     s += basis[k, a, b] * y[i, a, b]
             rhs[k] = s
             for l in range(m):
-                s = 0.0
-                for a in range(dim):
-                    for b in range(dim):
-                        for c in range(dim):
-                            for d in range(dim):
-                                s += basis[k, a, b] * resp[i, a, b, c, d] * basis[l, c, d]
-                amat[k, l] = s
-        for k in range(m):
-            for l in range(k + 1, m):
-                sym = 0.5 * (amat[k, l] + amat[l, k])
-                amat[k, l] = sym
-                amat[l, k] = sym
+                amat[k, l] = resp[i, k, l]
         _small_eig(amat, m, lam, vec, work)
         for a in range(dim):
             for b in range(dim):
@@ -691,10 +785,7 @@ def newton_shape(gten, y, resp, n, dim, out):
             proj = 0.0
             for l in range(m):
                 proj += vec[l, k] * rhs[l]
-            a_k = lam[k]
-            if abs(a_k) < RESPONSE_MIN:
-                a_k = RESPONSE_MIN if a_k >= 0.0 else -RESPONSE_MIN
-            coef = -NEWTON_STEP * proj / a_k
+            coef = -NEWTON_STEP * proj / _floored_response(lam[k])
             for l in range(m):
                 for a in range(dim):
                     for b in range(dim):
@@ -735,26 +826,20 @@ def newton_shape(gten, y, resp, n, dim, out):
 
 
 @njit(cache=True, nogil=True)
-def neighbour_mean(pos, gten, field, n, offsets, neighbours, dim, box, periodic, kid, out, row_lo=0, row_hi=-1):
+def neighbour_mean(field, n, offsets, neighbours, inside, out, row_lo=0, row_hi=-1):
     """Uniform mean of field (one row of values per slot) over particle i and its neighbours inside
-    i's support (|G_i r| < kappa); rows [row_lo, row_hi) only (all n by default)."""
+    i's support (`inside`, from `shape_moment`'s pass); rows [row_lo, row_hi) only (all n by default)."""
     if row_hi < 0:
         row_hi = n
-    kappa2 = KAPPA[kid] * KAPPA[kid]
     width = field.shape[1]
     for i in range(row_lo, row_hi):
-        g00, g01, g02, g10, g11, g12, g20, g21, g22 = tensor_components(gten, i, dim)
         count = 1.0
         for c in range(width):
             out[i, c] = field[i, c]
         for k in range(offsets[i], offsets[i + 1]):
-            j = neighbours[k]
-            dx0 = min_image(pos[i, 0] - pos[j, 0], box, periodic, 0)
-            dx1 = min_image(pos[i, 1] - pos[j, 1], box, periodic, 1) if dim > 1 else 0.0
-            dx2 = min_image(pos[i, 2] - pos[j, 2], box, periodic, 2) if dim > 2 else 0.0
-            e0, e1, e2 = tensor_times(g00, g01, g02, g10, g11, g12, g20, g21, g22, dx0, dx1, dx2)
-            if e0 * e0 + e1 * e1 + e2 * e2 >= kappa2:
+            if not inside[k]:
                 continue
+            j = neighbours[k]
             count += 1.0
             for c in range(width):
                 out[i, c] += field[j, c]
@@ -762,17 +847,38 @@ def neighbour_mean(pos, gten, field, n, offsets, neighbours, dim, box, periodic,
             out[i, c] /= count
 
 
-def mirror_rank4(field, signs):
-    """A rank-4 tensor field's wall-mirror ghosts: the ghost refresh copies it as is (it maps tensors up
-    to rank 2), so multiply each slot by s_a s_b s_c s_d (s = the slot's ghost sign; 1 for remote ghosts)."""
-    field *= (signs[:, :, None, None, None] * signs[:, None, :, None, None]
-              * signs[:, None, None, :, None] * signs[:, None, None, None, :])
+@njit(cache=True)
+def _blend_to_shape_2d(hten, log_shape, mass, rho, n, eta_k, weight, out):
+    """`blend_to_shape` in 2D with the tensors as scalars and closed-form eigen-decompositions."""
+    keep = 1.0 - weight
+    for i in range(n):
+        lo, hi, c, s = _eig2(hten[i, 0, 0], 0.5 * (hten[i, 0, 1] + hten[i, 1, 0]), hten[i, 1, 1])
+        l_lo, l_hi = math.log(lo), math.log(hi)
+        mean = 0.5 * (l_lo + l_hi)
+        size = keep * mean + weight * math.log(eta_k * math.sqrt(mass[i] / rho[i]))
+        d00, d01, d11 = _from_eig2(l_lo - mean, l_hi - mean, c, s)
+        lo, hi, c, s = _eig2(keep * d00 + weight * log_shape[i, 0, 0] + size,
+                             keep * d01 + weight * 0.5 * (log_shape[i, 0, 1] + log_shape[i, 1, 0]),
+                             keep * d11 + weight * log_shape[i, 1, 1] + size)
+        m00, m01, m11 = _from_eig2(math.exp(-2.0 * lo), math.exp(-2.0 * hi), c, s)
+        out[i, 0, 0] = m00
+        out[i, 0, 1] = out[i, 1, 0] = m01
+        out[i, 1, 1] = m11
 
 
 @njit(cache=True)
 def blend_to_shape(hten, log_shape, mass, rho, n, dim, eta_k, weight, out):
     """Metric M of H moved a fraction `weight` toward the ideal H, log-Euclidean: the traceless part of
     ln H moves toward `log_shape`, the mean of ln(axes) toward ln(eta_k (m/rho)^(1/D)) (the SPH size)."""
+    if dim == 2:
+        _blend_to_shape_2d(hten, log_shape, mass, rho, n, eta_k, weight, out)
+    else:
+        _blend_to_shape_nd(hten, log_shape, mass, rho, n, dim, eta_k, weight, out)
+
+
+@njit(cache=True)
+def _blend_to_shape_nd(hten, log_shape, mass, rho, n, dim, eta_k, weight, out):
+    """`blend_to_shape` for any D with small arrays (1D and 3D; 2D checks its scalar form against it)."""
     vals = np.empty(3)
     vecs = np.empty((3, 3))
     logh = np.empty((3, 3))
@@ -802,9 +908,11 @@ def blend_to_shape(hten, log_shape, mass, rho, n, dim, eta_k, weight, out):
 
 
 def moment_buffers(kind, n, dim):
-    """Arrays for `shape_moment`: psi, and the rank-4 moment (a dummy for the real-space kind)."""
+    """Arrays for `shape_moment`: psi, and the rank-4 moment in the traceless basis (a dummy for the
+    real-space kind)."""
     quartic_n = n if kind != 2 else 1
-    return np.empty((n, dim, dim)), np.empty((quartic_n, dim, dim, dim, dim))
+    m = max(dim * (dim + 1) // 2 - 1, 1)
+    return np.empty((n, dim, dim)), np.zeros((quartic_n, m, m))
 
 
 def _lattice_ball(dim, radius):
@@ -817,7 +925,7 @@ def _lattice_ball(dim, radius):
 
 
 def centre_moment(kind, dim, kid, pos, hten):
-    """psi and the rank-4 moment of a particle at the origin with neighbours `pos` and tensor `hten`."""
+    """psi and the basis rank-4 moment (`shape_moment`) of a particle at the origin with neighbours `pos` and tensor `hten`."""
     pts = np.vstack([np.zeros((1, dim)), pos])
     gten = np.zeros((len(pts), dim, dim))
     gten[0] = np.linalg.inv(hten)
@@ -825,7 +933,7 @@ def centre_moment(kind, dim, kid, pos, hten):
     offsets = np.array([0, len(pos)], dtype=np.int64)
     neighbours = np.arange(1, len(pts), dtype=np.int64)
     shape_moment(pts, gten, 1, offsets, neighbours, dim, np.ones(3), np.zeros(3, dtype=np.bool_), kid, kind,
-                 psi, quartic)
+                 psi, quartic, np.empty(len(pos), dtype=np.bool_))
     return psi[0], quartic[0]
 
 

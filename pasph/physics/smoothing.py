@@ -17,8 +17,9 @@ from ..kernels.hydro import aniso_density, density_h, metric_squares
 from ..kernels.rows import row_chunks, run_chunks
 from ..kernels.sph_kernel import KAPPA
 from ..kernels.tensors import (SHAPE_KINDS, advect_metric, axis_extremes, blend_to_shape, ideal_correction,
-                               mirror_rank4, moment_buffers, neighbour_mean, newton_shape, real_shape,
-                               set_from_metric, shape_calibration, shape_moment, shape_response)
+                               mirror_response, moment_buffers, neighbour_mean, newton_shape, real_shape,
+                               response_buffer, set_from_metric, shape_calibration, shape_moment,
+                               shape_response)
 
 
 class Limiter:
@@ -186,7 +187,7 @@ class ASPHSmoothing(SPHSmoothing):
     def shape_targets(self, sim):
         """`self.shape_target` of the local particles, the log of each one's unit-determinant ideal H,
         from the moment of `smoothing.ideal_shape`: real_moment's calibrated estimate, or the
-        normalised-frame kinds' Newton step on y = dev ln P with y's response to H.  With
+        normalised-frame kinds' Newton step on y = dev ln P with y's response A to H (in the traceless basis).  With
         `smoothing.ideal_average = "neighbours"` the response is first averaged over the neighbours (a
         single particle's is noisy on a disordered arrangement, of either sign), and then the estimates
         are.  The arrays live from here to `finish` (no particle moves between)."""
@@ -194,42 +195,43 @@ class ASPHSmoothing(SPHSmoothing):
         box3, per3 = sim.geometry3
         n, total, dim = p.n_local, p.n_total, self.dim
         moment, quartic = moment_buffers(self.shape_kind, n, dim)
+        inside = np.empty(len(nlist.neighbours), dtype=np.bool_)
         chunks = row_chunks(nlist.offsets, n, sim.threads)
         run_chunks(lambda c: shape_moment(p.pos, p.G, n, nlist.offsets, nlist.neighbours, dim, box3, per3, self.kid,
-                                          self.shape_kind, moment, quartic, *chunks[c]), len(chunks))
+                                          self.shape_kind, moment, quartic, inside, *chunks[c]), len(chunks))
         target = np.zeros((total, dim, dim))        # ghost slots too, for the neighbour means
         if self.shape_kind == SHAPE_KINDS["real_moment"]:
             real_shape(moment, n, dim, self.shape_x, self.shape_c, target)
         else:
-            response = np.zeros((total, dim, dim, dim, dim))
+            response = response_buffer(total, dim)
             shape_response(moment, quartic, n, dim, target, response)
             if self.shape_average:
-                self.neighbour_mean(sim, response)
+                self.neighbour_mean(sim, response, inside, mirror_response)
             newton_shape(p.G, target, response, n, dim, target)
         if self.shape_average:
-            self.neighbour_mean(sim, target)
+            self.neighbour_mean(sim, target, inside)
         self.shape_target = target[:n]
 
-    def neighbour_mean(self, sim, field):
+    def neighbour_mean(self, sim, field, inside, mirror=None):
         """Replace the local rows of `field` (one per slot, ghosts included) by their means over each
-        particle's neighbours.  The ghosts' rows are refreshed first by the driver's ghost refresh,
-        the field lent to the particle store for it; that refresh maps tensors up to rank 2, so a
-        rank-4 field is mirrored here."""
+        particle's neighbours inside its support (`inside`, per list entry, from the moment pass).
+        The ghosts' rows are refreshed first by the driver's ghost refresh, the field lent to the
+        particle store for it: a D x D tensor is mapped to wall mirrors by the refresh, any other field
+        (the response A) is copied and then mapped by `mirror`."""
         p, nlist = sim.p, sim.nlist
-        box3, per3 = sim.geometry3
         n, total = p.n_local, p.n_total
         p.arrays["_shape_estimate"] = field
         try:
-            sim.refresh_ghosts(["_shape_estimate"])
+            sim.refresh_ghosts(["_shape_estimate"], mirrored=mirror is None)
         finally:
             del p.arrays["_shape_estimate"]
-        if field.ndim == 5 and total > n:
-            mirror_rank4(field[n:total], p.ghost_sign[n:total])
-        flat = field[:total].reshape(total, -1)
+        if mirror is not None and total > n:
+            mirror(field[n:total], p.ghost_sign[n:total])
+        flat = field[:total].reshape(total, int(np.prod(field.shape[1:])))
         mean = np.empty((n, flat.shape[1]))
         chunks = row_chunks(nlist.offsets, n, sim.threads)
-        run_chunks(lambda c: neighbour_mean(p.pos, p.G, flat, n, nlist.offsets, nlist.neighbours, self.dim, box3,
-                                            per3, self.kid, mean, *chunks[c]), len(chunks))
+        run_chunks(lambda c: neighbour_mean(flat, n, nlist.offsets, nlist.neighbours, inside, mean, *chunks[c]),
+                   len(chunks))
         field[:n] = mean.reshape((n,) + field.shape[1:])
 
     def advect(self, metric, vgrad, dt):

@@ -92,7 +92,7 @@ class LatticeCentre:
         axes = np.linalg.eigvalsh(self.p.H[0])
         return axes[-1] / axes[0]
 
-    def refresh(self, names):
+    def refresh(self, names, mirrored=True):
         for name in names:
             self.p.arrays[name][1:self.p.n_total] = self.p.arrays[name][0]
 
@@ -144,7 +144,7 @@ class Box:
         box3[:dim] = self.box
         per3 = np.zeros(3, dtype=np.bool_)
         per3[:dim] = True
-        self.sim = SimpleNamespace(p=p, geometry3=(box3, per3), refresh_ghosts=lambda names: None, threads=1,
+        self.sim = SimpleNamespace(p=p, geometry3=(box3, per3), refresh_ghosts=lambda names, mirrored=True: None, threads=1,
                                    step=0)
         self.set_h(np.eye(dim) * ETA * (np.prod(self.box) / n) ** (1.0 / dim))
 
@@ -206,9 +206,17 @@ def test_shape_moment_kind_0_is_the_density_pass_moment(glass2d):
     b.smoothing.density(b.sim)
     out, quartic = moment_buffers(0, b.n, 2)
     box3, per3 = b.sim.geometry3
-    shape_moment(b.p.pos, b.p.G, b.n, b.sim.nlist.offsets, b.sim.nlist.neighbours, 2, box3, per3, KID, 0, out,
-                 quartic)
+    nlist = b.sim.nlist
+    inside = np.zeros(len(nlist.neighbours), dtype=np.bool_)
+    shape_moment(b.p.pos, b.p.G, b.n, nlist.offsets, nlist.neighbours, 2, box3, per3, KID, 0, out, quartic, inside)
     assert np.allclose(out, b.p.moment[: b.n], rtol=1e-12, atol=0.0)
+    # `inside` marks the list entries within the row's support, as the neighbour means read it
+    rows = np.repeat(np.arange(b.n), np.diff(nlist.offsets))
+    sep = (b.p.pos[rows] - b.p.pos[nlist.neighbours] + 0.5) % 1.0 - 0.5
+    eta = np.einsum("kab,kb->ka", b.p.G[rows], sep)
+    expected = (eta * eta).sum(axis=1) < KAPPA[KID] ** 2
+    assert 0 < expected.sum() < len(expected)
+    assert np.array_equal(inside, expected)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -280,11 +288,13 @@ def test_stretched_lattice_ratio_is_recovered(shape, average, dim, ratio):
 
 
 def test_lattice_centre_is_the_periodic_lattice():
-    """The one-particle lattice iteration equals the driver's steps on a periodic stretched lattice."""
+    """The one-particle lattice iteration equals the driver's steps on a periodic stretched lattice (to
+    round-off of H's scale: the zero off-diagonals differ at 1e-19)."""
     pos, box = rectangular_lattice(2, 4.0)
     b = Box(pos, box, "inverse_newton", "neighbours", weight=0.5).iterate(6)
     c = LatticeCentre(2, 4.0, "inverse_newton", "neighbours", weight=0.5).iterate(6)
-    assert np.allclose(b.p.H[: b.n], c.p.H[0], rtol=1e-9, atol=0.0)
+    assert np.allclose(b.p.H[: b.n], c.p.H[0], rtol=0.0, atol=1e-9 * np.abs(c.p.H[0]).max())
+    assert c.p.H[0, 0, 0] / c.p.H[0, 1, 1] > 2.0        # stretched: not the starting isotropic H
 
 
 @pytest.mark.parametrize("shape,average", AVERAGED)
@@ -333,26 +343,30 @@ def test_original_step_is_unchanged(glass2d):
 @pytest.mark.parametrize("kind", [0, 1])
 @pytest.mark.parametrize("dim", [2, 3])
 def test_response_is_the_derivative_of_the_moment(kind, dim):
-    """shape_response's R is d psi / d delta / (tr psi / D) for H -> H (I + delta) (exactly; y = dev ln P
-    responds as its traceless part where P is near I, as at the fixed point), by central differences on
-    a random neighbourhood and a stretched, rotated H."""
-    from pasph.kernels.tensors import centre_moment, shape_response
+    """shape_response's A is B_k : d psi / d delta / (tr psi / D) for H -> H (I + delta), delta = sum_l c_l B_l
+    traceless (exactly; y = dev ln P responds as its traceless part where P is near I, as at the fixed
+    point), by central differences on a random neighbourhood and a stretched, rotated H."""
+    from pasph.kernels.tensors import _traceless_basis, centre_moment, response_buffer, shape_response
     rng = np.random.default_rng(3)
     pts = rng.uniform(-6.0, 6.0, (1500 if dim == 2 else 6000, dim))
     r = rotation(dim, 0.4)
     hten = 1.2 * r @ np.diag(np.linspace(0.8, 1.3, dim)) @ r.T
     psi, quartic = centre_moment(kind, dim, KID, pts, hten)
     y = np.zeros((1, dim, dim))
-    resp = np.zeros((1, dim, dim, dim, dim))
+    resp = response_buffer(1, dim)
     shape_response(psi[None], quartic[None], 1, dim, y, resp)
-    delta = rng.normal(size=(dim, dim))
-    delta = 0.5 * (delta + delta.T)
+    basis = np.zeros((5, 3, 3))
+    m = _traceless_basis(dim, basis)
+    basis = basis[:m, :dim, :dim]
+    coef = rng.normal(size=m)
+    delta = np.einsum("l,lab->ab", coef, basis)
     eps = 1e-6
     plus, _ = centre_moment(kind, dim, KID, pts, hten @ (np.eye(dim) + eps * delta))
     minus, _ = centre_moment(kind, dim, KID, pts, hten @ (np.eye(dim) - eps * delta))
-    numeric = (plus - minus) / (2.0 * eps) / (np.trace(psi) / dim)
-    analytic = np.einsum("abcd,cd->ab", resp[0], delta)
+    numeric = np.einsum("kab,ab->k", basis, (plus - minus) / (2.0 * eps) / (np.trace(psi) / dim))
+    analytic = resp[0] @ coef
     assert np.allclose(analytic, numeric, rtol=0.0, atol=1e-6 * np.abs(numeric).max())
+    assert np.array_equal(resp[0], resp[0].T)
 
 
 def test_the_original_step_has_no_average():
@@ -366,3 +380,62 @@ def test_the_original_step_has_no_average():
             centre.step()
         runs.append(centre.p.H[0].copy())
     assert np.array_equal(runs[0], runs[1])
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_mirror_response_is_the_response_of_the_mirror_image(dim):
+    """A wall ghost's A (`mirror_response` of its source's) equals the A computed on the mirror image of
+    the source's neighbourhood and H, for a reflection in each axis."""
+    from pasph.kernels.tensors import centre_moment, mirror_response, response_buffer, shape_response
+    rng = np.random.default_rng(5)
+    pts = rng.uniform(-6.0, 6.0, (1500 if dim == 2 else 6000, dim))
+    r = rotation(dim, 0.4)
+    hten = 1.2 * r @ np.diag(np.linspace(0.8, 1.3, dim)) @ r.T
+
+    def response(points, h):
+        psi, quartic = centre_moment(1, dim, KID, points, h)
+        resp = response_buffer(1, dim)
+        shape_response(psi[None], quartic[None], 1, dim, np.zeros((1, dim, dim)), resp)
+        return resp
+
+    source = response(pts, hten)
+    for axis in range(dim):
+        sign = np.ones(dim)
+        sign[axis] = -1.0
+        mirrored = source.copy()
+        mirror_response(mirrored, sign[None])
+        image = response(pts * sign, sign[:, None] * hten * sign[None, :])
+        assert np.allclose(mirrored, image, rtol=0.0, atol=1e-12 * np.abs(source).max())
+        assert not np.allclose(mirrored, source, rtol=0.0, atol=1e-6 * np.abs(source).max())
+
+
+def test_2d_scalar_shape_kernels_equal_the_general_ones():
+    """newton_shape and blend_to_shape in 2D (tensors as scalars, closed-form eigen-decompositions) give
+    the general D form's numbers to round-off, on random SPD tensors, responses of either sign (some
+    inside the RESPONSE_MIN floor) and steps past STEP_MAX."""
+    from pasph.kernels.tensors import (_blend_to_shape_2d, _blend_to_shape_nd, _newton_shape_2d,
+                                       _newton_shape_nd)
+    rng = np.random.default_rng(11)
+    n = 400
+
+    def spd(scale):
+        a = rng.normal(size=(n, 2, 2))
+        return scale * (a @ np.swapaxes(a, 1, 2) + 0.1 * np.eye(2))
+
+    y = rng.normal(scale=0.6, size=(n, 2, 2))
+    y = 0.5 * (y + np.swapaxes(y, 1, 2))
+    y -= np.trace(y, axis1=1, axis2=2)[:, None, None] * np.eye(2) / 2
+    resp = rng.normal(scale=0.5, size=(n, 2, 2))
+    resp = 0.5 * (resp + np.swapaxes(resp, 1, 2))
+    gten = spd(2.0)
+    scalar, general = np.zeros((n, 2, 2)), np.zeros((n, 2, 2))
+    _newton_shape_2d(gten, y, resp, n, scalar)
+    _newton_shape_nd(gten, y, resp, n, 2, general)
+    assert np.abs(general).max() > 0.1
+    assert np.allclose(scalar, general, rtol=0.0, atol=1e-12)
+    hten, mass, rho = spd(0.1), rng.uniform(0.5, 2.0, n), rng.uniform(0.5, 2.0, n)
+    for weight in (0.0, 0.3, 1.0):
+        _blend_to_shape_2d(hten, general, mass, rho, n, 1.2, weight, scalar)
+        expected = np.zeros((n, 2, 2))
+        _blend_to_shape_nd(hten, general, mass, rho, n, 2, 1.2, weight, expected)
+        assert np.allclose(scalar, expected, rtol=1e-12, atol=0.0)

@@ -143,6 +143,8 @@ class SlabDecomposition:
         comm = self.comm
         layout = [(name, p.arrays[name].shape[1:], p.arrays[name].dtype) for name in p.carried(names)]
         width = sum(int(np.prod(shape)) if shape else 1 for _, shape, _ in layout)
+        if width == 0:          # only empty fields (ASPH's 1D shape response has no components)
+            return
         outgoing = [[] for _ in range(comm.size)]
         for r, idx, shift in self.sends:
             cols = []

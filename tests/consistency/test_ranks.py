@@ -22,6 +22,7 @@ CASES = {
     "sod2d": ["initial.n_dense=64", "time.t_end=0.04"],
     "sedov2d": ["initial.n_side=32", "time.t_end=0.006"],
     "noh2d": ["initial.n_side=32", "time.t_end=0.02"],
+    "sod1d": ["time.t_end=0.02"],
 }
 
 
@@ -39,9 +40,16 @@ def run(out, scene, sets, ranks):
     return {k: v[order] for k, v in snap.gas.items()}, snap
 
 
+# every scene with both methods; the fast default leaves out two SPH cases whose paths sod2d and sedov2d
+# already take on N ranks (1D SPH on 2 ranks also runs in test_checkpoints)
+SLOW_CASES = {("noh2d", "sph"), ("sod1d", "sph")}
+RANK_CASES = [pytest.param(scene, method, id=f"{scene}-{method}",
+                           marks=[pytest.mark.slow] if (scene, method) in SLOW_CASES else [])
+              for scene in sorted(CASES) for method in ("sph", "asph")]
+
+
 @pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
-@pytest.mark.parametrize("method", ["sph", "asph"])
-@pytest.mark.parametrize("scene", sorted(CASES))
+@pytest.mark.parametrize("scene,method", RANK_CASES)
 def test_one_two_three_ranks_agree(tmp_path, scene, method):
     sets = CASES[scene] + [f"smoothing.method={method}"]
     serial, serial_snap = run(tmp_path / "serial", scene, sets, 0)

@@ -77,7 +77,7 @@ bench-memory: setup
 	$(BIN)/python bench/memory.py
 
 # Speed/accuracy fronts of six scenes (resolution, SPH/ASPH, kernels, switches, list upkeep), the fronts file
-# `pasph advise` reads, docs/figures/trade_*.png, and advise's pick rerun (~40 min; PASPH_TRADE_QUICK=1: ~4).
+# `pasph advise` reads, docs/figures/trade_*.png, and advise's pick rerun (~11-20 min; PASPH_TRADE_QUICK=1: ~4).
 bench-trade: setup
 	$(BIN)/python bench/trade.py
 

@@ -213,6 +213,13 @@ def tensor_times(t00, t01, t02, t10, t11, t12, t20, t21, t22, x0, x1, x2):
 
 
 @njit(cache=True, inline="always")
+def add_sym_outer(m00, m01, m02, m11, m12, m22, f, a0, a1, a2):
+    """The upper triangle of m + f a a^T, held as scalars (the moment sums of the density and shape passes)."""
+    return (m00 + f * a0 * a0, m01 + f * a0 * a1, m02 + f * a0 * a2, m11 + f * a1 * a1, m12 + f * a1 * a2,
+            m22 + f * a2 * a2)
+
+
+@njit(cache=True, inline="always")
 def gradient_factor(kid, dim, norm, det_g, q2, kappa2):
     """f with grad_r W(r, G) = f M r: det(G) C w'(q) / q, q^2 = r . M r; 0 outside the support."""
     if q2 <= 0.0 or q2 >= kappa2:
@@ -835,13 +842,7 @@ def aniso_density(pos, mass, gten, det_g, rho, moment, n_local, offsets, neighbo
             w, _ = w_dw(kid, dim, math.sqrt(q2))
             s += mass[j] * w
             if want_moment:
-                f = w * w / q2
-                m00 += f * e0 * e0
-                m01 += f * e0 * e1
-                m02 += f * e0 * e2
-                m11 += f * e1 * e1
-                m12 += f * e1 * e2
-                m22 += f * e2 * e2
+                m00, m01, m02, m11, m12, m22 = add_sym_outer(m00, m01, m02, m11, m12, m22, w * w / q2, e0, e1, e2)
         rho[i] = norm * det_g[i] * s
         if want_moment:
             moment[i, 0, 0] = m00

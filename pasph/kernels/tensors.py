@@ -8,7 +8,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .hydro import tensor_components, tensor_times
+from .hydro import add_sym_outer, tensor_components, tensor_times
 from .neighbours import min_image
 from .sph_kernel import KAPPA, w_dw
 
@@ -495,12 +495,7 @@ def shape_moment(pos, gten, n, offsets, neighbours, dim, box, periodic, kid, kin
             w, dw = w_dw(kid, dim, q)
             if kind == 2:
                 f = w / (r2 * _pow_half_dim(r2 * max(1.0, _ETA_FLOOR2 / q2), dim))
-                m00 += f * dx0 * dx0
-                m01 += f * dx0 * dx1
-                m02 += f * dx0 * dx2
-                m11 += f * dx1 * dx1
-                m12 += f * dx1 * dx2
-                m22 += f * dx2 * dx2
+                m00, m01, m02, m11, m12, m22 = add_sym_outer(m00, m01, m02, m11, m12, m22, f, dx0, dx1, dx2)
                 continue
             inv_q2 = 1.0 / q2       # one division per pair: f, df and g below multiply by it
             if kind == 0:
@@ -515,12 +510,7 @@ def shape_moment(pos, gten, n, offsets, neighbours, dim, box, periodic, kid, kin
                 df = dw / floor_dim
             f *= inv_q2
             g = (q * df - 2.0 * f * q2) * (inv_q2 * inv_q2)
-            m00 += f * e0 * e0
-            m01 += f * e0 * e1
-            m02 += f * e0 * e2
-            m11 += f * e1 * e1
-            m12 += f * e1 * e2
-            m22 += f * e2 * e2
+            m00, m01, m02, m11, m12, m22 = add_sym_outer(m00, m01, m02, m11, m12, m22, f, e0, e1, e2)
             p0, p1, p2, p3, p4 = _basis_projections(dim, e0, e1, e2)
             q00 += g * p0 * p0
             q01 += g * p0 * p1

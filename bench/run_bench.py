@@ -208,7 +208,9 @@ def asph_table(asph):
 def asph_only():
     """`make bench-asph`: the ASPH / SPH table alone (bench/asph_cost.json, bench/asph_cost.md)."""
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
-    run_case("sod2d", ["initial.n_dense=64", "time.t_end=0.01", "smoothing.method=asph"])     # warm-up
+    for method in ("sph", "asph"):          # warm-up: compile / load the cache of both methods' kernels
+        run_case("sod2d", ["initial.n_dense=64", "time.t_end=0.01", f"smoothing.method={method}"])
+        run_case("sedov2d", ["initial.n_side=16", "time.t_end=0.001", f"smoothing.method={method}"])
     asph = asph_cost()
     with open(os.path.join(HERE, "asph_cost.json"), "w") as fh:
         json.dump({"date": time.strftime("%Y-%m-%d %H:%M:%S"), "asph_cost": asph}, fh, indent=2)

@@ -671,19 +671,26 @@ def shape_response(moment, quartic, n, dim, y_out, resp_out):
                 resp_out[i, l, k] = r
 
 
+def _basis_entries(dim):
+    """(a, b) of a nonzero entry of each element of `_traceless_basis` (its size: their number)."""
+    basis = np.zeros((5, 3, 3))
+    m = _traceless_basis(dim, basis)
+    return [tuple(np.argwhere(basis[k] != 0.0)[-1]) for k in range(m)]
+
+
 def response_buffer(total, dim):
     """Array for `shape_response`'s A (one row per slot, ghosts included, for the neighbour means)."""
-    m = dim * (dim + 1) // 2 - 1
+    m = len(_basis_entries(dim))
     return np.zeros((total, m, m))
 
 
 def mirror_response(field, signs):
     """Wall-mirror ghosts of A (`shape_response`): the reflection diag(s) maps B_k to s_a s_b B_k, (a, b)
-    the basis element's off-diagonal entry (diagonal elements are kept), so A_kl picks up that factor
-    for k and for l (s = the slot's ghost sign; 1 for remote ghosts)."""
-    dim = signs.shape[1]
-    pairs = {2: [(0, 0), (0, 1)], 3: [(0, 0), (0, 0), (0, 1), (0, 2), (1, 2)]}.get(dim, [])
-    flip = np.stack([signs[:, a] * signs[:, b] for a, b in pairs], axis=1) if pairs else np.ones((len(signs), 0))
+    any nonzero entry of the basis element (1 for the diagonal ones), so A_kl picks up that factor for k
+    and for l (s = the slot's ghost sign; 1 for remote ghosts)."""
+    flip = np.ones((len(signs), field.shape[1]))
+    for k, (a, b) in enumerate(_basis_entries(signs.shape[1])):
+        flip[:, k] = signs[:, a] * signs[:, b]
     field *= flip[:, :, None] * flip[:, None, :]
 
 
@@ -901,7 +908,7 @@ def moment_buffers(kind, n, dim):
     """Arrays for `shape_moment`: psi, and the rank-4 moment in the traceless basis (a dummy for the
     real-space kind)."""
     quartic_n = n if kind != 2 else 1
-    m = max(dim * (dim + 1) // 2 - 1, 1)
+    m = max(len(_basis_entries(dim)), 1)
     return np.empty((n, dim, dim)), np.zeros((quartic_n, m, m))
 
 

@@ -187,10 +187,10 @@ class ASPHSmoothing(SPHSmoothing):
     def shape_targets(self, sim):
         """`self.shape_target` of the local particles, the log of each one's unit-determinant ideal H,
         from the moment of `smoothing.ideal_shape`: real_moment's calibrated estimate, or the
-        normalised-frame kinds' Newton step on y = dev ln P with y's response A to H (in the traceless basis).  With
-        `smoothing.ideal_average = "neighbours"` the response is first averaged over the neighbours (a
-        single particle's is noisy on a disordered arrangement, of either sign), and then the estimates
-        are.  The arrays live from here to `finish` (no particle moves between)."""
+        normalised-frame kinds' Newton step on y = dev ln P with y's response A to H (on the traceless
+        basis).  With `smoothing.ideal_average = "neighbours"` the response is first averaged over the
+        neighbours (a single particle's is noisy on a disordered arrangement, of either sign), and then
+        the estimates are.  The arrays live from here to `finish` (no particle moves between)."""
         p, nlist = sim.p, sim.nlist
         box3, per3 = sim.geometry3
         n, total, dim = p.n_local, p.n_total, self.dim

@@ -9,17 +9,17 @@ the same list and continues bit for bit).
 """
 import numpy as np
 
-from ..kernels.neighbours import neighbour_pairs
+from ..kernels.neighbours import PairBuffers, neighbour_pairs
 from ..kernels.steps import slot_displacements
 from .particles import release_freed_memory
 from .config import ConfigError
 
 
-def find_neighbours(pos, n_local, radius, dim, geometry, hint=0, threads=1):
+def find_neighbours(pos, n_local, radius, dim, geometry, hint=0, threads=1, buffers=None):
     """neighbour_pairs, with a support too large for the periodic box reported as bad input."""
     try:
         return neighbour_pairs(pos, n_local, radius, dim, geometry.lo, geometry.box, geometry.periodic, hint,
-                               threads)
+                               threads, buffers)
     except ValueError as exc:
         raise ConfigError("kernel.eta", f"{exc} (or lower kernel.eta)") from None
 
@@ -44,6 +44,7 @@ class NeighbourList:
         self.steps_since_build = 0
         self.rebuilds = 0
         self.force_rebuild = True
+        self.pair_buffers = PairBuffers()
 
     def build(self, particles, geometry, boundaries, comm):
         """Make the wall ghosts and the list for the current positions and h."""
@@ -70,7 +71,7 @@ class NeighbourList:
         self.offsets = self.neighbours = None        # the old list goes before the new one is built
         release_freed_memory()
         self.offsets, self.neighbours = find_neighbours(particles.pos[:n], n_loc, self.radius, particles.dim,
-                                                        geometry, hint, self.threads)
+                                                        geometry, hint, self.threads, self.pair_buffers)
         self.pos_at_build = particles.pos[:n].copy()
         self.usable = self.radius.copy()
         self.steps_since_build = 0

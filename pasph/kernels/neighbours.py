@@ -194,9 +194,28 @@ def _inside_periodic_box(pos, dim, box_lo, box, periodic):
     return pos
 
 
-def neighbour_pairs(pos, n_local, radius, dim, box_lo, box, periodic, capacity_hint=0, threads=1):
+class PairBuffers:
+    """The (owner, other) pair buffers of a search, kept from one search to the next: the scans write them
+    at scattered moments, and freshly mapped pages then cost a fault each on first touch (~20% of a
+    2D Sod list build).  They only grow; the list build, where a run peaks, holds them either way."""
+
+    def __init__(self):
+        self.owner = np.empty(0, dtype=np.int32)
+        self.other = np.empty(0, dtype=np.int32)
+
+    def get(self, size):
+        """Two int32 buffers of at least `size` entries (new ones when the kept are shorter)."""
+        if self.owner.shape[0] < size:
+            self.owner = self.other = None
+            self.owner = np.empty(size, dtype=np.int32)
+            self.other = np.empty(size, dtype=np.int32)
+        return self.owner, self.other
+
+
+def neighbour_pairs(pos, n_local, radius, dim, box_lo, box, periodic, capacity_hint=0, threads=1, buffers=None):
     """CSR neighbour list of the local particles for search radii `radius` (local + ghosts), the slots'
-    scans split between `threads` threads.
+    scans split between `threads` threads; `buffers` (a PairBuffers) keeps the pair buffers for the
+    next search (fresh ones each time without it).
 
     Returns (offsets, neighbours): int64 row offsets, int32 slot indices (half the memory of int64; a
     rank holds far fewer than 2^31 slots long before its memory runs out).
@@ -218,11 +237,10 @@ def neighbour_pairs(pos, n_local, radius, dim, box_lo, box, periodic, capacity_h
     cell_start, cell_particles = assign_cells(pos, n_total, dim, grid.lo, grid.cs, grid.ncell)
     parts = max(1, min(int(threads), n_total))
     edges = np.linspace(0, n_total, parts + 1).astype(np.int64)
-    cap = max(int(capacity_hint), 32 * n_total)
-    starts = cap * edges // n_total       # scan range c fills its own stretch of one buffer pair
+    buffers = PairBuffers() if buffers is None else buffers
+    owner, other = buffers.get(max(int(capacity_hint), 32 * n_total))
+    starts = owner.shape[0] * edges // n_total       # scan range c fills its own stretch of the buffers
     while True:
-        owner = np.empty(starts[-1], dtype=np.int32)
-        other = np.empty(starts[-1], dtype=np.int32)
         counts = np.zeros(parts, dtype=np.int64)
 
         def scan(c):
@@ -234,8 +252,8 @@ def neighbour_pairs(pos, n_local, radius, dim, box_lo, box, periodic, capacity_h
         run_chunks(scan, parts)
         if np.all(counts <= np.diff(starts)):
             break
-        owner = other = None
         starts = np.concatenate(([0], np.cumsum(counts)))    # the same scans again find exactly `counts`
+        owner, other = buffers.get(starts[-1])
     count = counts[0]
     for c in range(1, parts):            # close the gaps between the stretches
         a = starts[c]

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from pasph.kernels.neighbours import neighbour_pairs
+from pasph.kernels.neighbours import PairBuffers, neighbour_pairs
 
 
 def brute_force(pos, n_local, radius, box, periodic):
@@ -84,3 +84,26 @@ def test_support_beyond_half_a_periodic_box_is_refused():
     pos = np.array([[0.1], [0.6]])
     with pytest.raises(ValueError, match="half the periodic box"):
         neighbour_pairs(pos, 2, np.array([0.6, 0.1]), 1, np.zeros(1), np.ones(1), np.array([True]))
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_kept_pair_buffers_give_the_same_lists_and_grow_when_short(threads):
+    """A PairBuffers reused from search to search (the list build keeps one) gives the lists of fresh
+    buffers; a dense clump (every particle within every other's radius: more pairs than the first guess of
+    32 per particle) makes the kept buffers grow, and a sparser search after it reuses them."""
+    rng = np.random.default_rng(4)
+    box, lo, periodic = np.ones(2), np.zeros(2), np.array([False, False])
+    buffers = PairBuffers()
+    clump = 0.45 + 0.1 * rng.random((80, 2))
+    sparse = rng.random((400, 2))
+    for pos, radius in ((clump, np.full(80, 0.3)), (sparse, np.full(400, 0.06))):
+        n = len(pos)
+        kept = neighbour_pairs(pos, n, radius, 2, lo, box, periodic, threads=threads, buffers=buffers)
+        fresh = neighbour_pairs(pos, n, radius, 2, lo, box, periodic, threads=threads)
+        assert as_sets(*kept, n) == as_sets(*fresh, n) == brute_force(pos, n, radius, box, periodic)
+        assert np.array_equal(kept[0], fresh[0]) and np.array_equal(kept[1], fresh[1])
+        assert buffers.owner.shape[0] >= len(kept[1])
+        assert len(kept[1]) > 32 * n or pos is sparse       # the clump overflowed the first guess
+    held = buffers.owner
+    neighbour_pairs(sparse, 400, np.full(400, 0.05), 2, lo, box, periodic, threads=threads, buffers=buffers)
+    assert buffers.owner is held

@@ -262,24 +262,41 @@ UNHEATED_LOST, UNHEATED_TO_CLOSER, UNHEATED_INVISCID = 0, 1, 2
 
 
 @njit(cache=True, inline="always")
-def sph_pair_factors(kid, dim, norm, r, r2, hi, hj, si2, sj2, tensor_average):
+def sph_pair_factors(kid, dim, norm, r, inv_r, r2, hi, hj, inv_hi, inv_hj, gfac_i, gfac_j, si2, sj2,
+                     tensor_average):
     """(f_i, f_j, f_ij): grad W(r, h_i) = f_i r and grad W(r, h_j) = f_j r (each member's own kernel) and
     the pair's mean gradient f_ij r, the average
-    of both kernels' or, with `tensor_average`, that of W(r, (h_i + h_j) / 2).  Scalars in and out: a pair
-    function that took arrays would pay a reference count per array and pair (2.5x on the force loop)."""
+    of both kernels' or, with `tensor_average`, that of W(r, (h_i + h_j) / 2).  `gfac` = C_D / h^(D+1)
+    and 1/h come per slot (`sph_slot_terms`), so a pair costs no power and one division.  Scalars in and
+    out: a pair function that took arrays would pay a reference count per array and pair (2.5x on the
+    force loop)."""
     fi = 0.0
     if r2 < si2:
-        _, dwi = w_dw(kid, dim, r / hi)
-        fi = norm * dwi / (hi ** (dim + 1) * r)
+        _, dwi = w_dw(kid, dim, r * inv_hi)
+        fi = gfac_i * dwi * inv_r
     fj = 0.0
     if r2 < sj2:
-        _, dwj = w_dw(kid, dim, r / hj)
-        fj = norm * dwj / (hj ** (dim + 1) * r)
+        _, dwj = w_dw(kid, dim, r * inv_hj)
+        fj = gfac_j * dwj * inv_r
     if tensor_average:
         hm = 0.5 * (hi + hj)
         _, dwm = w_dw(kid, dim, r / hm)
         return fi, fj, norm * dwm / (hm ** (dim + 1) * r)
     return fi, fj, 0.5 * (fi + fj)
+
+
+@njit(cache=True)
+def sph_slot_terms(h, pressure, rho, dim, norm, out):
+    """Per slot, once per force pass instead of once per pair: 1/h, C_D / h^(D+1) and P / rho^2 (0 in
+    the store's unused slots, where h and rho are 0)."""
+    for s in range(out.shape[0]):
+        if h[s] > 0.0 and rho[s] > 0.0:
+            inv_h = 1.0 / h[s]
+            out[s, 0] = inv_h
+            out[s, 1] = norm * inv_h ** (dim + 1)
+            out[s, 2] = pressure[s] / (rho[s] * rho[s])
+        else:
+            out[s, 0] = out[s, 1] = out[s, 2] = 0.0
 
 
 @njit(cache=True, inline="always")
@@ -298,16 +315,19 @@ def monaghan_pi(mu, alpha_i, alpha_j, balsara_i, balsara_j, cs_i, cs_j, rho_i, r
 
 
 @njit(cache=True, inline="always")
-def heating_share(heat_i, heat_j, inversion_i, inversion_j, unheated, visc):
-    """(share of the pair's viscous dissipation that i takes, whether it is lost): 2 heat_i / (heat_i +
-    heat_j) when either is heated; with neither, all to the member closer to inversion (halves on a tie)
-    or none (lost, when the pair has viscosity)."""
+def heating_shares(heat_i, heat_j, inversion_i, inversion_j, unheated, visc):
+    """(share of the pair's viscous dissipation that i takes, j's share, whether it is lost): 2 heat_i /
+    (heat_i + heat_j) for i when either is heated; with neither, all to the member closer to inversion
+    (halves on a tie) or none (lost, when the pair has viscosity).  j takes 2 minus i's share, so the
+    shares sum to exactly 2 (one division per pair)."""
     heat_sum = heat_i + heat_j
     if heat_sum > 0.0:
-        return 2.0 * heat_i / heat_sum, False
+        share_i = 2.0 * heat_i / heat_sum
+        return share_i, 2.0 - share_i, False
     if unheated == UNHEATED_TO_CLOSER:
-        return (2.0 if inversion_i > inversion_j else (1.0 if inversion_i == inversion_j else 0.0)), False
-    return 0.0, visc != 0.0
+        share_i = 2.0 if inversion_i > inversion_j else (1.0 if inversion_i == inversion_j else 0.0)
+        return share_i, 2.0 - share_i, False
+    return 0.0, 0.0, visc != 0.0
 
 
 @njit(cache=True, inline="always")
@@ -461,11 +481,15 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
     norm = NORM[kid, dim - 1]
     y_axis = dim > 1
     z_axis = dim > 2
+    slot = np.empty((h.shape[0], 3))
+    sph_slot_terms(h, pressure, rho, dim, norm, slot)
     for i in range(row_lo, row_hi):
         hi = h[i]
         mi = mass[i]
         si2 = (kappa * hi) ** 2
-        pi_term = pressure[i] / (rho[i] * rho[i])
+        inv_hi = slot[i, 0]
+        gfac_i = slot[i, 1]
+        pi_term = slot[i, 2]
         xi0, xi1, xi2 = pos[i, 0], (pos[i, 1] if y_axis else 0.0), (pos[i, 2] if z_axis else 0.0)
         vi0, vi1, vi2 = vel[i, 0], (vel[i, 1] if y_axis else 0.0), (vel[i, 2] if z_axis else 0.0)
         ax = 0.0
@@ -498,8 +522,10 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
             dv2 = vi2 - vel[j, 2] if z_axis else 0.0
             vr = dx0 * dv0 + dx1 * dv1 + dx2 * dv2
             r = math.sqrt(r2)
+            inv_r = 1.0 / r
             # grad W of i's own kernel f_i r, of j's f_j r (j's own gradient at r_ji is -f_j r), the pair's f r
-            fi, fj, fbar = sph_pair_factors(kid, dim, norm, r, r2, hi, hj, si2, sj2, tensor_average)
+            fi, fj, fbar = sph_pair_factors(kid, dim, norm, r, inv_r, r2, hi, hj, inv_hi, slot[j, 0], gfac_i,
+                                            slot[j, 1], si2, sj2, tensor_average)
             visc = 0.0
             vr_h = vr + hubble * r2        # physical approach speed x r
             if vr_h < 0.0:
@@ -508,11 +534,11 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
                                    alpha_beta_ratio)
                 if unheated == UNHEATED_INVISCID and heat[i] + heat[j] == 0.0:
                     visc = 0.0
-                v_sig = cs[i] + cs[j] - 3.0 * vr_h / r
+                v_sig = cs[i] + cs[j] - 3.0 * vr_h * inv_r
             else:
                 v_sig = cs[i] + cs[j]
             mj = mass[j]
-            pj_term = pressure[j] / (rho[j] * rho[j])
+            pj_term = slot[j, 2]
             q_press = pi_term + pj_term
             g = (q_press + visc) * fbar
             gv = fbar * vr
@@ -520,7 +546,7 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
             gv_h = gv + hubble * gr
             # the pair's viscous dissipation goes to its heated members: halves when both are, all to
             # one when only it is (energy is lost only between two unheated particles)
-            share_i, lost_i = heating_share(heat[i], heat[j], inversion[i], inversion[j], unheated, visc)
+            share_i, share_j, lost = heating_shares(heat[i], heat[j], inversion[i], inversion[j], unheated, visc)
             du_i = pair_energy(pi_term, q_press, symmetric_energy, share_i, visc, gv, gv_h)
             cond = conduction(alpha_u, rho[i], rho[j], pressure[i], pressure[j], u[i] - u[j], gr, r)
             if v_sig > vs:
@@ -529,7 +555,7 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
             ay -= mj * g * dx1
             az -= mj * g * dx2
             du += mj * (du_i + cond)
-            if lost_i:
+            if lost:
                 du_lost += 0.5 * mj * visc * gv_h
             # own-kernel velocity derivatives: -m v_ij (x) grad W = -m f v_ij (x) r_ij; for j both r and v
             # flip sign and f_j replaces f_i
@@ -559,7 +585,6 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
                 curl2 -= wi * (dv1 * dx0 - dv0 * dx1)
             if not local_j:
                 continue
-            share_j, lost_j = heating_share(heat[j], heat[i], inversion[j], inversion[i], unheated, visc)
             du_j = pair_energy(pj_term, q_press, symmetric_energy, share_j, visc, gv, gv_h)
             if v_sig > vsig[j]:
                 vsig[j] = v_sig
@@ -569,7 +594,7 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
             if z_axis:
                 acc[j, 2] += mi * g * dx2
             dudt[j] += mi * (du_j - cond)
-            if lost_j:
+            if lost:
                 dudt_lost[j] += 0.5 * mi * visc * gv_h
             wj = mi * fj
             if want_gradient > 0:
@@ -742,7 +767,7 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
             gv_h = gv + hubble * gr
             # the pair's viscous dissipation goes to its heated members: halves when both are, all to
             # one when only it is (energy is lost only between two unheated particles)
-            share_i, lost_i = heating_share(heat[i], heat[j], inversion[i], inversion[j], unheated, visc)
+            share_i, share_j, lost = heating_shares(heat[i], heat[j], inversion[i], inversion[j], unheated, visc)
             du_i = pair_energy(pi_term, q_press, symmetric_energy, share_i, visc, gv, gv_h)
             cond = conduction(alpha_u, rho[i], rho[j], pressure[i], pressure[j], u[i] - u[j], gr, r)
             if v_sig > vs:
@@ -751,7 +776,7 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
             ay -= mj * g * gb1
             az -= mj * g * gb2
             du += mj * (du_i + cond)
-            if lost_i:
+            if lost:
                 du_lost += 0.5 * mj * visc * gv_h
             # own-kernel velocity gradient (for j both r and v flip sign: the same products with gj)
             l00 -= mj * dv0 * gi0
@@ -775,7 +800,6 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
                 c22 -= mj * dx2 * gi2
             if not local_j:
                 continue
-            share_j, lost_j = heating_share(heat[j], heat[i], inversion[j], inversion[i], unheated, visc)
             du_j = pair_energy(pj_term, q_press, symmetric_energy, share_j, visc, gv, gv_h)
             if v_sig > vsig[j]:
                 vsig[j] = v_sig
@@ -785,7 +809,7 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
             if z_axis:
                 acc[j, 2] += mi * g * gb2
             dudt[j] += mi * (du_j - cond)
-            if lost_j:
+            if lost:
                 dudt_lost[j] += 0.5 * mi * visc * gv_h
             add_outer(vgrad, j, dim, -mi, dv0, dv1, dv2, gj0, gj1, gj2)
             if want_gradient > 1:

@@ -81,6 +81,7 @@ GHOST_SCALARS = ("mass", "u", "rho", "pressure", "cs", "h", "alpha", "balsara", 
                  "det_g", "h_lo", "h_hi")
 GHOST_VECTORS = ("vel",)
 GHOST_TENSORS = ("H", "G")      # mapped as S T S with S = diag(sign)
+GHOST_FIELDS = ("pos",) + GHOST_SCALARS + GHOST_VECTORS + GHOST_TENSORS    # all a ghost holds (kernels read no other)
 
 
 def _malloc_trim():
@@ -201,7 +202,7 @@ class Particles:
         self.ghost_sign[start:stop] = sign * prev_sign
         self.ghost_offset[start:stop] = sign * prev_off + offset
         self.n_ghost += n_new
-        self.refresh_ghosts(["pos"] + list(GHOST_SCALARS + GHOST_VECTORS + GHOST_TENSORS), start=start)
+        self.refresh_ghosts(GHOST_FIELDS, start=start)
 
     def refresh_ghosts(self, names, start=None, mirrored=True):
         """Copy fields from their sources into the ghost slots [start, n_total): positions, vectors and

@@ -45,13 +45,20 @@ class Comm:
         return self._mpi is not None
 
     def _reduce(self, value, op_name):
+        """Allreduce of a scalar or an array, through buffers (a pickled scalar costs ~3x the time of a
+        one-element buffer here, and a step makes about ten of them); a scalar comes back as a Python
+        int or float."""
         if self._mpi is None:
             return value
         from mpi4py import MPI
 
         op = getattr(MPI, op_name)
         if np.ndim(value) == 0:
-            return self._mpi.allreduce(value, op=op)
+            integral = isinstance(value, (int, np.integer, np.bool_))      # bools count as integers
+            arr = np.array([value], dtype=np.int64 if integral else np.float64)
+            out = np.empty_like(arr)
+            self._mpi.Allreduce(arr, out, op=op)
+            return int(out[0]) if integral else float(out[0])
         arr = np.ascontiguousarray(value)
         out = np.empty_like(arr)
         self._mpi.Allreduce(arr, out, op=op)
@@ -97,6 +104,23 @@ class Comm:
         self._mpi.Alltoallv([send, (send_counts, send_displ), MPI.DOUBLE],
                             [recv, (recv_counts, recv_displ), MPI.DOUBLE])
         return np.split(recv, np.cumsum(recv_counts)[:-1])
+
+    def alltoallv_buffer(self, send, send_counts, recv_counts):
+        """One contiguous float64 buffer whose first send_counts[0] values go to rank 0, the next to rank 1,
+        ...; returns the contiguous buffer of what arrived, rank by rank (recv_counts values from each).
+        No list of blocks is split or joined: the ghost refresh packs and unpacks in place."""
+        if self._mpi is None:
+            return send
+        from mpi4py import MPI
+
+        send_counts = np.asarray(send_counts, dtype=np.int64)
+        recv_counts = np.asarray(recv_counts, dtype=np.int64)
+        recv = np.empty(int(recv_counts.sum()), dtype=np.float64)
+        send_displ = np.concatenate(([0], np.cumsum(send_counts)[:-1]))
+        recv_displ = np.concatenate(([0], np.cumsum(recv_counts)[:-1]))
+        self._mpi.Alltoallv([np.ascontiguousarray(send, dtype=np.float64).ravel(), (send_counts, send_displ),
+                             MPI.DOUBLE], [recv, (recv_counts, recv_displ), MPI.DOUBLE])
+        return recv
 
     def exchange_counts(self, counts):
         """counts[r] goes to rank r; returns what every rank sent here (a buffer Alltoall of int64)."""

@@ -22,9 +22,11 @@ the box edge; with one rank the minimum image does the same job.
 The send lists are kept, so refreshing ghost fields between passes sends the
 same particles in the same order (`refresh`).
 """
+import math
+
 import numpy as np
 
-from ..core.particles import grown_capacity
+from ..core.particles import GHOST_FIELDS, grown_capacity
 
 
 class SlabDecomposition:
@@ -38,6 +40,9 @@ class SlabDecomposition:
             self.edges = np.linspace(lo_estimate, hi_estimate, comm.size + 1)
             self.edges[0], self.edges[-1] = -np.inf, np.inf
         self.sends = []          # [(rank, indices, x shift)] of the last ghost exchange
+        self.send_index = np.empty(0, dtype=np.int64)    # the same, concatenated in rank order, for refresh
+        self.send_shift = np.empty(0)                    # each sent row's x shift
+        self.send_counts = [0] * comm.size               # rows sent to each rank
         self.recv_counts = [0] * comm.size   # ghosts received from each rank in the last exchange
         self.ghost_start = 0     # remote ghosts occupy slots [ghost_start, ghost_stop)
         self.ghost_stop = 0
@@ -115,11 +120,15 @@ class SlabDecomposition:
                 if len(idx):
                     self.sends.append((r, idx, shift))
                     outgoing[r].append((idx, shift))
-        layout = row_layout(p)
+        layout = row_layout(p, p.carried(GHOST_FIELDS))     # a ghost's other fields are never read
         width = layout_width(layout)
         rows = [np.concatenate([pack_rows(p, idx, layout, shift) for idx, shift in blocks])
                 if blocks else np.empty((0, width)) for blocks in outgoing]
-        self.recv_counts = [int(c) for c in comm.exchange_counts([len(r) for r in rows])]
+        self.send_counts = [len(r) for r in rows]
+        self.send_index = np.concatenate([idx for blocks in outgoing for idx, _ in blocks] or [np.empty(0, np.int64)])
+        self.send_shift = np.concatenate([np.full(len(idx), shift) for blocks in outgoing for idx, shift in blocks]
+                                         or [np.empty(0)])
+        self.recv_counts = [int(c) for c in comm.exchange_counts(self.send_counts)]
         incoming = comm.alltoallv([r.ravel() for r in rows], [c * width for c in self.recv_counts])
         start = p.n_total
         total = sum(self.recv_counts)
@@ -137,32 +146,30 @@ class SlabDecomposition:
     def refresh(self, p, names):
         """Resend `names` for the ghosts of the last exchange (same particles, same order).
 
-        Each destination gets one contiguous float64 block (fields side by side), moved by a
-        buffer Alltoallv with the sizes the exchange fixed; ids and other integer fields are exact
-        below 2^53."""
-        comm = self.comm
-        layout = [(name, p.arrays[name].shape[1:], p.arrays[name].dtype) for name in p.carried(names)]
-        width = sum(int(np.prod(shape)) if shape else 1 for _, shape, _ in layout)
+        The rows for every destination are packed side by side into one float64 buffer (a column block
+        per field, filled by one gather over the kept send list) and moved by one buffer Alltoallv with
+        the sizes the exchange fixed; ids and other integer fields are exact below 2^53."""
+        layout = [(name, p.arrays[name].shape[1:], math.prod(p.arrays[name].shape[1:]))
+                  for name in p.carried(names)]
+        width = sum(w for *_, w in layout)
         if width == 0:          # only empty fields (ASPH's 1D shape response has no components)
             return
-        outgoing = [[] for _ in range(comm.size)]
-        for r, idx, shift in self.sends:
-            cols = []
-            for name, shape, _ in layout:
-                values = p.arrays[name][idx].astype(np.float64, copy=True).reshape(len(idx), -1)
-                if name == "pos":
-                    values[:, 0] += shift
-                cols.append(values)
-            outgoing[r].append(np.concatenate(cols, axis=1) if cols else np.empty((len(idx), 0)))
-        blocks = [np.concatenate(b).ravel() if b else np.empty(0) for b in outgoing]
-        incoming = comm.alltoallv(blocks, [c * width for c in self.recv_counts])
-        block = np.concatenate(incoming).reshape(-1, width)
-        m = len(block)
-        pos = self.ghost_start
+        m_send = len(self.send_index)
+        send = np.empty((m_send, width))
         col = 0
-        for name, shape, dtype in layout:
-            w = int(np.prod(shape)) if shape else 1
-            p.arrays[name][pos:pos + m] = block[:, col:col + w].reshape((m,) + shape).astype(dtype)
+        for name, _, w in layout:
+            send[:, col:col + w] = p.arrays[name][self.send_index].reshape(m_send, w)
+            if name == "pos":
+                send[:, col] += self.send_shift
+            col += w
+        recv = self.comm.alltoallv_buffer(send, [c * width for c in self.send_counts],
+                                          [c * width for c in self.recv_counts])
+        block = recv.reshape(-1, width)
+        m = len(block)
+        start = self.ghost_start
+        col = 0
+        for name, shape, w in layout:
+            p.arrays[name][start:start + m] = block[:, col:col + w].reshape((m,) + shape)
             col += w
 
     # ---- load balance ----------------------------------------------------------------
@@ -195,10 +202,10 @@ class SlabDecomposition:
         return before
 
 
-def row_layout(p):
-    """(name, trailing shape, dtype, columns) of every field: the columns of a particle row."""
-    return [(name, arr.shape[1:], arr.dtype, int(np.prod(arr.shape[1:])) if arr.ndim > 1 else 1)
-            for name, arr in p.arrays.items()]
+def row_layout(p, names=None):
+    """(name, trailing shape, dtype, columns) of every field (or of `names`): the columns of a particle row."""
+    return [(name, p.arrays[name].shape[1:], p.arrays[name].dtype, math.prod(p.arrays[name].shape[1:]))
+            for name in (p.arrays if names is None else names)]
 
 
 def layout_width(layout):

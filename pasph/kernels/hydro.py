@@ -381,12 +381,14 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     alone), the matrix C_i = -(1/rho_i) sum_j m_j r_ij (x) grad W(r, h_i) (= I for an exact estimate;
     L C^-1 is the linearly corrected gradient) when it is 2, div v = tr L, |curl v|, and the
     largest signal velocity c_i + c_j - 3 min(v_ij . r_hat, 0) for the Courant condition.
-    Each local pair is visited once, from its lower slot, and both members are updated (half the pair
-    work of a gather loop); a pair with a ghost updates only its local member (the ghost's owner rank
-    computes the other half), so the loop writes local entries only.
+    Each pair of rows in one range [row_lo, row_hi) is visited once, from its lower slot, and both members
+    are updated (half the pair work of a gather loop); a pair with a ghost, or with a row of another range,
+    updates only the member in this range (the ghost's owner rank, or the other range, computes the other
+    half), so a range writes its own rows only.
     With `threads` > 1 the rows are split into that many ranges of about equal list length, run at once
-    (the kernels release the GIL); the result then differs from one thread's in round-off only, and is
-    the same for the same thread count.
+    (the kernels release the GIL) with no copies to add up: only the pairs across a range boundary are
+    computed twice.  The result then differs from one thread's in round-off only, and is the same for the
+    same thread count.
     Comoving runs pass peculiar velocities and `hubble` = a H: the viscosity, its heating and the
     signal speed then see the physical velocity difference v_ij + a H r_ij (Hubble flow included);
     the pdV term and the velocity gradient stay peculiar (the driver adds the expansion terms).
@@ -396,32 +398,21 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     zero_force_outputs(n_local, dim, cs, want_gradient, acc, dudt, divv, vsig, vgrad, vcorr, dudt_lost)
     curl = np.zeros((n_local, 3))      # |curl v| needs its components summed first
     chunks = row_chunks(offsets, n_local, threads)
-    # the first chunk writes the outputs; each later one its own zeroed copy (a pair updates both members,
-    # and a row's partners lie in later rows, possibly another chunk's), added in afterwards
-    sums = [(acc, dudt, divv, curl, vsig, vgrad, vcorr, dudt_lost)]
-    sums += [tuple(np.zeros_like(a) for a in sums[0]) for _ in chunks[1:]]
 
     def pass_over(c):
-        (lo, hi), (acc_c, dudt_c, divv_c, curl_c, vsig_c, vgrad_c, vcorr_c, lost_c) = chunks[c], sums[c]
+        lo, hi = chunks[c]
         if aniso:
             asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat,
-                        inversion, n_local, lo, hi, offsets, neighbours, dim, box, periodic, kid, tensor_average,
-                        alpha_beta_ratio, eps2, symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc_c,
-                        dudt_c, vsig_c, vgrad_c, vcorr_c, lost_c)
+                        inversion, lo, hi, offsets, neighbours, dim, box, periodic, kid, tensor_average,
+                        alpha_beta_ratio, eps2, symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc,
+                        dudt, vsig, vgrad, vcorr, dudt_lost)
         else:
-            sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, n_local, lo, hi,
+            sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, lo, hi,
                        offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2,
-                       symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc_c, dudt_c, divv_c, curl_c,
-                       vsig_c, vgrad_c, vcorr_c, lost_c)
+                       symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, divv, curl,
+                       vsig, vgrad, vcorr, dudt_lost)
 
     run_chunks(pass_over, len(chunks))
-    for (lo, _), extra in zip(chunks[1:], sums[1:]):
-        for k, (total, part) in enumerate(zip(sums[0], extra)):
-            rows = slice(lo, n_local)       # a chunk's rows and partners lie at or after its first row
-            if k == 4:                      # the signal speed is a maximum, the rest sums
-                np.maximum(total[rows], part[rows], out=total[rows])
-            else:
-                total[rows] += part[rows]
     finish_velocity_derivatives(n_local, dim, rho, want_gradient, divv, curl, curlv, vgrad, vcorr)
 
 
@@ -470,7 +461,7 @@ def finish_velocity_derivatives(n_local, dim, rho, want_gradient, divv, curl, cu
 
 
 @njit(cache=True, nogil=True)
-def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, n_local, row_lo, row_hi,
+def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, row_lo, row_hi,
                offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2, symmetric_energy,
                alpha_u, want_gradient, hubble, unheated, acc, dudt, divv, curl, vsig, vgrad, vcorr, dudt_lost):
     """`hydro_forces` with a scalar h: the kernel W(r, h) of each member (their mean gradient, or with
@@ -506,8 +497,8 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
         vs = 0.0
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbours[k]
-            local_j = j < n_local
-            if local_j and j < i:
+            mine_j = row_lo <= j < row_hi      # j's sums are this range's to write
+            if mine_j and j < i:
                 continue                    # visited from j's row
             dx0 = min_image(xi0 - pos[j, 0], box, periodic, 0)
             dx1 = min_image(xi1 - pos[j, 1], box, periodic, 1) if y_axis else 0.0
@@ -583,7 +574,7 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
                 curl0 -= wi * (dv2 * dx1 - dv1 * dx2)
                 curl1 -= wi * (dv0 * dx2 - dv2 * dx0)
                 curl2 -= wi * (dv1 * dx0 - dv0 * dx1)
-            if not local_j:
+            if not mine_j:
                 continue
             du_j = pair_energy(pj_term, q_press, symmetric_energy, share_j, visc, gv, gv_h)
             if v_sig > vsig[j]:
@@ -643,7 +634,7 @@ def add_outer(t, i, dim, w, a0, a1, a2, b0, b1, b2):
 
 @njit(cache=True, nogil=True)
 def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat, inversion,
-                n_local, row_lo, row_hi, offsets, neighbours, dim, box, periodic, kid, tensor_average,
+                row_lo, row_hi, offsets, neighbours, dim, box, periodic, kid, tensor_average,
                 alpha_beta_ratio, eps2, symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, vsig,
                 vgrad, vcorr, dudt_lost):
     """`hydro_forces` with tensors: the ASPH kernel W(r, G) = det(G) C w(|G r|) of each member (their
@@ -680,8 +671,8 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
         c00 = c01 = c02 = c10 = c11 = c12 = c20 = c21 = c22 = 0.0     # -sum m_j r_ij (x) grad W_i
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbours[k]
-            local_j = j < n_local
-            if local_j and j < i:
+            mine_j = row_lo <= j < row_hi      # j's sums are this range's to write
+            if mine_j and j < i:
                 continue                    # visited from j's row
             dx0 = min_image(xi0 - pos[j, 0], box, periodic, 0)
             dx1 = min_image(xi1 - pos[j, 1], box, periodic, 1) if y_axis else 0.0
@@ -798,7 +789,7 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
                 c20 -= mj * dx2 * gi0
                 c21 -= mj * dx2 * gi1
                 c22 -= mj * dx2 * gi2
-            if not local_j:
+            if not mine_j:
                 continue
             du_j = pair_energy(pj_term, q_press, symmetric_energy, share_j, visc, gv, gv_h)
             if v_sig > vsig[j]:

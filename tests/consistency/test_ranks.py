@@ -196,8 +196,9 @@ def test_pancake_written_on_two_ranks_restarts_on_one(tmp_path):
 
 @pytest.mark.parametrize("method", ["sph", "asph"])
 def test_two_threads_agree_with_one(tmp_path, method):
-    """parallel.threads = 2 splits the pair loops' rows between two threads (each later range summing into
-    its own copy): the same run as one thread to 1e-12, and the same run again bit for bit."""
+    """parallel.threads = 2 splits the pair loops' rows between two threads (each writing its own rows, a
+    pair across the boundary computed in both): the same run as one thread to 1e-12, and the same run
+    again bit for bit."""
     sets = CASES["sod2d"] + [f"smoothing.method={method}"]
     one, one_snap = run(tmp_path / "t1", "sod2d", sets, 0)
     two, two_snap = run(tmp_path / "t2", "sod2d", sets + ["parallel.threads=2"], 0)

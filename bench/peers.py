@@ -68,10 +68,13 @@ def noh_case(label, pysph_args, pasph_sets):
 
 
 # PySPH's tsph: the Gaussian (radius 3 h) at hfact 1.2, support 3.6 dx, or the cubic spline, 2.4 dx;
-# pasph's support is 2 eta dx.  PySPH's Sod tube holds 6400 + 800 particles in [-0.5, 0.5]; pasph's periodic
+# pasph's support is 2 eta dx.  tsph's mu_ij takes the Gaussian's own h (support / 3), pasph's default half the
+# support (1.5 h): the Gaussian runs twice, with pasph's default and with viscosity.length = kernel.  PySPH's Sod tube holds 6400 + 800 particles in [-0.5, 0.5]; pasph's periodic
 # [0, 2) holds two interfaces, so the same spacings take n_dense = 12800 (6400 + 800 per interface).
 CASES = [
     noh_case("Noh 2D 100^2, Gaussian, support 3.6 dx", [], ["kernel.name=gaussian", "kernel.eta=1.8"]),
+    noh_case("Noh 2D 100^2, Gaussian, support 3.6 dx, viscosity.length = kernel (tsph's h_ij = h)", [],
+             ["kernel.name=gaussian", "kernel.eta=1.8", "viscosity.length=kernel"]),
     noh_case("Noh 2D 100^2, cubic spline, support 2.4 dx", ["--kernel", "CubicSpline"], ["kernel.eta=1.2"]),
     {"case": "Sod 1D 6400 + 800, Gaussian, support 3.6 dx", "t": 3e-4 if QUICK else 3e-3, "warm_t": 5e-5,
      "judge": judge_sod,

@@ -159,6 +159,10 @@ BASE_SCHEMA = {
         "alpha": nonneg_float(1.0, "linear viscosity coefficient"),
         "beta": nonneg_float(2.0, "quadratic viscosity coefficient"),
         "eps2": pos_float(0.01, "softening of mu_ij, in units of h^2"),
+        "length": P(str, "support", "the length h_ij in mu_ij: half the pair's mean support (the same for every "
+                    "kernel at equal support), or the kernel's own h (support / 3 for the Gaussian, as Monaghan "
+                    "and PySPH write it; the same for the cubic spline; the support for Wendland)",
+                    choices=("support", "kernel")),
         "conductivity": nonneg_float(0.0, "artificial conductivity alpha_u (Price 2008); 0 is off"),
         "alpha_min": nonneg_float(0.1, "floor of the time-dependent alpha (morris_monaghan, cullen_dehnen)"),
         "decay": pos_float(0.1, "decay constant of the time-dependent alpha: tau = h / (decay c) "

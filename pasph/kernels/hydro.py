@@ -300,9 +300,9 @@ def sph_slot_terms(h, pressure, rho, dim, norm, out):
 
 
 @njit(cache=True, inline="always")
-def sph_mu(kappa, hi, hj, vr_h, r2, eps2):
-    """mu_ij = h_ij v.r / (r^2 + eps^2 h_ij^2) of an approaching pair, h_ij the mean h in support-2h units."""
-    hij = 0.25 * kappa * (hi + hj)
+def sph_mu(visc_length, hi, hj, vr_h, r2, eps2):
+    """mu_ij = h_ij v.r / (r^2 + eps^2 h_ij^2) of an approaching pair, h_ij = visc_length x the mean h."""
+    hij = 0.5 * visc_length * (hi + hj)
     return hij * vr_h / (r2 + eps2 * hij * hij)
 
 
@@ -351,7 +351,7 @@ def conduction(alpha_u, rho_i, rho_j, p_i, p_j, du_ij, gr, r):
 def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat,
                  inversion, n_local, offsets, neighbours, dim, box, periodic, kid, aniso, tensor_average,
                  alpha_beta_ratio, eps2, symmetric_energy, alpha_u, want_gradient, hubble, unheated,
-                 acc, dudt, divv, curlv, vsig, vgrad, vcorr, dudt_lost, threads=1):
+                 acc, dudt, divv, curlv, vsig, vgrad, vcorr, dudt_lost, threads=1, visc_length=None):
     """Momentum and energy equations with Monaghan artificial viscosity, SPH or ASPH.
 
     dv_i/dt = -sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2 + Pi_ij) grad W_ij
@@ -374,7 +374,9 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     Artificial conductivity (Price 2008), when alpha_u > 0, adds
     du_i += sum_j m_j alpha_u v_u (u_i - u_j) / rho_ij  r_hat . grad W_ij, v_u = sqrt(|P_i - P_j| / rho_ij):
     it diffuses u only across pressure jumps (the start-up blip at a contact), antisymmetrically.
-    Pi_ij = f_ij (-a_ij c_ij mu_ij + b_ij mu_ij^2) / rho_ij for approaching pairs,
+    Pi_ij = f_ij (-a_ij c_ij mu_ij + b_ij mu_ij^2) / rho_ij for approaching pairs, mu_ij's length h_ij
+    `visc_length` times the pair's mean h (ASPH: Hbar; None: kappa / 2, half the support, the same length
+    for every kernel at equal support; 1: the kernel's own h, as Monaghan writes it for the Gaussian),
     a_ij = (alpha_i + alpha_j)/2, b_ij = alpha_beta_ratio * a_ij, f_ij the mean Balsara factor.
     Also returns, per particle, the velocity gradient L_i = -(1/rho_i) sum_j m_j v_ij (x) grad W(r, h_i)
     (own kernel) when `want_gradient` >= 1 (ASPH and the switches that read L; otherwise `vgrad` is left
@@ -396,6 +398,7 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     if aniso and want_gradient < 1:
         raise ValueError("ASPH sums the velocity gradient (H evolves with it): want_gradient must be 1 or 2")
     zero_force_outputs(n_local, dim, cs, want_gradient, acc, dudt, divv, vsig, vgrad, vcorr, dudt_lost)
+    visc_length = 0.5 * KAPPA[kid] if visc_length is None else float(visc_length)
     curl = np.zeros((n_local, 3))      # |curl v| needs its components summed first
     chunks = row_chunks(offsets, n_local, threads)
 
@@ -404,12 +407,12 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
         if aniso:
             asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat,
                         inversion, lo, hi, offsets, neighbours, dim, box, periodic, kid, tensor_average,
-                        alpha_beta_ratio, eps2, symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc,
-                        dudt, vsig, vgrad, vcorr, dudt_lost)
+                        alpha_beta_ratio, eps2, visc_length, symmetric_energy, alpha_u, want_gradient, hubble,
+                        unheated, acc, dudt, vsig, vgrad, vcorr, dudt_lost)
         else:
             sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, lo, hi,
                        offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2,
-                       symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, divv, curl,
+                       visc_length, symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, divv, curl,
                        vsig, vgrad, vcorr, dudt_lost)
 
     run_chunks(pass_over, len(chunks))
@@ -462,8 +465,9 @@ def finish_velocity_derivatives(n_local, dim, rho, want_gradient, divv, curl, cu
 
 @njit(cache=True, nogil=True)
 def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, row_lo, row_hi,
-               offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2, symmetric_energy,
-               alpha_u, want_gradient, hubble, unheated, acc, dudt, divv, curl, vsig, vgrad, vcorr, dudt_lost):
+               offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2, visc_length,
+               symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, divv, curl, vsig, vgrad, vcorr,
+               dudt_lost):
     """`hydro_forces` with a scalar h: the kernel W(r, h) of each member (their mean gradient, or with
     `tensor_average` that of W(r, (h_i + h_j) / 2)).  Vectors are held as scalar components (arrays of
     three would live in memory, not registers: 1.3x on this loop).  Sums the velocity gradient
@@ -520,7 +524,7 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
             visc = 0.0
             vr_h = vr + hubble * r2        # physical approach speed x r
             if vr_h < 0.0:
-                mu = sph_mu(kappa, hi, hj, vr_h, r2, eps2)
+                mu = sph_mu(visc_length, hi, hj, vr_h, r2, eps2)
                 visc = monaghan_pi(mu, alpha[i], alpha[j], balsara[i], balsara[j], cs[i], cs[j], rho[i], rho[j],
                                    alpha_beta_ratio)
                 if unheated == UNHEATED_INVISCID and heat[i] + heat[j] == 0.0:
@@ -635,8 +639,8 @@ def add_outer(t, i, dim, w, a0, a1, a2, b0, b1, b2):
 @njit(cache=True, nogil=True)
 def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat, inversion,
                 row_lo, row_hi, offsets, neighbours, dim, box, periodic, kid, tensor_average,
-                alpha_beta_ratio, eps2, symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, vsig,
-                vgrad, vcorr, dudt_lost):
+                alpha_beta_ratio, eps2, visc_length, symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc,
+                dudt, vsig, vgrad, vcorr, dudt_lost):
     """`hydro_forces` with tensors: the ASPH kernel W(r, G) = det(G) C w(|G r|) of each member (their
     mean gradient, or with `tensor_average` that of W(r, (G_i + G_j) / 2)) and the viscosity's
     eta_ij = Hbar^-1 r.  Sums the full velocity gradient (`want_gradient` >= 1 always: H evolves
@@ -645,7 +649,6 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
     tensor-averaged kernel, which needs a small matrix inverse, uses scratch arrays."""
     kappa = KAPPA[kid]
     norm = NORM[kid, dim - 1]
-    half_kappa = 0.5 * kappa
     kappa2 = kappa * kappa
     y_axis = dim > 1
     z_axis = dim > 2
@@ -720,18 +723,18 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
             vr_h = vr + hubble * r2        # physical approach speed x r
             if vr_h < 0.0:
                 # eta_ij = Hbar^-1 r in support-2h units; mu = v . eta / (|eta|^2 + eps^2)
-                b00 = 0.5 * (h00 + hten[j, 0, 0]) * half_kappa
+                b00 = 0.5 * (h00 + hten[j, 0, 0]) * visc_length
                 b01 = b02 = b10 = b11 = b12 = b20 = b21 = b22 = 0.0
                 if y_axis:
-                    b01 = 0.5 * (h01 + hten[j, 0, 1]) * half_kappa
-                    b10 = 0.5 * (h10 + hten[j, 1, 0]) * half_kappa
-                    b11 = 0.5 * (h11 + hten[j, 1, 1]) * half_kappa
+                    b01 = 0.5 * (h01 + hten[j, 0, 1]) * visc_length
+                    b10 = 0.5 * (h10 + hten[j, 1, 0]) * visc_length
+                    b11 = 0.5 * (h11 + hten[j, 1, 1]) * visc_length
                 if z_axis:
-                    b02 = 0.5 * (h02 + hten[j, 0, 2]) * half_kappa
-                    b12 = 0.5 * (h12 + hten[j, 1, 2]) * half_kappa
-                    b20 = 0.5 * (h20 + hten[j, 2, 0]) * half_kappa
-                    b21 = 0.5 * (h21 + hten[j, 2, 1]) * half_kappa
-                    b22 = 0.5 * (h22 + hten[j, 2, 2]) * half_kappa
+                    b02 = 0.5 * (h02 + hten[j, 0, 2]) * visc_length
+                    b12 = 0.5 * (h12 + hten[j, 1, 2]) * visc_length
+                    b20 = 0.5 * (h20 + hten[j, 2, 0]) * visc_length
+                    b21 = 0.5 * (h21 + hten[j, 2, 1]) * visc_length
+                    b22 = 0.5 * (h22 + hten[j, 2, 2]) * visc_length
                 e0, e1, e2 = inverse_times(b00, b01, b02, b10, b11, b12, b20, b21, b22, dim, dx0, dx1, dx2)
                 ve = 0.0 + e0 * (dv0 + hubble * dx0)
                 eta2 = 0.0 + e0 * e0

@@ -26,4 +26,4 @@ def compute_forces(p, nlist, box3, periodic3, kid, aniso, tensor_average, viscos
                  periodic3, kid, aniso, tensor_average, viscosity.beta_over_alpha, viscosity.eps2, symmetric_energy,
                  viscosity.conductivity, want_gradient, hubble, viscosity.unheated,
                  p.acc, p.dudt, p.divv, p.curlv, p.vsig, p.optional("vgrad"), p.optional("vcorr"), p.dudt_lost,
-                 threads)
+                 threads, viscosity.length)

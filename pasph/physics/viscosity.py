@@ -27,6 +27,7 @@ exactly (measured in summary.json `conservation.energy`).
 import numpy as np
 
 from ..kernels.hydro import UNHEATED_INVISCID, UNHEATED_LOST, UNHEATED_TO_CLOSER
+from ..kernels.sph_kernel import KAPPA, kernel_id
 from ..kernels.tensors import collapse_rates
 
 # viscosity.caustic_energy -> what the force kernel does with a pair that has no heated member
@@ -42,6 +43,8 @@ class Viscosity:
         self.alpha_min = v.alpha_min
         self.beta = v.beta
         self.eps2 = v.eps2
+        kappa = float(KAPPA[kernel_id(cfg.kernel.name)])
+        self.length = 0.5 * kappa if v.length == "support" else 1.0      # h_ij / (mean h) in mu_ij
         self.decay = v.decay
         self.caustic_steps = v.caustic_steps
         self.conductivity = v.conductivity

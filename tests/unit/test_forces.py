@@ -6,7 +6,7 @@ from pasph.core.particles import Particles
 from pasph.kernels.hydro import (UNHEATED_INVISCID, UNHEATED_LOST, UNHEATED_TO_CLOSER, aniso_density, density_h,
                                  hydro_forces, metric_squares)
 from pasph.kernels.neighbours import neighbour_pairs
-from pasph.kernels.sph_kernel import KAPPA, KERNEL_IDS
+from pasph.kernels.sph_kernel import KAPPA, KERNEL_IDS, kernel_gradient_factor
 from pasph.physics.hydro import equation_of_state
 
 
@@ -223,3 +223,56 @@ def test_skipping_the_gradient_changes_nothing_else(dim):
         a, b = full.arrays[name][:n], cheap.arrays[name][:n]
         assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(a)) + 1e-300, name
     assert np.allclose(np.trace(full.vgrad[:n], axis1=1, axis2=2), full.divv[:n], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("kernel", ["gaussian", "cubic_spline", "wendland_c2"])
+@pytest.mark.parametrize("aniso", [False, True])
+def test_viscosity_length_sets_h_ij_in_mu(kernel, aniso):
+    """Two approaching particles in an open 1D box, no pressure: the acceleration is Monaghan's
+    -m Pi_ij grad W written out here, with h_ij = visc_length x the mean h (kappa / 2 by default, half
+    the support; 1 for the kernel's own h), for SPH and for isotropic ASPH alike."""
+    kid = KERNEL_IDS[kernel]
+    p = Particles(1, 2)
+    p.pos[:2, 0] = (0.45, 0.55)
+    p.vel[:2, 0] = (1.0, -1.0)
+    p.mass[:2] = 1.0
+    p.rho[:2] = (1.0, 1.2)
+    p.cs[:2] = (0.7, 0.9)
+    p.h[:2] = (0.08, 0.06)
+    p.alpha[:2] = 1.0
+    p.balsara[:2] = 1.0
+    p.heat[:2] = 1.0
+    set_tensors(p, 2, np.array([[0.08], [0.06]]), np.zeros(2))
+    offsets, neighbours = np.array([0, 1, 2]), np.array([1, 0], dtype=np.int32)
+    metric = np.empty((2, 1, 1))
+    metric_squares(p.G, 2, 1, metric)
+    f_pair = 0.5 * sum(kernel_gradient_factor(kid, 1, 0.1, h) for h in p.h[:2])    # grad W = f (x_i - x_j)
+    for length in (None, 1.0):
+        factor = 0.5 * KAPPA[kid] if length is None else length
+        hij = factor * 0.5 * (p.h[0] + p.h[1])
+        vr = (p.pos[0, 0] - p.pos[1, 0]) * (p.vel[0, 0] - p.vel[1, 0])
+        mu = hij * vr / (0.01 + 0.01 * hij * hij)
+        pi = (-0.8 * mu + 2.0 * mu * mu) / 1.1                 # mean c 0.8, mean rho 1.1
+        expected = -1.0 * pi * f_pair * (p.pos[0, 0] - p.pos[1, 0])
+        hydro_forces(p.pos, p.vel, p.mass, p.u, p.h, p.H, p.G, metric, p.det_g, p.rho, p.pressure, p.cs,
+                     p.alpha, p.balsara, p.heat, p.inversion, 2, offsets, neighbours, 1, np.ones(3),
+                     np.zeros(3, dtype=np.bool_), kid, aniso, False, 2.0, 0.01, False, 0.0, 1, 0.0, 0,
+                     p.acc, p.dudt, p.divv, p.curlv, p.vsig, p.vgrad, p.vcorr, p.dudt_lost, visc_length=length)
+        assert p.acc[0, 0] == pytest.approx(expected, rel=1e-12)
+        assert p.acc[1, 0] == pytest.approx(-expected, rel=1e-12)
+
+
+def test_viscosity_length_reaches_the_force_pass(tmp_path):
+    """`viscosity.length = kernel` changes a Gaussian run (h_ij = h, not 1.5 h) and leaves a cubic-spline run
+    bit for bit alone (its own h is half its support)."""
+    import pasph
+
+    def final(kernel, length):
+        sim = pasph.Simulation.from_scene("noh2d", sets=["initial.n_side=16", "time.t_end=0.05",
+                                                         "output.snapshots=2", f"kernel.name={kernel}",
+                                                         f"viscosity.length={length}"])
+        sim.run(str(tmp_path / f"{kernel}-{length}"))
+        return sim._driver.p.u[: sim._driver.p.n_local].copy()
+
+    assert np.array_equal(final("cubic_spline", "support"), final("cubic_spline", "kernel"))
+    assert not np.allclose(final("gaussian", "support"), final("gaussian", "kernel"), rtol=1e-3)

@@ -39,8 +39,7 @@ class SlabDecomposition:
         else:
             self.edges = np.linspace(lo_estimate, hi_estimate, comm.size + 1)
             self.edges[0], self.edges[-1] = -np.inf, np.inf
-        self.sends = []          # [(rank, indices, x shift)] of the last ghost exchange
-        self.send_index = np.empty(0, dtype=np.int64)    # the same, concatenated in rank order, for refresh
+        self.send_index = np.empty(0, dtype=np.int64)    # the last ghost exchange's sent slots, in rank order
         self.send_shift = np.empty(0)                    # each sent row's x shift
         self.send_counts = [0] * comm.size               # rows sent to each rank
         self.recv_counts = [0] * comm.size   # ghosts received from each rank in the last exchange
@@ -102,8 +101,8 @@ class SlabDecomposition:
                   max(0.0, float(np.max(radius - (b - x)))) if n else 0.0)
         reaches = comm.allgather(inward)
         shifts = (0.0, -self.length, self.length) if self.periodic else (0.0,)
-        self.sends = []
-        outgoing = [[] for _ in range(comm.size)]
+        blocks = []                        # (slots, x shift), rank by rank
+        self.send_counts = [0] * comm.size
         for r in range(comm.size):
             if r == comm.rank and not (self.periodic and comm.size == 1):
                 continue
@@ -118,23 +117,15 @@ class SlabDecomposition:
                         | ((below <= 0) & (above <= 0)))
                 idx = np.nonzero(need)[0]
                 if len(idx):
-                    self.sends.append((r, idx, shift))
-                    outgoing[r].append((idx, shift))
-        layout = row_layout(p, p.carried(GHOST_FIELDS))     # a ghost's other fields are never read
-        width = layout_width(layout)
-        rows = [np.concatenate([pack_rows(p, idx, layout, shift) for idx, shift in blocks])
-                if blocks else np.empty((0, width)) for blocks in outgoing]
-        self.send_counts = [len(r) for r in rows]
-        self.send_index = np.concatenate([idx for blocks in outgoing for idx, _ in blocks] or [np.empty(0, np.int64)])
-        self.send_shift = np.concatenate([np.full(len(idx), shift) for blocks in outgoing for idx, shift in blocks]
-                                         or [np.empty(0)])
+                    blocks.append((idx, shift))
+                    self.send_counts[r] += len(idx)
+        self.send_index = np.concatenate([idx for idx, _ in blocks] or [np.empty(0, np.int64)])
+        self.send_shift = np.concatenate([np.full(len(idx), shift) for idx, shift in blocks] or [np.empty(0)])
         self.recv_counts = [int(c) for c in comm.exchange_counts(self.send_counts)]
-        incoming = comm.alltoallv([r.ravel() for r in rows], [c * width for c in self.recv_counts])
         start = p.n_total
         total = sum(self.recv_counts)
         if start + total > p.capacity:
             p.resize(grown_capacity(start + total))
-        unpack_rows(np.concatenate(incoming).reshape(-1, width), layout, p, start)
         slots = np.arange(start, start + total)
         p.ghost_src[slots] = slots         # remote ghosts are their own source (refreshed by MPI)
         p.ghost_sign[slots] = 1.0
@@ -142,6 +133,7 @@ class SlabDecomposition:
         p.n_ghost += total
         self.ghost_start = start
         self.ghost_stop = start + total
+        self.refresh(p, GHOST_FIELDS)      # a ghost's other fields are never read
 
     def refresh(self, p, names):
         """Resend `names` for the ghosts of the last exchange (same particles, same order).

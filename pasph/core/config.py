@@ -184,6 +184,15 @@ BASE_SCHEMA = {
         "energy_factor": pos_float(0.3, "timestep limit u / |du/dt| factor (cooling gas)"),
         "dt_min": pos_float(1e-12, "smallest timestep allowed, relative to t_end; below it the run stops"),
         "max_steps": pos_int(10_000_000, "stop after this many steps"),
+        "stepping": P(str, "global", "global: every particle takes the smallest step; block: each particle "
+                      "on a power-of-two bin of the top step by its own limits, only the particles whose step "
+                      "ends computed (SPH hydrodynamics without gravity or cosmology)",
+                      choices=("global", "block")),
+        "max_bins": Param(int, 12, "block steps: the deepest bin, the smallest step being the top step / "
+                          "2^max_bins", check=lambda v: 1 <= v <= 40, requirement="in [1, 40]"),
+        "bin_limiter": Param(int, 2, "block steps: a particle's step is at most 2^bin_limiter times its "
+                             "neighbours' (Saitoh & Makino 2009; a woken particle ends its step early)",
+                             check=lambda v: 1 <= v <= 10, requirement="in [1, 10]"),
     },
     "neighbours": {
         "skin": nonneg_float(0.2, "Verlet skin: lists are built out to (1 + skin) x support"),

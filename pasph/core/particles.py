@@ -59,13 +59,17 @@ GAS_FIELDS = {
     "u_half": (lambda D: (), np.float64),
     "M0": (lambda D: (D, D), np.float64),
     "L0": (lambda D: (D, D), np.float64),
+    # block steps (core/block_steps.py): the particle's step [tick_begin, tick_end) on the top step's ticks
+    "tick_begin": (lambda D: (), np.int64),
+    "tick_end": (lambda D: (), np.int64),
 }
 
 # Fields a run carries only when it reads them (`gas_fields`): ASPH's tensors and axes, the velocity
 # gradient (ASPH and the switches that read it), its correction matrix, and the physics modules' fields.
 # Plain SPH in 3D carries 31 numbers per particle instead of 94.
 ASPH_FIELDS = ("H", "G", "det_g", "h_lo", "h_hi", "moment", "M0", "L0")
-OPTIONAL_GAS_FIELDS = frozenset(ASPH_FIELDS + ("vgrad", "vcorr", "rho0", "u0", "shocked", "shock_a"))
+BLOCK_FIELDS = ("tick_begin", "tick_end")
+OPTIONAL_GAS_FIELDS = frozenset(ASPH_FIELDS + BLOCK_FIELDS + ("vgrad", "vcorr", "rho0", "u0", "shocked", "shock_a"))
 
 
 def gas_fields(wanted=()):

@@ -29,11 +29,12 @@ from ..physics.modules import PHYSICS_MODULES
 from ..physics.smoothing import SPHSmoothing, make_smoothing
 from ..physics.viscosity import Viscosity
 from . import stop
+from .block_steps import BlockSteps, check_block_support
 from .boundaries import Boundaries
 from .config import ConfigError
 from .neighbour_list import NeighbourList
 from .ownership import make_decomposition, owned
-from .particles import ASPH_FIELDS, GHOST_SCALARS, GHOST_TENSORS, Particles, gas_fields
+from .particles import ASPH_FIELDS, BLOCK_FIELDS, GHOST_SCALARS, GHOST_TENSORS, Particles, gas_fields
 from .preflight import OwnRows, agreed, check_distinct_ids, check_initial_parts, check_memory, check_restart, check_restart_geometry
 
 # Snapshot dataset <- particle field.  Everything a restart needs to continue bit for bit.
@@ -112,9 +113,11 @@ class Simulation:
         unknown = set(scene.physics) - IMPLEMENTED_PHYSICS - set(PHYSICS_MODULES)
         if unknown:
             raise ConfigError("scene.name", f"{scene.name} needs physics this release lacks: {sorted(unknown)}")
+        check_block_support(scene, cfg)
         self.scene = scene
         self.cfg = cfg
         self.comm = comm
+        self.block = BlockSteps(cfg) if cfg.time.stepping == "block" else None
         self.p = particles
         self.dim = scene.dimension
         self.cosmology = make_cosmology(cfg, scene)
@@ -290,28 +293,38 @@ class Simulation:
         self.nlist.support = self.smoothing.support
         self.nlist.force_rebuild = True
 
+    def active_rows(self):
+        """The local slots a pass computes: None for every one (block steps: those whose step ends now)."""
+        return None if self.block is None else self.block.active_rows(self.p)
+
     def compute_forces(self):
-        """Everything between two kicks: list, density (and h), EOS, switch, forces."""
+        """Everything between two kicks: list, density (and h), EOS, switch, forces (block steps: of the
+        active particles, with their own steps; EOS of every particle, from its predicted u and rho)."""
         p, comm, nlist = self.p, self.comm, self.nlist
         self.refresh_ghosts(["pos"] + list(GHOST_TENSORS) + ["h", "det_g", "h_lo", "h_hi"])
         if nlist.is_stale(p, self.geometry, comm):
             nlist.build(p, self.geometry, self.boundaries, comm)
             for module in self.modules:
                 module.after_rebuild(self)
-        n = p.n_local
         self.smoothing.density(self)
+        n = p.n_local
+        rows, flags, dt = self.active_rows(), None, self.last_dt
+        if rows is not None:
+            flags = np.zeros(p.n_total, dtype=np.int8)
+            flags[rows] = 1
+            dt = self.block.row_steps(p, rows)
         equation_of_state(self.cfg.hydro.gamma, p.rho[:n], p.u[:n], p.pressure[:n], p.cs[:n])
-        self.viscosity.update(p, self.smoothing, self.last_dt)
+        self.viscosity.update(p, self.smoothing, dt, rows)
         self.refresh_ghosts(["vel"] + list(GHOST_SCALARS + GHOST_TENSORS))
         box3, per3 = self.geometry3
         compute_forces(p, nlist, box3, per3, self.kid, self.smoothing.method == "asph",
                        self.cfg.smoothing.pair_average == "tensor", self.viscosity,
                        self.cfg.hydro.energy_equation == "symmetric", self.needs_gradient,
-                       self.cosmology.viscous_hubble(self.t), self.threads)
+                       self.cosmology.viscous_hubble(self.t), self.threads, rows, flags)
         self.cosmology.expansion_rates(p, n, self.t, self.cfg.hydro.gamma)
         for module in self.modules:
             module.accelerations(self)
-        self.viscosity.after_forces(p, self.smoothing, self.last_dt)
+        self.viscosity.after_forces(p, self.smoothing, dt, rows)
         nlist.steps_since_build += 1
 
     def refresh_ghosts(self, names, mirrored=True):
@@ -336,11 +349,20 @@ class Simulation:
         for module in self.modules:
             dt = min(dt, module.dt_limit(self))
         dt = self.comm.min(dt)
-        span = self.t_end - self.t_start
-        if not math.isfinite(dt) or dt < tc.dt_min * span:
-            raise SimulationError("time.dt_min", f"timestep {dt:.3e} at t = {self.t:.6g} (step {self.step}) "
-                                  f"fell below dt_min * (run length) = {tc.dt_min * span:.3e}")
+        self.check_step(dt)
         return min(dt, self.output_time(self.next_output) - self.t)
+
+    def check_step_count(self):
+        """time.max_steps ends the run."""
+        if self.step >= self.cfg.time.max_steps:
+            raise SimulationError("time.max_steps", f"reached {self.cfg.time.max_steps} steps at t = {self.t:.6g}")
+
+    def check_step(self, dt):
+        """A step (the global one, or block steps' shortest) must be finite and at least dt_min of the run."""
+        span = self.t_end - self.t_start
+        if not math.isfinite(dt) or dt < self.cfg.time.dt_min * span:
+            raise SimulationError("time.dt_min", f"timestep {dt:.3e} at t = {self.t:.6g} (step {self.step}) "
+                                  f"fell below dt_min * (run length) = {self.cfg.time.dt_min * span:.3e}")
 
     def advance(self, dt):
         """One kick-drift-kick step of length dt, in the canonical momentum p = a v (p = v without
@@ -380,6 +402,11 @@ class Simulation:
         self.smoothing.finish(p, rate_dt)
         for module in self.modules:
             module.after_step(self)
+        self.close_step(dt)
+
+    def close_step(self, dt):
+        """The end of a step (block steps: of a substep) of length dt: health checks, the step's log line."""
+        p = self.p
         self.step += 1
         self.check_state()
         if self.cfg.output.check_ids:
@@ -394,11 +421,16 @@ class Simulation:
         for key, value in self.scene.step_counts(self.cfg, p).items():
             self.step_max[key] = max(self.step_max.get(key, 0), self.comm.sum(value))
 
-    def count_viscous_loss(self, half):
-        """The heat a half kick would have added had the caustic gate let every pair heat."""
+    def count_viscous_loss(self, half, rows=None):
+        """The heat a half kick would have added had the caustic gate let every pair heat (block steps:
+        the kicks of slots `rows`, `half` their half steps)."""
         n = self.p.n_local
-        if self.viscosity.switch == "caustic" and n:
+        if self.viscosity.switch != "caustic" or not n:
+            return
+        if rows is None:
             self.viscous_loss += half * float(np.dot(self.p.mass[:n], self.p.dudt_lost[:n]))
+        else:
+            self.viscous_loss += float(np.sum(half * self.p.mass[rows] * self.p.dudt_lost[rows]))
 
     def step_statistics(self):
         """(caustic-flagged particles, work imbalance) of this step in one collective: the work of a
@@ -595,16 +627,19 @@ class Simulation:
         every = self.cfg.output.checkpoint_every
         try:
             while self.next_output < self.cfg.output.snapshots:
-                if self.step >= tc.max_steps:
-                    raise SimulationError("time.max_steps", f"reached {tc.max_steps} steps at t = {self.t:.6g}")
+                self.check_step_count()
                 try:
                     stop.check(self.comm)
                 except stop.Interrupted as exc:
                     exc.checkpoint = self.write_checkpoint(out_dir)
                     raise
+                steps_before = self.step
                 try:
-                    dt = self.timestep()
-                    self.advance(dt)
+                    if self.block is None:
+                        dt = self.timestep()
+                        self.advance(dt)
+                    else:
+                        dt = self.block.advance(self)
                 except SimulationError as exc:
                     if exc.field == "hydro":
                         snapshot, report = self.write_failure(out_dir, exc)
@@ -615,7 +650,7 @@ class Simulation:
                 if self.t >= self.output_time(self.next_output) * (1 - 1e-12):
                     self.t = self.output_time(self.next_output)
                     self.write_snapshot(out_dir)
-                elif every and self.step % every == 0:
+                elif every and self.step // every > steps_before // every:
                     self.write_checkpoint(out_dir)
         finally:
             self.run_log.close()
@@ -668,7 +703,8 @@ class Simulation:
             "final_scale_factor": self.cosmology.a(self.t),
             "wall_s": wall,
             "peak_memory_mb_per_rank": self.comm.allgather(peak_memory_mb()),
-            "particle_updates_per_s": n_global * steps / wall if wall > 0 else 0.0,
+            "particle_updates_per_s": self.particle_updates(n_global, steps) / wall if wall > 0 else 0.0,
+            "time_stepping": self.stepping_summary(),
             "errors": errors,
             "conservation": dict(relative_change(self.initial_totals, final),
                                  viscous_loss=self.comm.sum(self.viscous_loss) / abs(self.initial_totals["energy"])),
@@ -686,6 +722,23 @@ class Simulation:
             "diagnostics": dict(self.final_diagnostics(), **self.step_max),
             "snapshots": [os.path.basename(s) for s in self.snapshots_written],
         }
+
+
+    def particle_updates(self, n_global, steps):
+        """Particles computed over the run: every particle every step, or (block steps) the active ones."""
+        if self.block is None:
+            return n_global * steps
+        return self.comm.sum(self.block.counts["particle_updates"])
+
+    def stepping_summary(self):
+        """summary.json `time_stepping`: the scheme and, for block steps, what it did."""
+        if self.block is None:
+            return {"scheme": "global"}
+        counts = self.block.counts
+        return {"scheme": "block", "top_steps": counts["top_steps"], "substeps": counts["substeps"],
+                "particle_updates": self.comm.sum(counts["particle_updates"]),
+                "woken": self.comm.sum(counts["woken"]), "deepest_bin": self.comm.max(counts["deepest_bin"]),
+                "below_own_limit": self.comm.sum(counts["below_own_limit"])}
 
 
 def global_extent(comm, x):
@@ -718,6 +771,7 @@ def run_gas_fields(scene, cfg):
     level = gradient_level(cfg, Viscosity(cfg, scene.dimension))
     wanted |= {"vgrad"} if level else set()
     wanted |= {"vcorr"} if level == 2 else set()
+    wanted |= set(BLOCK_FIELDS) if cfg.time.stepping == "block" else set()
     for name in scene.physics:
         if name in PHYSICS_MODULES:
             wanted |= set(PHYSICS_MODULES[name].snapshot_fields.values())

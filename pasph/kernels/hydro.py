@@ -18,7 +18,7 @@ from .sph_kernel import KAPPA, NORM, w_dw
 
 @njit(cache=True, nogil=True)
 def density_h(pos, mass, h, rho, n_local, offsets, neighbours, list_radius, dim, box, periodic,
-              kid, eta_k, tol, max_iter, h_min, h_max, outside, row_lo=0, row_hi=-1):
+              kid, eta_k, tol, max_iter, h_min, h_max, outside, row_lo=0, row_hi=-1, rows=None):
     """Solve rho_i(h_i) h_i^D = m_i eta_k^D per local particle by safeguarded Newton.
 
     rho_i = sum_j m_j W(r_ij, h_i) (gather, own h, self term included).  h is
@@ -31,21 +31,24 @@ def density_h(pos, mass, h, rho, n_local, offsets, neighbours, list_radius, dim,
     far below tol), and rho is taken from the constraint rho_i = m_i (eta_k / h_i)^D it then satisfies
     to ~tol^2, without summing again (as Phantom defines it); a step that a bound clips is summed again.
     Rows [row_lo, row_hi) only (all local rows by default; rows are independent, so threads may take
-    disjoint ranges).  Returns (n_outside_list, max_iterations_used).
+    disjoint ranges); with `rows` (block steps: the active slots, ascending) positions [row_lo, row_hi)
+    of it.  Returns (n_outside_list, max_iterations_used).
     """
     if row_hi < 0:
-        row_hi = n_local
+        row_hi = n_local if rows is None else rows.shape[0]
     kappa = KAPPA[kid]
     norm = NORM[kid, dim - 1]
     w0, _ = w_dw(kid, dim, 0.0)
     n_outside = 0
     worst = 0
     longest = 0
-    for i in range(row_lo, row_hi):
+    for ii in range(row_lo, row_hi):
+        i = ii if rows is None else rows[ii]
         longest = max(longest, offsets[i + 1] - offsets[i])
     r_near = np.empty(longest)
     m_near = np.empty(longest)
-    for i in range(row_lo, row_hi):
+    for ii in range(row_lo, row_hi):
+        i = ii if rows is None else rows[ii]
         outside[i] = 0
         target = mass[i] * eta_k ** dim
         hi_cap = min(h_max, list_radius[i] / kappa)
@@ -351,7 +354,8 @@ def conduction(alpha_u, rho_i, rho_j, p_i, p_j, du_ij, gr, r):
 def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat,
                  inversion, n_local, offsets, neighbours, dim, box, periodic, kid, aniso, tensor_average,
                  alpha_beta_ratio, eps2, symmetric_energy, alpha_u, want_gradient, hubble, unheated,
-                 acc, dudt, divv, curlv, vsig, vgrad, vcorr, dudt_lost, threads=1, visc_length=None):
+                 acc, dudt, divv, curlv, vsig, vgrad, vcorr, dudt_lost, threads=1, visc_length=None, rows=None,
+                 active=None):
     """Momentum and energy equations with Monaghan artificial viscosity, SPH or ASPH.
 
     dv_i/dt = -sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2 + Pi_ij) grad W_ij
@@ -394,13 +398,17 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     Comoving runs pass peculiar velocities and `hubble` = a H: the viscosity, its heating and the
     signal speed then see the physical velocity difference v_ij + a H r_ij (Hubble flow included);
     the pdV term and the velocity gradient stay peculiar (the driver adds the expansion terms).
+    Block steps (SPH): `rows`, the active slots in ascending order, and `active` (1 on them, over every
+    slot) compute those rows only; every other row keeps its values.
     """
     if aniso and want_gradient < 1:
         raise ValueError("ASPH sums the velocity gradient (H evolves with it): want_gradient must be 1 or 2")
-    zero_force_outputs(n_local, dim, cs, want_gradient, acc, dudt, divv, vsig, vgrad, vcorr, dudt_lost)
+    if aniso and rows is not None:
+        raise ValueError("block steps compute SPH forces only")
+    zero_force_outputs(n_local, dim, cs, want_gradient, acc, dudt, divv, vsig, vgrad, vcorr, dudt_lost, rows)
     visc_length = 0.5 * KAPPA[kid] if visc_length is None else float(visc_length)
     curl = np.zeros((n_local, 3))      # |curl v| needs its components summed first
-    chunks = row_chunks(offsets, n_local, threads)
+    chunks = row_chunks(offsets, n_local, threads, rows)
 
     def pass_over(c):
         lo, hi = chunks[c]
@@ -413,16 +421,18 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
             sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, lo, hi,
                        offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2,
                        visc_length, symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, divv, curl,
-                       vsig, vgrad, vcorr, dudt_lost)
+                       vsig, vgrad, vcorr, dudt_lost, rows, active)
 
     run_chunks(pass_over, len(chunks))
-    finish_velocity_derivatives(n_local, dim, rho, want_gradient, divv, curl, curlv, vgrad, vcorr)
+    finish_velocity_derivatives(n_local, dim, rho, want_gradient, divv, curl, curlv, vgrad, vcorr, rows)
 
 
 @njit(cache=True)
-def zero_force_outputs(n_local, dim, cs, want_gradient, acc, dudt, divv, vsig, vgrad, vcorr, dudt_lost):
-    """The sums both members of a pair add to start at zero (the signal speed at 2 c_i)."""
-    for i in range(n_local):
+def zero_force_outputs(n_local, dim, cs, want_gradient, acc, dudt, divv, vsig, vgrad, vcorr, dudt_lost, rows=None):
+    """The sums both members of a pair add to start at zero (the signal speed at 2 c_i); slots `rows` only
+    when given."""
+    for ii in range(n_local if rows is None else rows.shape[0]):
+        i = ii if rows is None else rows[ii]
         for a in range(dim):
             acc[i, a] = 0.0
         dudt[i] = 0.0
@@ -438,9 +448,11 @@ def zero_force_outputs(n_local, dim, cs, want_gradient, acc, dudt, divv, vsig, v
 
 
 @njit(cache=True)
-def finish_velocity_derivatives(n_local, dim, rho, want_gradient, divv, curl, curlv, vgrad, vcorr):
-    """Divide the summed derivatives by rho_i; div v and |curl v| from the gradient where it was summed."""
-    for i in range(n_local):
+def finish_velocity_derivatives(n_local, dim, rho, want_gradient, divv, curl, curlv, vgrad, vcorr, rows=None):
+    """Divide the summed derivatives by rho_i; div v and |curl v| from the gradient where it was summed
+    (slots `rows` only when given)."""
+    for ii in range(n_local if rows is None else rows.shape[0]):
+        i = ii if rows is None else rows[ii]
         inv_rho = 1.0 / rho[i]
         if want_gradient > 0:
             div_sum = 0.0
@@ -467,18 +479,25 @@ def finish_velocity_derivatives(n_local, dim, rho, want_gradient, divv, curl, cu
 def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, row_lo, row_hi,
                offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2, visc_length,
                symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, divv, curl, vsig, vgrad, vcorr,
-               dudt_lost):
+               dudt_lost, rows=None, active=None):
     """`hydro_forces` with a scalar h: the kernel W(r, h) of each member (their mean gradient, or with
     `tensor_average` that of W(r, (h_i + h_j) / 2)).  Vectors are held as scalar components (arrays of
     three would live in memory, not registers: 1.3x on this loop).  Sums the velocity gradient
-    (`want_gradient` >= 1) or div v and the curl's components un-normalised."""
+    (`want_gradient` >= 1) or div v and the curl's components un-normalised.  Block steps: `rows` (the
+    active slots, ascending; [row_lo, row_hi) are positions in it) and `active` (1 on those slots): a pair
+    with an inactive member updates the active one only."""
     kappa = KAPPA[kid]
     norm = NORM[kid, dim - 1]
     y_axis = dim > 1
     z_axis = dim > 2
     slot = np.empty((h.shape[0], 3))
     sph_slot_terms(h, pressure, rho, dim, norm, slot)
-    for i in range(row_lo, row_hi):
+    if row_hi <= row_lo:
+        return
+    j_lo = row_lo if rows is None else rows[row_lo]          # the slots of this range
+    j_hi = row_hi if rows is None else rows[row_hi - 1] + 1
+    for ii in range(row_lo, row_hi):
+        i = ii if rows is None else rows[ii]
         hi = h[i]
         mi = mass[i]
         si2 = (kappa * hi) ** 2
@@ -501,7 +520,7 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
         vs = 0.0
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbours[k]
-            mine_j = row_lo <= j < row_hi      # j's sums are this range's to write
+            mine_j = j_lo <= j < j_hi and (active is None or active[j] != 0)   # j's sums are this range's
             if mine_j and j < i:
                 continue                    # visited from j's row
             dx0 = min_image(xi0 - pos[j, 0], box, periodic, 0)

@@ -8,9 +8,12 @@ import numpy as np
 _POOLS = {}
 
 
-def row_chunks(offsets, n_rows, parts):
+def row_chunks(offsets, n_rows, parts, rows=None):
     """`parts` contiguous row ranges [(lo, hi), ...] holding about equal shares of the list entries
-    (fewer when there are fewer rows)."""
+    (fewer when there are fewer rows); with `rows` (block steps: the active slots), ranges of positions in it."""
+    if rows is not None:
+        offsets = np.concatenate(([0], np.cumsum(np.diff(offsets)[rows])))
+        n_rows = len(rows)
     parts = max(1, min(int(parts), n_rows))
     if parts == 1:
         return [(0, n_rows)]

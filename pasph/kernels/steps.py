@@ -71,3 +71,58 @@ def slot_displacements(pos, pos_at_build, n, dim, box, periodic, out):
         out[i] = math.sqrt(d2)
         largest = max(largest, out[i])
     return largest
+
+
+@njit(cache=True, error_model="numpy")
+def own_steps(length, vsig, acc, u, dudt, n, dim, courant, accel_factor, energy_factor, out):
+    """Each of slots [0, n)'s own step (block steps): the `step_limits` of that slot alone, times their
+    factors, into `out` (inf where nothing limits it, NaN where a NaN takes part)."""
+    for i in range(n):
+        dt = courant * (length[i] / vsig[i])
+        a2 = 0.0
+        for d in range(dim):
+            a2 += acc[i, d] * acc[i, d]
+        if a2 > 0.0 or a2 != a2:
+            dt = _min_nan(dt, accel_factor * math.sqrt(length[i] / math.sqrt(a2)))
+        if dudt[i] < 0.0 or dudt[i] != dudt[i]:
+            dt = _min_nan(dt, energy_factor * (u[i] / -dudt[i]))
+        out[i] = dt
+
+
+@njit(cache=True)
+def neighbour_step_cap(rows, offsets, neighbours, tick_begin, tick_end, factor, out):
+    """out[k] = factor x the shortest step (tick_end - tick_begin) among the neighbours of slot rows[k]
+    (2^62 where it has none): the longest step the bin limiter lets it take."""
+    for k in range(rows.shape[0]):
+        i = rows[k]
+        cap = 1 << 62
+        for m in range(offsets[i], offsets[i + 1]):
+            j = neighbours[m]
+            step = tick_end[j] - tick_begin[j]
+            if step > 0 and factor * step < cap:
+                cap = factor * step
+        out[k] = cap
+
+
+@njit(cache=True)
+def wake_ends(n, offsets, neighbours, tick_begin, tick_end, tick_now, factor, out):
+    """The bin limiter's wake-up: for each of slots [0, n) in mid-step (tick_end > tick_now), the tick its
+    step must end by, tick_now + factor x the shortest step of a neighbour starting one at tick_now, when
+    that is earlier than its own end; else its own end.  Returns how many were cut short."""
+    woken = 0
+    for i in range(n):
+        out[i] = tick_end[i]
+        if tick_end[i] <= tick_now:
+            continue
+        shortest = 1 << 62
+        for m in range(offsets[i], offsets[i + 1]):
+            j = neighbours[m]
+            if tick_begin[j] == tick_now:
+                shortest = min(shortest, tick_end[j] - tick_begin[j])
+        own = tick_end[i] - tick_begin[i]
+        if shortest < (1 << 62) and own > factor * shortest:
+            end = tick_now + factor * shortest
+            if end < tick_end[i]:
+                out[i] = end
+                woken += 1
+    return woken

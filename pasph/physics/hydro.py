@@ -11,11 +11,12 @@ def equation_of_state(gamma, rho, u, pressure, cs):
 
 
 def compute_forces(p, nlist, box3, periodic3, kid, aniso, tensor_average, viscosity, symmetric_energy,
-                   want_gradient, hubble=0.0, threads=1):
+                   want_gradient, hubble=0.0, threads=1, rows=None, active=None):
     """Accelerations, du/dt, velocity gradient (`want_gradient` 1; 2 adds its correction matrix), div v,
     |curl v| and signal speeds of the local particles,
     and the rate at which the caustic switch's gate drops viscous heat (`dudt_lost`); comoving runs:
-    `hubble` = a H adds the Hubble flow to the viscosity's velocity differences; `threads` row ranges at once."""
+    `hubble` = a H adds the Hubble flow to the viscosity's velocity differences; `threads` row ranges at once;
+    block steps: only the slots `rows` (ascending), flagged in `active`."""
     H, G, det_g = p.optional("H"), p.optional("G"), p.optional("det_g")   # SPH carries and reads no tensor
     metric = G
     if aniso:
@@ -26,4 +27,4 @@ def compute_forces(p, nlist, box3, periodic3, kid, aniso, tensor_average, viscos
                  periodic3, kid, aniso, tensor_average, viscosity.beta_over_alpha, viscosity.eps2, symmetric_energy,
                  viscosity.conductivity, want_gradient, hubble, viscosity.unheated,
                  p.acc, p.dudt, p.divv, p.curlv, p.vsig, p.optional("vgrad"), p.optional("vcorr"), p.dudt_lost,
-                 threads, viscosity.length)
+                 threads, viscosity.length, rows, active)

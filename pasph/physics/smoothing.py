@@ -77,13 +77,14 @@ class SPHSmoothing:
             n = p.n_local
             outside = np.zeros(n, dtype=np.int8)
             usable = nlist.usable
-            chunks = row_chunks(nlist.offsets, n, sim.threads)
+            active = sim.active_rows()        # None: every row (block steps: those whose step ends)
+            chunks = row_chunks(nlist.offsets, n, sim.threads, active)
             results = [None] * len(chunks)
 
             def rows(c):
                 results[c] = density_h(p.pos, p.mass, p.h, p.rho, n, nlist.offsets, nlist.neighbours, usable,
                                        self.dim, box3, per3, self.kid, self.eta_k, self.tol, self.max_iter,
-                                       self.h_min, self.h_max, outside, *chunks[c])
+                                       self.h_min, self.h_max, outside, *chunks[c], active)
 
             run_chunks(rows, len(chunks))
             n_out = sum(r[0] for r in results)

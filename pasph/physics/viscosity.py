@@ -63,60 +63,67 @@ class Viscosity:
         p.inversion[:n] = 0.0
         p.dudt_lost[:n] = 0.0
 
-    def update(self, p, smoothing, dt):
-        """Before the force pass: flags and limiters from the last velocity derivatives."""
+    def update(self, p, smoothing, dt, rows=None):
+        """Before the force pass: flags and limiters from the last velocity derivatives (block steps: of the
+        slots `rows` only, `dt` their own steps)."""
         n = p.n_local
+        sel = slice(0, n) if rows is None else rows
         if self.needs_gradient or smoothing.method == "asph":
-            p.caustic[:n] = self.caustic_flags(p, smoothing, dt)
+            p.caustic[sel] = self.caustic_flags(p, smoothing, dt, sel)
         if self.switch == "caustic":
             if self.caustic_persist:
                 # a flagged particle stays heated while it is still being compressed
-                still = (p.heat[:n] > 0) & (p.divv[:n] < 0)
-                p.heat[:n] = np.maximum(p.caustic[:n], still)
+                still = (p.heat[sel] > 0) & (p.divv[sel] < 0)
+                p.heat[sel] = np.maximum(p.caustic[sel], still)
             else:
-                p.heat[:n] = p.caustic[:n]
+                p.heat[sel] = p.caustic[sel]
         elif self.switch == "balsara":
-            div = np.abs(p.divv[:n])
-            h_eff = smoothing.smallest_h(p, n)
-            p.balsara[:n] = div / (div + p.curlv[:n] + 1e-4 * p.cs[:n] / h_eff)
+            div = np.abs(p.divv[sel])
+            h_eff = smoothing.smallest_h(p, n)[sel]
+            p.balsara[sel] = div / (div + p.curlv[sel] + 1e-4 * p.cs[sel] / h_eff)
 
-    def caustic_flags(self, p, smoothing, dt):
+    def caustic_flags(self, p, smoothing, dt, sel):
         """1 where an axis of H is predicted to collapse within caustic_steps timesteps; also sets
-        `inversion` = 1/tau of the fastest-collapsing axis (0 where none collapses)."""
+        `inversion` = 1/tau of the fastest-collapsing axis (0 where none collapses); of the slots `sel`."""
         n = p.n_local
-        if dt <= 0 or n == 0:
-            p.inversion[:n] = 0.0
-            return np.zeros(n, dtype=np.int8)
+        if np.all(np.asarray(dt) <= 0) or n == 0:
+            p.inversion[sel] = 0.0
+            return np.zeros(n, dtype=np.int8)[sel]
         rates = np.empty(n)
         collapse_rates(p.vgrad, p.optional("H"), n, self.dim, smoothing.method == "asph", rates)
-        np.maximum(-rates, 0.0, out=p.inversion[:n])
+        rates = rates[sel]
+        p.inversion[sel] = np.maximum(-rates, 0.0)
         return (rates * self.caustic_steps * dt < -1.0).astype(np.int8)
 
-    def after_forces(self, p, smoothing, dt):
-        """After the force pass: advance the time-dependent alphas with the new div v."""
+    def after_forces(self, p, smoothing, dt, rows=None):
+        """After the force pass: advance the time-dependent alphas with the new div v (block steps: of the
+        slots `rows` only, `dt` their own steps)."""
         n = p.n_local
-        if dt <= 0 or self.switch not in ("morris_monaghan", "cullen_dehnen"):
-            p.divv_old[:n] = p.divv[:n]
+        sel = slice(0, n) if rows is None else rows
+        if np.all(np.asarray(dt) <= 0) or self.switch not in ("morris_monaghan", "cullen_dehnen"):
+            p.divv_old[sel] = p.divv[sel]
             return
-        h_eff = smoothing.smallest_h(p, n)
-        alpha = p.alpha[:n]
+        h_eff = smoothing.smallest_h(p, n)[sel]
+        alpha = p.alpha[sel]
+        divv, cs = p.divv[sel], p.cs[sel]
         if self.switch == "morris_monaghan":
-            source = np.maximum(-p.divv[:n], 0.0)
-            rate = self.decay * p.cs[:n] / h_eff + source
-            target = (self.decay * p.cs[:n] / h_eff * self.alpha_min + source * self.alpha) / rate
-            alpha[:] = target + (alpha - target) * np.exp(-rate * dt)
+            source = np.maximum(-divv, 0.0)
+            rate = self.decay * cs / h_eff + source
+            target = (self.decay * cs / h_eff * self.alpha_min + source * self.alpha) / rate
+            p.alpha[sel] = target + (alpha - target) * np.exp(-rate * dt)
         else:
-            ddiv = (p.divv[:n] - p.divv_old[:n]) / dt
-            strain = 0.5 * (p.vgrad[:n] + np.swapaxes(p.vgrad[:n], 1, 2))
-            shear = strain - np.eye(self.dim) * (p.divv[:n] / self.dim)[:, None, None]
+            vgrad, vsig = p.vgrad[sel], p.vsig[sel]
+            ddiv = (divv - p.divv_old[sel]) / dt
+            strain = 0.5 * (vgrad + np.swapaxes(vgrad, 1, 2))
+            shear = strain - np.eye(self.dim) * (divv / self.dim)[:, None, None]
             shear2 = (shear ** 2).sum(axis=(1, 2))
-            d2 = (2.0 * p.divv[:n]) ** 2
+            d2 = (2.0 * divv) ** 2
             xi = np.where(d2 + shear2 > 0, d2 / np.maximum(d2 + shear2, 1e-300), 0.0)
             a_term = xi * np.maximum(-ddiv, 0.0)
             support = 2.0 * h_eff
-            local = self.alpha * a_term / (a_term + p.vsig[:n] ** 2 / support ** 2)
+            local = self.alpha * a_term / (a_term + vsig ** 2 / support ** 2)
             local = np.maximum(local, self.alpha_min)
-            tau = support / (2.0 * self.decay * p.vsig[:n])
+            tau = support / (2.0 * self.decay * vsig)
             decayed = local + (alpha - local) * np.exp(-dt / tau)
-            alpha[:] = np.where(alpha < local, local, decayed)
-        p.divv_old[:n] = p.divv[:n]
+            p.alpha[sel] = np.where(alpha < local, local, decayed)
+        p.divv_old[sel] = p.divv[sel]

@@ -66,6 +66,23 @@ def test_one_two_three_ranks_agree(tmp_path, scene, method):
             assert np.max(np.abs(one[name] - many[name])) <= 1e-12 * scale, f"{ranks} ranks: {name}"
 
 
+@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+def test_block_steps_agree_on_one_two_three_ranks(tmp_path):
+    """Block steps on N ranks: the same bins, wake-ups and updates (the limiter reads ghosts' steps), and
+    the same particles to round-off."""
+    sets = ["initial.n_side=32", "time.t_end=0.03", "time.stepping=block"]
+    one, _ = run(tmp_path / "n1", "sedov2d", sets, 1)
+    counts = json.loads((tmp_path / "n1" / "summary.json").read_text())["time_stepping"]
+    assert counts["woken"] > 0 and counts["deepest_bin"] >= 3
+    for ranks in (2, 3):
+        many, _ = run(tmp_path / f"n{ranks}", "sedov2d", sets, ranks)
+        assert json.loads((tmp_path / f"n{ranks}" / "summary.json").read_text())["time_stepping"] == counts
+        assert np.array_equal(one["ParticleIDs"], many["ParticleIDs"])
+        for name in FIELDS:
+            scale = np.max(np.abs(one[name]))
+            assert np.max(np.abs(one[name] - many[name])) <= 1e-12 * scale, f"{ranks} ranks: {name}"
+
+
 def restart(out, snapshot, ranks):
     cmd = [sys.executable, "-m", "pasph", "run", str(snapshot), "--out", str(out), "--quiet"]
     if ranks:

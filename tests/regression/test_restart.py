@@ -16,6 +16,8 @@ from pasph.io.snapshot import read_snapshot
                "viscosity.switch='cullen_dehnen'"]),
     ("sod2d", ["initial.n_dense=48", "time.t_end=0.03", "smoothing.method='asph'",
                "smoothing.velocity_gradient='corrected'"]),
+    ("sedov2d", ["initial.n_side=32", "time.t_end=0.03", "time.stepping='block'",
+                 "viscosity.switch='morris_monaghan'"]),
 ])
 def test_restart_from_a_middle_snapshot_is_bit_identical(run_scene, tmp_path, scene, sets):
     full, out = run_scene(scene, *sets, "output.snapshots=4")

@@ -1,0 +1,86 @@
+"""The pieces of block timesteps: power-of-two bins that nest, the bin limiter and its wake-up, and the
+set-ups it refuses."""
+import numpy as np
+import pytest
+
+from pasph.cli import load_scene
+from pasph.core.block_steps import BlockSteps, power_of_two_floor
+from pasph.core.config import ConfigError
+from pasph.core.simulation import Simulation
+from pasph.kernels.steps import neighbour_step_cap, wake_ends
+from pasph.parallel.comm import Comm
+
+
+def test_power_of_two_floor_is_exact_up_to_2_to_the_62():
+    xs = np.array([1, 2, 3, 5, 7, 8, 9, 1023, 1024, 1025, 2**50 - 1, 2**50, 2**53 + 1, 2**62 - 1, 2**62],
+                  dtype=np.int64)
+    expected = np.array([1 << (int(x).bit_length() - 1) for x in xs], dtype=np.int64)
+    assert np.array_equal(power_of_two_floor(xs), expected)
+
+
+def block_steps(max_bins=10, limiter=2):
+    _, cfg = load_scene("sod1d", [f"time.max_bins={max_bins}", f"time.bin_limiter={limiter}",
+                                  "time.stepping=block"])
+    steps = BlockSteps(cfg)
+    steps.tick_dt = 1.0 / steps.ticks
+    return steps
+
+
+@pytest.mark.parametrize("tick", [0, 1, 6, 8, 96, 512, 1000, 1023])
+def test_bins_are_powers_of_two_within_the_limit_that_nest(tick):
+    steps = block_steps()
+    rng = np.random.default_rng(tick)
+    own = 10.0 ** rng.uniform(-3.5, 0.5, 500)              # limits from below a tick to above the top step
+    ticks = steps.bin_ticks(own, tick, None, len(own))
+    assert np.all(ticks >= 1) and np.array_equal(ticks & (ticks - 1), np.zeros_like(ticks))   # powers of two
+    assert np.all(tick % ticks == 0)                                   # each starts on a multiple of itself
+    assert np.all(tick + ticks <= steps.ticks)                         # and ends by the top step's end
+    within = own >= steps.tick_dt
+    assert np.all(ticks[within] * steps.tick_dt <= own[within])
+    # the longest such step: doubling it breaks the limit, the alignment or the top step's end
+    doubled = 2 * ticks
+    assert np.all((doubled * steps.tick_dt > own) | (tick % doubled != 0) | (tick + doubled > steps.ticks)
+                  | ~within)
+    assert steps.counts["below_own_limit"] == np.count_nonzero(~within)
+
+
+def chain_list(pairs, n):
+    """A symmetric neighbour list (offsets, neighbours) over n slots from undirected pairs."""
+    rows = [[] for _ in range(n)]
+    for a, b in pairs:
+        rows[a].append(b)
+        rows[b].append(a)
+    offsets = np.concatenate(([0], np.cumsum([len(r) for r in rows]))).astype(np.int64)
+    return offsets, np.array([j for r in rows for j in r], dtype=np.int64)
+
+
+def test_limiter_caps_a_new_step_at_four_times_the_shortest_neighbour():
+    offsets, neighbours = chain_list([(0, 1), (1, 2), (2, 3)], 4)
+    begin = np.array([0, 0, 0, 0], dtype=np.int64)
+    end = np.array([64, 2, 64, 64], dtype=np.int64)
+    cap = np.empty(4, dtype=np.int64)
+    neighbour_step_cap(np.arange(4), offsets, neighbours, begin, end, 4, cap)
+    assert cap.tolist() == [8, 256, 8, 256]
+
+
+def test_wake_up_cuts_short_a_long_step_next_to_a_short_new_one():
+    # 0 starts a 1-tick step at tick 8; 1 (its neighbour, mid-way through 64 ticks) must end by 8 + 4;
+    # 2 is no neighbour of 0; 3 is, but its 4-tick step is within the limit
+    offsets, neighbours = chain_list([(0, 1), (0, 3), (1, 2)], 4)
+    begin = np.array([8, 0, 0, 8], dtype=np.int64)
+    end = np.array([9, 64, 64, 12], dtype=np.int64)
+    out = np.empty(4, dtype=np.int64)
+    woken = wake_ends(4, offsets, neighbours, begin, end, 8, 4, out)
+    assert woken == 1
+    assert out.tolist() == [9, 12, 64, 12]
+
+
+@pytest.mark.parametrize("scene, sets, words", [
+    ("sod1d", ["smoothing.method=asph"], "SPH"),
+    ("pancake1d", ["smoothing.method=sph"], "hydrodynamics alone"),
+])
+def test_block_steps_refuse_what_they_do_not_cover(scene, sets, words):
+    s, cfg = load_scene(scene, sets + ["time.stepping=block"])
+    with pytest.raises(ConfigError, match=words) as err:
+        Simulation.from_scene(s, cfg, Comm())
+    assert err.value.args[0].startswith("time.stepping")

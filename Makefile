@@ -81,9 +81,11 @@ bench-memory: setup
 bench-trade: setup
 	$(BIN)/python bench/trade.py
 
-# What block timesteps could save at most on the pancake and the HDM universe, from their global-step runs (~2 min).
+# What block timesteps could save at most on the pancake and the HDM universe, from their global-step runs, then
+# the block scheme itself against the global step on Sedov, Noh and Sod (~2 + ~3 min).
 bench-blocks: setup
 	$(BIN)/python bench/block_potential.py
+	$(BIN)/python bench/block_steps.py
 
 # Toro's tests 1-5 and Sod tubes at pressure ratios 1e3-1e10, SPH and ASPH (tests/extremes runs them smaller).
 bench-extremes: setup
@@ -108,5 +110,5 @@ $(PYSPH)/.installed-stamp:
 	touch $@
 
 clean:
-	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md bench/hdm.json bench/hdm.md bench/extremes.json bench/extremes.md bench/memory.json bench/memory.md bench/peers.json bench/peers.md \
+	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md bench/hdm.json bench/hdm.md bench/extremes.json bench/extremes.md bench/memory.json bench/memory.md bench/peers.json bench/peers.md bench/block_steps.json bench/block_steps.md \
 		bench/trade.json bench/trade.md bench/trade_quick* .pytest_cache

@@ -30,12 +30,9 @@ from .config import ConfigError
 
 
 def check_block_support(scene, cfg):
-    """Block steps cover SPH hydrodynamics: refuse what they do not (one line naming it)."""
+    """Block steps cover hydrodynamics (SPH and ASPH): refuse what they do not (one line naming it)."""
     if cfg.time.stepping != "block":
         return
-    if cfg.smoothing.method != "sph":
-        raise ConfigError("time.stepping", "block steps run SPH (smoothing.method = sph) in this release; "
-                          "ASPH takes time.stepping = global")
     others = [name for name in scene.physics if name != "hydro"]
     if others:
         raise ConfigError("time.stepping", f"block steps run hydrodynamics alone in this release; {scene.name} "
@@ -81,6 +78,8 @@ class BlockSteps:
         self.t0 = sim.t
         p.tick_begin[:n] = 0
         p.tick_end[:n] = self.bin_ticks(own, 0, p, n)
+        if "uncorrected" in p.arrays:
+            p.uncorrected[:n] = 0
         rows = np.arange(n)
         while True:                           # the limiter over the whole set: until no step shortens
             sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)
@@ -108,7 +107,7 @@ class BlockSteps:
         dt = (tick_next - tick) * self.tick_dt
         p.pos[:n] += dt * p.vel_half[:n]
         sim.boundaries.apply(p.pos[:n], p.vel_half[:n], keep_x=sim.decomposition is not None)
-        sim.smoothing.predict(p, dt)
+        sim.smoothing.predict_block(p, dt, (tick_next - p.tick_begin[:n]) * self.tick_dt)
         p.rho[:n] *= np.exp(-p.divv[:n] * dt)
         lag = (tick_next - 0.5 * (p.tick_begin[:n] + p.tick_end[:n])) * self.tick_dt   # t - t_mid of each step
         np.add(p.vel_half[:n], lag[:, None] * p.acc[:n], out=p.vel[:n])
@@ -125,6 +124,7 @@ class BlockSteps:
         p.vel[rows] = p.vel_half[rows] + half[:, None] * p.acc[rows]
         p.u[rows] = p.u_half[rows] + half * p.dudt[rows]
         sim.count_viscous_loss(half, rows)
+        sim.smoothing.finish_rows(p, rows, 2.0 * half)
         self.counts["substeps"] += 1
         self.counts["particle_updates"] += len(rows)
         if tick_next < self.ticks:            # at the top step's end the next top step sets every step
@@ -162,6 +162,7 @@ class BlockSteps:
         p.vel_half[rows] = p.vel[rows] + half[:, None] * p.acc[rows]
         p.u_half[rows] = p.u[rows] + half * p.dudt[rows]
         sim.count_viscous_loss(half, rows)
+        sim.smoothing.begin_steps(p, rows)
         steps = p.tick_end[rows] - p.tick_begin[rows]
         if len(steps):
             self.counts["deepest_bin"] = max(self.counts["deepest_bin"],

@@ -771,7 +771,8 @@ def run_gas_fields(scene, cfg):
     level = gradient_level(cfg, Viscosity(cfg, scene.dimension))
     wanted |= {"vgrad"} if level else set()
     wanted |= {"vcorr"} if level == 2 else set()
-    wanted |= set(BLOCK_FIELDS) if cfg.time.stepping == "block" else set()
+    if cfg.time.stepping == "block":
+        wanted |= set(BLOCK_FIELDS) | ({"uncorrected"} if cfg.smoothing.method == "asph" else set())
     for name in scene.physics:
         if name in PHYSICS_MODULES:
             wanted |= set(PHYSICS_MODULES[name].snapshot_fields.values())

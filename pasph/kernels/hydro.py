@@ -398,13 +398,11 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     Comoving runs pass peculiar velocities and `hubble` = a H: the viscosity, its heating and the
     signal speed then see the physical velocity difference v_ij + a H r_ij (Hubble flow included);
     the pdV term and the velocity gradient stay peculiar (the driver adds the expansion terms).
-    Block steps (SPH): `rows`, the active slots in ascending order, and `active` (1 on them, over every
+    Block steps: `rows`, the active slots in ascending order, and `active` (1 on them, over every
     slot) compute those rows only; every other row keeps its values.
     """
     if aniso and want_gradient < 1:
         raise ValueError("ASPH sums the velocity gradient (H evolves with it): want_gradient must be 1 or 2")
-    if aniso and rows is not None:
-        raise ValueError("block steps compute SPH forces only")
     zero_force_outputs(n_local, dim, cs, want_gradient, acc, dudt, divv, vsig, vgrad, vcorr, dudt_lost, rows)
     visc_length = 0.5 * KAPPA[kid] if visc_length is None else float(visc_length)
     curl = np.zeros((n_local, 3))      # |curl v| needs its components summed first
@@ -416,7 +414,7 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
             asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat,
                         inversion, lo, hi, offsets, neighbours, dim, box, periodic, kid, tensor_average,
                         alpha_beta_ratio, eps2, visc_length, symmetric_energy, alpha_u, want_gradient, hubble,
-                        unheated, acc, dudt, vsig, vgrad, vcorr, dudt_lost)
+                        unheated, acc, dudt, vsig, vgrad, vcorr, dudt_lost, rows, active)
         else:
             sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, lo, hi,
                        offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2,
@@ -659,13 +657,14 @@ def add_outer(t, i, dim, w, a0, a1, a2, b0, b1, b2):
 def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat, inversion,
                 row_lo, row_hi, offsets, neighbours, dim, box, periodic, kid, tensor_average,
                 alpha_beta_ratio, eps2, visc_length, symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc,
-                dudt, vsig, vgrad, vcorr, dudt_lost):
+                dudt, vsig, vgrad, vcorr, dudt_lost, rows=None, active=None):
     """`hydro_forces` with tensors: the ASPH kernel W(r, G) = det(G) C w(|G r|) of each member (their
     mean gradient, or with `tensor_average` that of W(r, (G_i + G_j) / 2)) and the viscosity's
     eta_ij = Hbar^-1 r.  Sums the full velocity gradient (`want_gradient` >= 1 always: H evolves
     with it) and its correction matrix (2) un-normalised; `finish_velocity_derivatives` divides.  Vectors,
     M_i, the viscosity's mean H and the sums as scalar components (registers, not memory); the
-    tensor-averaged kernel, which needs a small matrix inverse, uses scratch arrays."""
+    tensor-averaged kernel, which needs a small matrix inverse, uses scratch arrays.  Block steps: `rows` and
+    `active` as in `sph_forces`."""
     kappa = KAPPA[kid]
     norm = NORM[kid, dim - 1]
     kappa2 = kappa * kappa
@@ -676,7 +675,12 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
     hinv = np.zeros((3, 3))
     gmean = np.zeros((3, 3))
     eta = np.zeros(3)
-    for i in range(row_lo, row_hi):
+    if row_hi <= row_lo:
+        return
+    j_lo = row_lo if rows is None else rows[row_lo]          # the slots of this range
+    j_hi = row_hi if rows is None else rows[row_hi - 1] + 1
+    for ii in range(row_lo, row_hi):
+        i = ii if rows is None else rows[ii]
         mi = mass[i]
         pi_term = pressure[i] / (rho[i] * rho[i])
         xi0, xi1, xi2 = pos[i, 0], (pos[i, 1] if y_axis else 0.0), (pos[i, 2] if z_axis else 0.0)
@@ -693,7 +697,7 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
         c00 = c01 = c02 = c10 = c11 = c12 = c20 = c21 = c22 = 0.0     # -sum m_j r_ij (x) grad W_i
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbours[k]
-            mine_j = row_lo <= j < row_hi      # j's sums are this range's to write
+            mine_j = j_lo <= j < j_hi and (active is None or active[j] != 0)   # j's sums are this range's
             if mine_j and j < i:
                 continue                    # visited from j's row
             dx0 = min_image(xi0 - pos[j, 0], box, periodic, 0)
@@ -848,21 +852,22 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
 
 @njit(cache=True, nogil=True)
 def aniso_density(pos, mass, gten, det_g, rho, moment, n_local, offsets, neighbours, dim, box, periodic, kid,
-                  want_moment=True, row_lo=0, row_hi=-1):
+                  want_moment=True, row_lo=0, row_hi=-1, rows=None):
     """ASPH summation density rho_i = sum_j m_j W(r_ij, G_i) (own tensor, self term included), and with
     `want_moment` the second moment of the neighbours in the particle's normalised frame,
     psi_i = sum_j w(eta_ij)^2 eta_hat eta_hat^T, eta = G_i r_ij: isotropic exactly when H matches the
     local particle spacing in every direction (the original ideal-H step reads it).  G and the vectors as
     scalar components (1.7x faster than small arrays; the same numbers).  Rows [row_lo, row_hi) only (all local
-    rows by default)."""
+    rows by default; with `rows`, block steps' active slots, positions [row_lo, row_hi) of it)."""
     if row_hi < 0:
-        row_hi = n_local
+        row_hi = n_local if rows is None else rows.shape[0]
     norm = NORM[kid, dim - 1]
     kappa2 = KAPPA[kid] * KAPPA[kid]
     w0, _ = w_dw(kid, dim, 0.0)
     y_axis = dim > 1
     z_axis = dim > 2
-    for i in range(row_lo, row_hi):
+    for ii in range(row_lo, row_hi):
+        i = ii if rows is None else rows[ii]
         g00, g01, g02, g10, g11, g12, g20, g21, g22 = tensor_components(gten, i, dim)
         xi0, xi1, xi2 = pos[i, 0], (pos[i, 1] if y_axis else 0.0), (pos[i, 2] if z_axis else 0.0)
         s = mass[i] * w0

@@ -106,6 +106,17 @@ class SPHSmoothing:
     def finish(self, p, dt):
         """Nothing: h is already consistent with the density."""
 
+    # block steps (core/block_steps.py): the same three stages per particle
+    def begin_steps(self, p, rows):
+        """Nothing: h keeps no state from a step's start."""
+
+    def predict_block(self, p, dt, elapsed):
+        """h of every local particle over a substep of length dt (`predict`)."""
+        self.predict(p, dt)
+
+    def finish_rows(self, p, rows, dt):
+        """Nothing: h is already consistent with the density."""
+
 
 IDEAL_MODES = {"evolve": 0.0, "ideal": 0.5}   # ideal: a half step of the fixed-point iteration per step
 
@@ -123,6 +134,7 @@ class ASPHSmoothing(SPHSmoothing):
         self.correcting = self.ideal_weight > 0      # whether this step ends with the ideal-H correction
         self.corrected_gradient = sm.velocity_gradient == "corrected"
         self.limiter = Limiter(sm.h_min, h_max, sm.min_axis_ratio)
+        self.due = None              # block steps: the active slots corrected at this step's end
         # the ideal H's shape: the original normalised-moment step (ideal_correction), or a shape
         # estimate per particle (smoothing.ideal_shape), optionally averaged over its neighbours
         self.shape_estimate = self.ideal_weight > 0 and sm.ideal_shape != "normalised_moment"
@@ -175,15 +187,34 @@ class ASPHSmoothing(SPHSmoothing):
     def density(self, sim):
         p = sim.p
         box3, per3 = sim.geometry3
-        # the correction comes every `ideal_every` steps, by the step count (a restart keeps the schedule)
-        self.correcting = self.ideal_weight > 0 and (sim.step + 1) % self.ideal_every == 0
+        rows = sim.active_rows()
+        if rows is None:
+            # the correction comes every `ideal_every` steps, by the step count (a restart keeps the schedule)
+            self.correcting = self.ideal_weight > 0 and (sim.step + 1) % self.ideal_every == 0
+        else:
+            self.due = self.block_corrections(sim, rows)
+            self.correcting = sim.comm.max(len(self.due)) > 0      # the shape estimate is collective
         want_moment = self.correcting and not self.shape_estimate      # the original step reads the pass's moment
-        chunks = row_chunks(sim.nlist.offsets, p.n_local, sim.threads)
+        chunks = row_chunks(sim.nlist.offsets, p.n_local, sim.threads, rows)
         run_chunks(lambda c: aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, p.n_local,
                                            sim.nlist.offsets, sim.nlist.neighbours, self.dim, box3, per3, self.kid,
-                                           want_moment, *chunks[c]), len(chunks))
+                                           want_moment, *chunks[c], rows), len(chunks))
         if self.shape_estimate and self.correcting:
             self.shape_targets(sim)
+
+    def block_corrections(self, sim, rows):
+        """Block steps: the active slots whose ideal-H correction falls at the end of this step.  Corrections
+        come at the ticks that are multiples of `ideal_every` times the shortest active step (every
+        `ideal_every`-th step of the deepest bin; a particle on a step at least that long, at each of its
+        ends) and at the top step's end (every particle, so that a snapshot holds no count and a restart
+        continues bit for bit); each is weighted by the steps it stands for.  The shape estimate is then
+        computed once per correction tick, as the global scheme computes it once per `ideal_every` steps."""
+        p, block = sim.p, sim.block
+        if self.ideal_weight <= 0:
+            return rows[:0]
+        steps = p.tick_end[rows] - p.tick_begin[rows]
+        stride = self.ideal_every * int(sim.comm.min(int(steps.min()) if len(rows) else block.ticks))
+        return rows if block.tick_next % stride == 0 or block.tick_next == block.ticks else rows[:0]
 
     def shape_targets(self, sim):
         """`self.shape_target` of the local particles, the log of each one's unit-determinant ideal H,
@@ -268,6 +299,68 @@ class ASPHSmoothing(SPHSmoothing):
             else:
                 ideal_correction(p.H, p.moment, p.mass, p.rho, n, self.dim, self.eta_k, weight, metric)
             self.set_metric(p, metric, limit=True)
+
+    # block steps: the metric of a particle's step start, the prediction of every particle, the end of the
+    # active ones' steps
+    def begin_steps(self, p, rows):
+        """The metric M0 = G^2 and velocity gradient L0 at the start of the steps of slots `rows`."""
+        g = p.G[rows]
+        p.M0[rows] = g @ g
+        p.L0[rows] = self.velocity_gradient(p, p.n_local)[rows]
+
+    def predict_block(self, p, dt, elapsed):
+        """H of every local particle at the end of a substep: its step's starting metric advected with the
+        starting L over `elapsed` (per particle, the time since its step began)."""
+        if self.mode == "ideal":
+            return
+        n = p.n_local
+        self.set_metric(p, self.advect_each(p.M0[:n], p.L0[:n], elapsed), limit=False)
+
+    def finish_rows(self, p, rows, dt):
+        """`finish` for the slots `rows` (their own steps dt): M over the step with L at its start and end,
+        then the ideal-H correction of those due (`block_corrections`), each by the weight of the steps it
+        stands for, then the limiter."""
+        due = np.isin(rows, self.due)
+        if self.mode != "ideal":
+            metric = self.advect_each(self.advect_each(p.M0[rows], p.L0[rows], 0.5 * dt),
+                                      self.velocity_gradient(p, p.n_local)[rows], 0.5 * dt)
+            self.set_metric_rows(p, rows[~due], metric[~due], limit=True)
+            self.set_metric_rows(p, rows[due], metric[due], limit=False)
+        counts = p.uncorrected[self.due] + 1
+        for count in np.unique(counts):
+            group = self.due[counts == count]
+            weight = 1.0 - (1.0 - self.ideal_weight) ** int(count)
+            metric = np.empty((len(group), self.dim, self.dim))
+            hten, mass, rho = p.H[group], p.mass[group], p.rho[group]
+            if self.shape_estimate:
+                blend_to_shape(hten, np.ascontiguousarray(self.shape_target[group]), mass, rho, len(group), self.dim,
+                               self.eta_k, weight, metric)
+            else:
+                ideal_correction(hten, p.moment[group], mass, rho, len(group), self.dim, self.eta_k, weight, metric)
+            self.set_metric_rows(p, group, metric, limit=True)
+        p.uncorrected[rows] += 1
+        p.uncorrected[self.due] = 0
+
+    def advect_each(self, metric, vgrad, dts):
+        """`advect` with a step per row (block steps: few distinct values, one call each)."""
+        dts = np.broadcast_to(dts, (len(metric),))
+        out = np.empty_like(metric)
+        for dt in np.unique(dts):
+            sel = np.flatnonzero(dts == dt)
+            out[sel] = self.advect(metric[sel], vgrad[sel], float(dt))
+        return out
+
+    def set_metric_rows(self, p, rows, metric, limit):
+        """`set_metric` for the slots `rows` only."""
+        k, dim = len(rows), self.dim
+        if not k:
+            return
+        hten, gten, det_g = np.empty((k, dim, dim)), np.empty((k, dim, dim)), np.empty(k)
+        h, h_lo, h_hi = np.empty(k), np.empty(k), np.empty(k)
+        lim = self.limiter
+        lim.actions += set_from_metric(np.ascontiguousarray(metric), k, dim, lim.h_min, lim.h_max, lim.min_axis_ratio,
+                                       limit, hten, gten, det_g, h, h_lo, h_hi)
+        p.H[rows], p.G[rows], p.det_g[rows], p.h[rows], p.h_lo[rows], p.h_hi[rows] = hten, gten, det_g, h, h_lo, h_hi
 
     def set_metric(self, p, metric, limit):
         """H, G, det G and h of the local particles from the metric M = G^2."""

@@ -1,0 +1,74 @@
+"""Block timesteps against the global step, measured (`make bench-blocks`, after `block_potential.py`).
+
+Each case runs with `time.stepping = global` and `= block` in turn, twice (interleaved, warm: the first
+pair compiles), one core; the table gives the best wall time of each, the particle updates (global:
+particles x steps; block: the active particles summed over substeps), the L1 errors of rho against the
+scene's exact solution and the wall-time ratio global / block.  Writes bench/block_steps.json and .md.
+"""
+import json
+import os
+import platform
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+
+from pasph.cli import load_scene  # noqa: E402
+from pasph.core.simulation import Simulation  # noqa: E402
+from pasph.parallel.comm import Comm  # noqa: E402
+
+CASES = (
+    ("sedov2d", ["initial.n_side=64"]),
+    ("sedov2d", ["initial.n_side=128"]),
+    ("noh2d", ["initial.n_side=64"]),
+    ("sod2d", ["initial.n_dense=128"]),
+)
+REPEATS = 2
+
+
+def run(scene_name, sets, stepping):
+    scene, cfg = load_scene(scene_name, sets + ["output.snapshots=2", "output.progress=false",
+                                                 f"time.stepping={stepping}"])
+    sim = Simulation.from_scene(scene, cfg, Comm())
+    with tempfile.TemporaryDirectory() as out:
+        s = sim.run(out)
+    updates = (s["time_stepping"]["particle_updates"] if stepping == "block" else s["n_particles"] * s["n_steps"])
+    return {"wall_s": s["wall_s"], "steps": s["n_steps"], "updates": updates, "errors": s["errors"],
+            "energy": s["conservation"]["energy"], "time_stepping": s["time_stepping"],
+            "n_particles": s["n_particles"]}
+
+
+def main():
+    rows = []
+    for scene, sets in CASES:
+        best = {}
+        for _ in range(REPEATS):
+            for stepping in ("global", "block"):
+                r = run(scene, sets, stepping)
+                if stepping not in best or r["wall_s"] < best[stepping]["wall_s"]:
+                    best[stepping] = r
+        rows.append({"scene": scene, "settings": sets, **best,
+                     "wall_ratio": best["global"]["wall_s"] / best["block"]["wall_s"],
+                     "update_ratio": best["global"]["updates"] / best["block"]["updates"]})
+        print(scene, sets, f"wall {rows[-1]['wall_ratio']:.2f}x updates {rows[-1]['update_ratio']:.2f}x", flush=True)
+    meta = {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(), "repeats": REPEATS}
+    with open(os.path.join(HERE, "block_steps.json"), "w") as fh:
+        json.dump({"meta": meta, "rows": rows}, fh, indent=1)
+    lines = [f"{meta['cpu']}, {meta['cores']} cores, one thread, best of {REPEATS} interleaved\n",
+             "| scene | N | global steps | substeps | deepest bin | woken | update ratio | wall global / block s "
+             "| wall ratio | L1(rho) global / block | energy change global / block |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        g, b = r["global"], r["block"]
+        lines.append(f"| {r['scene']} {' '.join(r['settings'])} | {g['n_particles']} | {g['steps']} | {b['steps']} | "
+                     f"{b['time_stepping']['deepest_bin']} | {b['time_stepping']['woken']} | {r['update_ratio']:.2f} | "
+                     f"{g['wall_s']:.2f} / {b['wall_s']:.2f} | {r['wall_ratio']:.2f} | "
+                     f"{g['errors']['rho']:.4g} / {b['errors']['rho']:.4g} | {g['energy']:.1e} / {b['energy']:.1e} |")
+    with open(os.path.join(HERE, "block_steps.md"), "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -67,10 +67,12 @@ def test_one_two_three_ranks_agree(tmp_path, scene, method):
 
 
 @pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
-def test_block_steps_agree_on_one_two_three_ranks(tmp_path):
+@pytest.mark.parametrize("method", ["sph", "asph"])
+def test_block_steps_agree_on_one_two_three_ranks(tmp_path, method):
     """Block steps on N ranks: the same bins, wake-ups and updates (the limiter reads ghosts' steps), and
-    the same particles to round-off."""
-    sets = ["initial.n_side=32", "time.t_end=0.03", "time.stepping=block"]
+    the same particles to round-off (ASPH with the caustic switch: H and the flags on a row subset)."""
+    sets = ["initial.n_side=32", "time.t_end=0.03", "time.stepping=block", f"smoothing.method={method}"]
+    sets += ["viscosity.switch=caustic"] if method == "asph" else []
     one, _ = run(tmp_path / "n1", "sedov2d", sets, 1)
     counts = json.loads((tmp_path / "n1" / "summary.json").read_text())["time_stepping"]
     assert counts["woken"] > 0 and counts["deepest_bin"] >= 3

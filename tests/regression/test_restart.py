@@ -18,6 +18,7 @@ from pasph.io.snapshot import read_snapshot
                "smoothing.velocity_gradient='corrected'"]),
     ("sedov2d", ["initial.n_side=32", "time.t_end=0.03", "time.stepping='block'",
                  "viscosity.switch='morris_monaghan'"]),
+    ("sedov2d", ["initial.n_side=32", "time.t_end=0.03", "time.stepping='block'", "smoothing.method='asph'"]),
 ])
 def test_restart_from_a_middle_snapshot_is_bit_identical(run_scene, tmp_path, scene, sets):
     full, out = run_scene(scene, *sets, "output.snapshots=4")

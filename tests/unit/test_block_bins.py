@@ -75,12 +75,9 @@ def test_wake_up_cuts_short_a_long_step_next_to_a_short_new_one():
     assert out.tolist() == [9, 12, 64, 12]
 
 
-@pytest.mark.parametrize("scene, sets, words", [
-    ("sod1d", ["smoothing.method=asph"], "SPH"),
-    ("pancake1d", ["smoothing.method=sph"], "hydrodynamics alone"),
-])
-def test_block_steps_refuse_what_they_do_not_cover(scene, sets, words):
-    s, cfg = load_scene(scene, sets + ["time.stepping=block"])
-    with pytest.raises(ConfigError, match=words) as err:
+@pytest.mark.parametrize("scene", ["pancake1d", "hdm2d_small"])
+def test_block_steps_refuse_gravity_and_cosmology(scene):
+    s, cfg = load_scene(scene, ["time.stepping=block"])
+    with pytest.raises(ConfigError, match="hydrodynamics alone") as err:
         Simulation.from_scene(s, cfg, Comm())
     assert err.value.args[0].startswith("time.stepping")

@@ -21,6 +21,7 @@ from pasph.parallel.comm import Comm  # noqa: E402
 CASES = (
     ("sedov2d", ["initial.n_side=64"]),
     ("sedov2d", ["initial.n_side=128"]),
+    ("sedov2d", ["initial.n_side=64", "smoothing.method=asph"]),
     ("noh2d", ["initial.n_side=64"]),
     ("sod2d", ["initial.n_dense=128"]),
 )

@@ -7,10 +7,11 @@ that starts on a multiple of itself (so steps nest: a particle can lengthen its 
 longer step's boundary falls).  Each substep advances to the next tick at which some particle's step
 ends:
 
-  drift every particle with its half-step velocity -> predict h and rho of every particle (from div v)
-  and v, u (v_half + a (t - t_mid)) -> density, EOS, switch, forces of the particles whose step ends
-  (the others' values stay; pairs with them update the active member only) -> closing half kick of
-  those -> their next step (own limits, then the bin limiter) -> wake-up -> their opening half kick.
+  drift every particle with its half-step velocity -> predict h and rho of every particle (from div v),
+  ASPH's H (from its step's start) and v, u (v_half + a (t - t_mid)) -> density, EOS, switch, forces of
+  the particles whose step ends (the others' values stay; pairs with them update the active member only)
+  -> closing half kick of those and the end of their H's step -> their next step (own limits, then the
+  bin limiter) -> wake-up -> their opening half kick.
 
 The bin limiter (Saitoh & Makino 2009; SWIFT's time-step limiter): a particle's step is at most
 2^bin_limiter times its neighbours', and a particle in mid-step whose neighbour starts a step more

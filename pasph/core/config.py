@@ -186,7 +186,7 @@ BASE_SCHEMA = {
         "max_steps": pos_int(10_000_000, "stop after this many steps"),
         "stepping": P(str, "global", "global: every particle takes the smallest step; block: each particle "
                       "on a power-of-two bin of the top step by its own limits, only the particles whose step "
-                      "ends computed (SPH hydrodynamics without gravity or cosmology)",
+                      "ends computed (hydrodynamics, SPH or ASPH, without gravity or cosmology)",
                       choices=("global", "block")),
         "max_bins": Param(int, 12, "block steps: the deepest bin, the smallest step being the top step / "
                           "2^max_bins", check=lambda v: 1 <= v <= 40, requirement="in [1, 40]"),

@@ -8,8 +8,9 @@ Design (per scene, `DESIGNS`; docs/performance.md explains it):
 - one-at-a-time variations from each method's baseline (the scene's kernel) at one resolution
   (`oat_level`): every other viscosity switch, and the neighbour list rebuilt every step
   (`neighbours.rebuild_every=1`) instead of reused within the default skin 0.2;
-- time stepping is global only: block time steps are not built, and the axis stays in the data
-  (`time_stepping`) so that they can be added as one more variation.
+- block time steps (`time.stepping=block`) as one more one-at-a-time variation of each method's baseline,
+  on the scenes they cover (hydrodynamics alone: not the pancake or the HDM universe); every point keeps
+  its `time_stepping`.
 The kinematic plane wave computes SPH and ASPH in one run (one cost, two errors) and has no viscosity or
 list reuse to vary.
 
@@ -61,7 +62,7 @@ QUICK = os.environ.get("PASPH_TRADE_QUICK", "") not in ("", "0")
 KERNELS = ("cubic_spline", "gaussian", "wendland_c2", "wendland_c4")
 SWITCHES = ("monaghan", "balsara", "morris_monaghan", "cullen_dehnen", "caustic")
 REBUILD = "neighbours.rebuild_every=1"
-TIME_STEPPING = ("global",)          # block steps: not built yet
+BLOCK = "time.stepping=block"
 
 
 @dataclass
@@ -199,30 +200,39 @@ JUDGES = {"plane_wave2d": judge_plane_wave, "sod2d": judge_sod, "noh2d": judge_n
 
 # ---- the design as runs --------------------------------------------------------------------------------------
 
-def settings(design, method, level, kernel, switch=None, rebuild=False):
-    """The `--set` options of one point: the method's baseline, the resolution, the kernel, and a switch or
-    the rebuilt list where a variation changes them."""
+def settings(design, method, level, kernel, switch=None, rebuild=False, block=False):
+    """The `--set` options of one point: the method's baseline, the resolution, the kernel, and a switch,
+    the rebuilt list or block steps where a variation changes them."""
     sets = [f"{design.resolution}={level}", *design.methods[method], f"kernel.name={kernel}", *design.fixed]
     if switch is not None:
         sets = [s for s in sets if not s.startswith("viscosity.switch=")] + [f"viscosity.switch={switch}"]
-    return sets + ([REBUILD] if rebuild else [])
+    return sets + ([REBUILD] if rebuild else []) + ([BLOCK] if block else [])
+
+
+def takes_block_steps(scene):
+    """Block steps cover hydrodynamics alone (core/block_steps.py)."""
+    from pasph.scenes import get_scene
+
+    return set(get_scene(scene).physics) <= {"hydro"}
 
 
 def plan(scene):
-    """[(variation, method, level, kernel, switch or None, rebuild)] of one scene: the grid, then the
+    """[(variation, method, level, kernel, switch or None, rebuild, block)] of one scene: the grid, then the
     one-at-a-time variations of each method's baseline (quick mode: one of each kind)."""
     d = DESIGNS[scene]
     levels = d.quick_levels if QUICK else d.levels
     grid_kernels = d.kernels[:1] if QUICK else d.kernels
     oat_level = d.quick_oat_level if QUICK else d.oat_level
     methods = ("asph",) if d.kinematic else tuple(d.methods)      # a kinematic run measures both at once
-    runs = [("grid", m, n, k, None, False) for m in methods for k in grid_kernels for n in levels]
+    runs = [("grid", m, n, k, None, False, False) for m in methods for k in grid_kernels for n in levels]
     if d.kinematic:
         return runs
     for m in methods:
         switches = [s for s in SWITCHES if s != baseline_switch(scene, m)]
-        runs += [("switch", m, oat_level, d.kernels[0], s, False) for s in switches[:1 if QUICK else None]]
-        runs.append(("neighbours", m, oat_level, d.kernels[0], None, True))
+        runs += [("switch", m, oat_level, d.kernels[0], s, False, False) for s in switches[:1 if QUICK else None]]
+        runs.append(("neighbours", m, oat_level, d.kernels[0], None, True, False))
+        if takes_block_steps(scene):
+            runs.append(("stepping", m, oat_level, d.kernels[0], None, False, True))
     return runs
 
 
@@ -259,32 +269,32 @@ def measure(scene, sets):
 WARMED = set()
 
 
-def warm_up(scene, method, kernel, switch):
+def warm_up(scene, method, kernel, switch, block=False):
     """An untimed short run of this code path (Numba compiles each kernel's signature once per process)."""
-    key = (scene, method, kernel, switch)
+    key = (scene, method, kernel, switch, block)
     if key in WARMED:
         return
     d = DESIGNS[scene]
     levels = d.quick_levels if QUICK else d.levels
-    run_once(scene, settings(d, method, levels[0], kernel, switch) + list(d.warmup))
+    run_once(scene, settings(d, method, levels[0], kernel, switch, block=block) + list(d.warmup))
     WARMED.add(key)
 
 
-def run_points(scene, variation, method, level, kernel, switch, rebuild):
+def run_points(scene, variation, method, level, kernel, switch, rebuild, block):
     """The point(s) of one planned run (two for the kinematic scene: one per method, one shared cost)."""
     d = DESIGNS[scene]
-    sets = settings(d, method, level, kernel, switch, rebuild)
+    sets = settings(d, method, level, kernel, switch, rebuild, block)
     upkeep = "rebuilt at each output" if d.kinematic else "rebuilt every step" if rebuild else "skin 0.2"
     base = {"scene": scene, "variation": variation, "kernel": kernel, "resolution": level, "neighbours": upkeep,
-            "time_stepping": TIME_STEPPING[0]}
+            "time_stepping": "block" if block else "global"}
     try:
-        warm_up(scene, method, kernel, switch)
+        warm_up(scene, method, kernel, switch, block)
         errors, extra, summary, cpu = measure(scene, sets)
     except (ConfigError, SimulationError) as exc:
         return [dict(base, method=method, sets=sets, switch=switch, failed=str(exc), wall_s=None, error=None)]
     points = []
     for m, error in errors.items():
-        own = settings(d, m, level, kernel, switch, rebuild)
+        own = settings(d, m, level, kernel, switch, rebuild, block)
         finite = error is not None and math.isfinite(error)
         points.append(dict(base, method=m, sets=own, **({} if finite else {"failed": "no finite error"}),
                            switch=None if d.kinematic else summary["viscosity_switch"],
@@ -376,7 +386,7 @@ def advise_check(scene, entry):
 # ---- output --------------------------------------------------------------------------------------------------
 
 COLOURS = {"sph": "tab:blue", "asph": "tab:red"}
-MARKERS = {"grid": "o", "switch": "^", "neighbours": "x"}
+MARKERS = {"grid": "o", "switch": "^", "neighbours": "x", "stepping": "s"}
 
 
 def plot_scene(scene, points, path):
@@ -399,7 +409,8 @@ def plot_scene(scene, points, path):
                     textcoords="offset points")
     for variation, marker in MARKERS.items():
         ax.scatter([], [], marker=marker, color="grey", label={"grid": "grid (resolution x kernel)",
-                   "switch": "other switch", "neighbours": "list rebuilt every step"}[variation])
+                   "switch": "other switch", "neighbours": "list rebuilt every step",
+                   "stepping": "block time steps"}[variation])
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("wall time [s] (one rank)")
@@ -449,12 +460,12 @@ def markdown(points, comparisons, cpu_comparisons, checks):
         mine = [p for p in points if p["scene"] == scene]
         d = DESIGNS[scene]
         lines += [f"### {scene}: {d.error_label}", "", f"Error norm: {d.error_norm}.", "",
-                  f"| method | kernel | switch | neighbours | {d.resolution} | particles | steps | wall [s] | "
-                  "CPU [s] | error | varied |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+                  f"| method | kernel | switch | neighbours | stepping | {d.resolution} | particles | steps | wall [s] | "
+                  "CPU [s] | error | varied |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for p in pareto_front(mine):
             lines.append(f"| {p['method']} | {p['kernel']} | {p['switch'] or '-'} | {p['neighbours']} | "
-                         f"{p['resolution']} | {p['n_particles']} | {p['n_steps']} | {p['wall_s']:.2f} | "
-                         f"{p['cpu_s']:.2f} | {p['error']:.3g} | {p['variation']} |")
+                         f"{p['time_stepping']} | {p['resolution']} | {p['n_particles']} | {p['n_steps']} | "
+                         f"{p['wall_s']:.2f} | {p['cpu_s']:.2f} | {p['error']:.3g} | {p['variation']} |")
         lines.append("")
     lines += ["### ASPH against SPH, along each method's own front (wall time)", ""]
     lines += comparison_table(comparisons, "wall_s")
@@ -469,11 +480,12 @@ def markdown(points, comparisons, cpu_comparisons, checks):
                      f"{fmt(c.get('measured_wall_s'), '.2f')} | {fmt(c.get('ratio'), '.2f')} | "
                      f"{c.get('within_20_percent', c.get('failed'))} | {fmt(c.get('cpu_ratio'), '.2f')} | "
                      f"{c['predicted_error']:.3g} / {fmt(c.get('measured_error'))} |")
-    lines += ["", "### Every point", "", "| scene | method | varied | kernel | switch | neighbours | resolution | "
-              "wall [s] | CPU [s] | load | error |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines += ["", "### Every point", "", "| scene | method | varied | kernel | switch | neighbours | stepping | resolution | "
+              "wall [s] | CPU [s] | load | error |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for p in points:
         lines.append(f"| {p['scene']} | {p['method']} | {p['variation']} | {p['kernel']} | {p['switch'] or '-'} | "
-                     f"{p['neighbours']} | {p['resolution']} | {fmt(p['wall_s'], '.2f')} | {fmt(p.get('cpu_s'), '.2f')} | "
+                     f"{p['neighbours']} | {p.get('time_stepping', 'global')} | {p['resolution']} | "
+                     f"{fmt(p['wall_s'], '.2f')} | {fmt(p.get('cpu_s'), '.2f')} | "
                      f"{fmt(p.get('load'), '.1f')} | {fmt(p['error']) if not p.get('failed') else 'failed: ' + p['failed']} |")
     return "\n".join(lines) + "\n"
 

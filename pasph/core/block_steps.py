@@ -29,6 +29,9 @@ import numpy as np
 from ..kernels.steps import neighbour_step_cap, own_steps, wake_ends
 from .config import ConfigError
 
+HEADROOM_BINS = 2       # bins kept below the shortest step at a top step's start, for limits that shrink in it
+BIN_SLACK = 1e-9        # a limit within this of a bin's length takes that bin: round-off never picks the bin
+
 
 def check_block_support(scene, cfg):
     """Block steps cover hydrodynamics (SPH and ASPH): refuse what they do not (one line naming it)."""
@@ -47,7 +50,9 @@ class BlockSteps:
         tc = cfg.time
         self.ticks = 1 << tc.max_bins        # ticks per top step
         self.factor = 1 << tc.bin_limiter
+        self.headroom = min(HEADROOM_BINS, tc.max_bins)
         self.tick_dt = 0.0
+        self.end = self.ticks                # the current top step's end (earlier when it is ended early)
         self.tick_next = None                # the tick the current substep advances to (None between)
         self.counts = {"top_steps": 0, "substeps": 0, "particle_updates": 0, "woken": 0, "deepest_bin": 0,
                        "below_own_limit": 0}
@@ -65,7 +70,10 @@ class BlockSteps:
 
     # ---- one top step ----------------------------------------------------------------------
     def advance(self, sim):
-        """One top step of `sim` (every particle synchronised at both ends); returns its length."""
+        """One top step of `sim` (every particle synchronised at both ends); returns its length.  It spans
+        2^k of the shortest step, k up to max_bins - 2 (two bins kept for limits that shrink within it) or the
+        range of the particles' limits, clipped to the next output; a signal or a due checkpoint ends it
+        early, at the next substep (`end_early`)."""
         p, comm, nlist = sim.p, sim.comm, sim.nlist
         if nlist.is_stale(p, sim.geometry, comm):            # the limiter reads the neighbours
             nlist.build(p, sim.geometry, sim.boundaries, comm)
@@ -74,9 +82,13 @@ class BlockSteps:
         shortest = comm.min(float(own.min()) if n else math.inf)
         longest = comm.max(float(own.max()) if n else 0.0)
         sim.check_step(shortest)
-        top = min(longest, shortest * self.ticks, sim.output_time(sim.next_output) - sim.t)
+        spread = math.ceil(math.log2(longest / shortest)) if longest < math.inf else self.ticks
+        top = min(shortest * 2.0 ** min(spread, self.ticks.bit_length() - 1 - self.headroom),
+                  sim.output_time(sim.next_output) - sim.t)
         self.tick_dt = top / self.ticks
+        self.end = self.ticks
         self.t0 = sim.t
+        steps_before = sim.step
         p.tick_begin[:n] = 0
         p.tick_end[:n] = self.bin_ticks(own, 0, p, n)
         if "uncorrected" in p.arrays:
@@ -93,19 +105,42 @@ class BlockSteps:
         self.opening_kick(sim, rows)
         self.counts["top_steps"] += 1
         tick = 0
-        while tick < self.ticks:
+        while tick < self.end:
             sim.check_step_count()
             n = p.n_local
-            tick_next = int(comm.min(int(p.tick_end[:n].min()) if n else self.ticks))
+            tick_next = int(comm.min(int(p.tick_end[:n].min()) if n else self.end))
             self.substep(sim, tick, tick_next)
             tick = tick_next
-        return top
+            if tick < self.end and sim.sync_due(steps_before):
+                self.end_early(sim)
+        return tick * self.tick_dt
+
+    def end_early(self, sim):
+        """End the top step at the next substep: every step cut to end there (opening kicks corrected, as the
+        wake-up does), so that a checkpoint or a signal's stop falls on a synchronised state."""
+        p, comm = sim.p, sim.comm
+        n = p.n_local
+        end = int(comm.min(int(p.tick_end[:n].min()) if n else self.end))
+        self.cut_steps(sim, np.flatnonzero(p.tick_end[:n] > end), end)
+        self.end = end
+
+    def cut_steps(self, sim, cut, end):
+        """Steps of slots `cut` end at tick `end` (or, an array over the local slots, at theirs) instead: the excess of their opening half kicks taken back
+        (the drift they made with it is not redone)."""
+        p = sim.p
+        ends = end[cut] if np.ndim(end) else np.full(len(cut), end, dtype=np.int64)
+        shorten = 0.5 * (ends - p.tick_end[cut]) * self.tick_dt       # < 0: the opening kick's excess
+        p.vel_half[cut] += shorten[:, None] * p.acc[cut]
+        p.u_half[cut] += shorten * p.dudt[cut]
+        sim.count_viscous_loss(shorten, cut)
+        p.tick_end[cut] = ends
 
     def substep(self, sim, tick, tick_next):
         """Advance every particle from `tick` to `tick_next`; compute and kick those whose step ends there."""
         p = sim.p
         n = p.n_local
         dt = (tick_next - tick) * self.tick_dt
+        sim.last_dt = dt
         p.pos[:n] += dt * p.vel_half[:n]
         sim.boundaries.apply(p.pos[:n], p.vel_half[:n], keep_x=sim.decomposition is not None)
         sim.smoothing.predict_block(p, dt, (tick_next - p.tick_begin[:n]) * self.tick_dt)
@@ -128,7 +163,7 @@ class BlockSteps:
         sim.smoothing.finish_rows(p, rows, 2.0 * half)
         self.counts["substeps"] += 1
         self.counts["particle_updates"] += len(rows)
-        if tick_next < self.ticks:            # at the top step's end the next top step sets every step
+        if tick_next < self.end:              # at the top step's end the next top step sets every step
             self.next_steps(sim, rows, tick_next)
         sim.close_step(dt)
 
@@ -147,12 +182,9 @@ class BlockSteps:
         ends = np.empty(n, dtype=np.int64)
         woken = wake_ends(n, sim.nlist.offsets, sim.nlist.neighbours, p.tick_begin, p.tick_end, tick, self.factor,
                           ends)
-        if woken:
-            cut = np.flatnonzero(ends != p.tick_end[:n])
-            shorten = 0.5 * (ends[cut] - p.tick_end[cut]) * self.tick_dt       # < 0: the opening kick's excess
-            p.vel_half[cut] += shorten[:, None] * p.acc[cut]
-            p.u_half[cut] += shorten * p.dudt[cut]
-            p.tick_end[cut] = ends[cut]
+        cut = np.flatnonzero(ends != p.tick_end[:n])
+        if len(cut):
+            self.cut_steps(sim, cut, ends)
             self.counts["woken"] += woken
         self.opening_kick(sim, rows)
 
@@ -184,7 +216,7 @@ class BlockSteps:
         itself at `tick` and ends by the top step's end (at least one tick: a limit below one tick is
         counted in `below_own_limit`)."""
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            ratio = np.minimum(own / self.tick_dt, float(self.ticks))
+            ratio = np.minimum(own * (1.0 + BIN_SLACK) / self.tick_dt, float(self.ticks))
         _, exponent = np.frexp(ratio)              # ratio = m 2^e with m in [0.5, 1): floor(log2) = e - 1
         steps = np.left_shift(np.int64(1), np.clip(exponent - 1, 0, 62).astype(np.int64))
         steps = np.where(ratio >= 1.0, steps, 1)
@@ -192,7 +224,7 @@ class BlockSteps:
         if tick:
             aligned = tick & -tick                   # the largest power of two that divides tick
             steps = np.minimum(steps, aligned)
-        return np.minimum(steps, self.ticks - tick)
+        return np.minimum(steps, self.end - tick)
 
     def limited(self, p, nlist, rows, tick):
         """tick_end of slots `rows` after the bin limiter: no step over 2^bin_limiter times a neighbour's

@@ -188,8 +188,9 @@ BASE_SCHEMA = {
                       "on a power-of-two bin of the top step by its own limits, only the particles whose step "
                       "ends computed (hydrodynamics, SPH or ASPH, without gravity or cosmology)",
                       choices=("global", "block")),
-        "max_bins": Param(int, 12, "block steps: the deepest bin, the smallest step being the top step / "
-                          "2^max_bins", check=lambda v: 1 <= v <= 40, requirement="in [1, 40]"),
+        "max_bins": Param(int, 12, "block steps: the top step is cut into 2^max_bins ticks and spans at most "
+                          "2^(max_bins - 2) of the shortest step at its start (two bins kept for limits that "
+                          "shrink)", check=lambda v: 1 <= v <= 40, requirement="in [1, 40]"),
         "bin_limiter": Param(int, 2, "block steps: a particle's step is at most 2^bin_limiter times its "
                              "neighbours' (Saitoh & Makino 2009; a woken particle ends its step early)",
                              check=lambda v: 1 <= v <= 10, requirement="in [1, 10]"),

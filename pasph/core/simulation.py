@@ -352,6 +352,12 @@ class Simulation:
         self.check_step(dt)
         return min(dt, self.output_time(self.next_output) - self.t)
 
+    def sync_due(self, steps_before):
+        """Block steps, collective: must the top step end early, a signal or a checkpoint being due (`run`
+        acts on either once every particle is synchronised)?"""
+        every = self.cfg.output.checkpoint_every
+        return bool(self.comm.max(stop.requested())) or bool(every and self.step // every > steps_before // every)
+
     def check_step_count(self):
         """time.max_steps ends the run."""
         if self.step >= self.cfg.time.max_steps:

@@ -108,7 +108,8 @@ def neighbour_step_cap(rows, offsets, neighbours, tick_begin, tick_end, factor, 
 def wake_ends(n, offsets, neighbours, tick_begin, tick_end, tick_now, factor, out):
     """The bin limiter's wake-up: for each of slots [0, n) in mid-step (tick_end > tick_now), the tick its
     step must end by, tick_now + factor x the shortest step of a neighbour starting one at tick_now, when
-    that is earlier than its own end; else its own end.  Returns how many were cut short."""
+    that is earlier than its own end; else its own end.  Returns how many in mid-step were cut short (a
+    step starting at tick_now may be cut too: the bin limiter's one pass over its neighbours' new steps)."""
     woken = 0
     for i in range(n):
         out[i] = tick_end[i]
@@ -124,5 +125,6 @@ def wake_ends(n, offsets, neighbours, tick_begin, tick_end, tick_now, factor, ou
             end = tick_now + factor * shortest
             if end < tick_end[i]:
                 out[i] = end
-                woken += 1
+                if tick_begin[i] < tick_now:
+                    woken += 1
     return woken

@@ -214,7 +214,7 @@ class ASPHSmoothing(SPHSmoothing):
             return rows[:0]
         steps = p.tick_end[rows] - p.tick_begin[rows]
         stride = self.ideal_every * int(sim.comm.min(int(steps.min()) if len(rows) else block.ticks))
-        return rows if block.tick_next % stride == 0 or block.tick_next == block.ticks else rows[:0]
+        return rows if block.tick_next % stride == 0 or block.tick_next == block.end else rows[:0]
 
     def shape_targets(self, sim):
         """`self.shape_target` of the local particles, the log of each one's unit-determinant ideal H,

@@ -66,19 +66,28 @@ def test_one_two_three_ranks_agree(tmp_path, scene, method):
             assert np.max(np.abs(one[name] - many[name])) <= 1e-12 * scale, f"{ranks} ranks: {name}"
 
 
+BLOCK_CASES = {
+    "sedov2d-sph": ("sedov2d", ["initial.n_side=32", "time.t_end=0.03"]),
+    "sedov2d-asph-caustic": ("sedov2d", ["initial.n_side=32", "time.t_end=0.03", "smoothing.method=asph",
+                                         "viscosity.switch=caustic"]),
+    # a uniform region's particles share a limit to round-off: their bin must not hang on it
+    "sod2d-sph": ("sod2d", ["initial.n_dense=24", "time.t_end=0.05", "viscosity.switch=morris_monaghan"]),
+}
+
+
 @pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
-@pytest.mark.parametrize("method", ["sph", "asph"])
-def test_block_steps_agree_on_one_two_three_ranks(tmp_path, method):
+@pytest.mark.parametrize("case", sorted(BLOCK_CASES))
+def test_block_steps_agree_on_one_two_three_ranks(tmp_path, case):
     """Block steps on N ranks: the same bins, wake-ups and updates (the limiter reads ghosts' steps), and
     the same particles to round-off (ASPH with the caustic switch: H and the flags on a row subset)."""
-    sets = ["initial.n_side=32", "time.t_end=0.03", "time.stepping=block", f"smoothing.method={method}"]
-    sets += ["viscosity.switch=caustic"] if method == "asph" else []
-    one, _ = run(tmp_path / "n1", "sedov2d", sets, 1)
+    scene, sets = BLOCK_CASES[case]
+    sets = sets + ["time.stepping=block"]
+    one, _ = run(tmp_path / "n1", scene, sets, 1)
     counts = json.loads((tmp_path / "n1" / "summary.json").read_text())["time_stepping"]
-    assert counts["woken"] > 0 and counts["deepest_bin"] >= 3
+    assert counts["deepest_bin"] >= 2 and (counts["woken"] > 0 or scene == "sod2d")
     for ranks in (2, 3):
-        many, _ = run(tmp_path / f"n{ranks}", "sedov2d", sets, ranks)
-        assert json.loads((tmp_path / f"n{ranks}" / "summary.json").read_text())["time_stepping"] == counts
+        many, _ = run(tmp_path / f"n{ranks}", scene, sets, ranks)
+        assert json.loads((tmp_path / f"n{ranks}" / "summary.json").read_text())["time_stepping"] == counts, ranks
         assert np.array_equal(one["ParticleIDs"], many["ParticleIDs"])
         for name in FIELDS:
             scale = np.max(np.abs(one[name]))

@@ -36,3 +36,60 @@ def test_sod_tube_on_block_steps_keeps_the_global_step_error(run_scene, method):
     for field in ("rho", "v", "P"):
         assert block["errors"][field] <= 1.02 * glob["errors"][field], field
     assert abs(block["conservation"]["momentum"]) < 1e-6
+
+
+def test_a_checkpoint_ends_the_top_step_and_resumes_bit_for_bit(run_scene, tmp_path):
+    """checkpoint_every ends a top step early (every particle synchronised at the next substep), so a top
+    step longer than the checkpoint interval still checkpoints, and the resumed run equals the whole one."""
+    from pasph.cli import main
+    from pasph.io.snapshot import read_snapshot
+
+    sets = ("initial.n_side=32", "time.stepping=block", "output.snapshots=2", "output.checkpoint_every=10")
+    whole, whole_dir = run_scene("sedov2d", *sets, name="whole")
+    plain, _ = run_scene("sedov2d", *sets[:-1], name="plain")
+    assert whole["time_stepping"]["top_steps"] > plain["time_stepping"]["top_steps"]   # checkpoints ended some early
+    cut_dir = tmp_path / "cut"
+    args = ["run", "sedov2d", "--out", str(cut_dir), "--quiet"]
+    for s in sets + ("time.max_steps=35",):
+        args += ["--set", s]
+    assert main(args) == 3                                     # stopped by max_steps, after its checkpoints
+    checkpoints = sorted(cut_dir.glob("checkpoint_*.h5"))
+    assert len(checkpoints) == 1 and 30 <= read_snapshot(checkpoints[0]).metadata["step"] <= 35
+    assert main(["run", str(checkpoints[0]), "--out", str(tmp_path / "on"), "--quiet",
+                 "--set", "time.max_steps=100000"]) == 0
+    a, b = read_snapshot(whole_dir / "snapshot_0001.h5"), read_snapshot(tmp_path / "on" / "snapshot_0001.h5")
+    assert a.metadata["step"] == b.metadata["step"]
+    for name, values in a.gas.items():
+        assert (values == b.gas[name]).all(), name
+
+
+def test_a_signal_stops_a_block_run_at_the_next_substep(tmp_path):
+    """A signal in the middle of a long top step (recorded at substep 20 of the first): the top step ends at
+    the next substep and the run stops there with its checkpoint, not at the top step's end."""
+    import signal
+
+    from pasph.cli import load_scene
+    from pasph.core import stop
+    from pasph.core.simulation import Simulation
+    from pasph.io.snapshot import read_snapshot
+    from pasph.parallel.comm import Comm
+
+    scene, cfg = load_scene("sedov2d", ["initial.n_side=32", "time.stepping=block", "output.snapshots=2",
+                                        "output.progress=false"])
+    sim = Simulation.from_scene(scene, cfg, Comm())
+    close_step = sim.close_step
+
+    def signalled(dt):
+        close_step(dt)
+        if sim.step == 20:
+            stop._received.append(signal.SIGTERM)
+
+    sim.close_step = signalled
+    stop._received.clear()
+    try:
+        with pytest.raises(stop.Interrupted) as stopped:
+            sim.run(str(tmp_path))
+    finally:
+        stop._received.clear()
+    assert sim.block.counts["top_steps"] == 1                 # still in the first top step
+    assert read_snapshot(stopped.value.checkpoint).metadata["step"] == 21

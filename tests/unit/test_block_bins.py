@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pasph.cli import load_scene
-from pasph.core.block_steps import BlockSteps, power_of_two_floor
+from pasph.core.block_steps import BIN_SLACK, BlockSteps, power_of_two_floor
 from pasph.core.config import ConfigError
 from pasph.core.simulation import Simulation
 from pasph.kernels.steps import neighbour_step_cap, wake_ends
@@ -35,11 +35,12 @@ def test_bins_are_powers_of_two_within_the_limit_that_nest(tick):
     assert np.all(ticks >= 1) and np.array_equal(ticks & (ticks - 1), np.zeros_like(ticks))   # powers of two
     assert np.all(tick % ticks == 0)                                   # each starts on a multiple of itself
     assert np.all(tick + ticks <= steps.ticks)                         # and ends by the top step's end
-    within = own >= steps.tick_dt
-    assert np.all(ticks[within] * steps.tick_dt <= own[within])
+    slack = own * (1.0 + BIN_SLACK)                   # a limit within round-off of a bin takes it
+    within = slack >= steps.tick_dt
+    assert np.all(ticks[within] * steps.tick_dt <= slack[within])
     # the longest such step: doubling it breaks the limit, the alignment or the top step's end
     doubled = 2 * ticks
-    assert np.all((doubled * steps.tick_dt > own) | (tick % doubled != 0) | (tick + doubled > steps.ticks)
+    assert np.all((doubled * steps.tick_dt > slack) | (tick % doubled != 0) | (tick + doubled > steps.ticks)
                   | ~within)
     assert steps.counts["below_own_limit"] == np.count_nonzero(~within)
 

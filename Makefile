@@ -82,7 +82,7 @@ bench-trade: setup
 	$(BIN)/python bench/trade.py
 
 # What block timesteps could save at most on the pancake and the HDM universe, from their global-step runs, then
-# the block scheme itself against the global step on Sedov, Noh and Sod (~2 + ~3 min).
+# the block scheme itself against the global step on Sedov, Noh, Sod, the pancake and hdm2d (~2 + ~8 min).
 bench-blocks: setup
 	$(BIN)/python bench/block_potential.py
 	$(BIN)/python bench/block_steps.py

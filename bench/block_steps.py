@@ -1,9 +1,10 @@
 """Block timesteps against the global step, measured (`make bench-blocks`, after `block_potential.py`).
 
 Each case runs with `time.stepping = global` and `= block` in turn, twice (interleaved, warm: the first
-pair compiles), one core; the table gives the best wall time of each, the particle updates (global:
-particles x steps; block: the active particles summed over substeps), the L1 errors of rho against the
-scene's exact solution and the wall-time ratio global / block.  Writes bench/block_steps.json and .md.
+pair compiles), one core; the table gives the best wall time of each, the gas particle updates (global:
+particles x steps; block: the active particles summed over substeps), what judges the run (L1 of rho
+against the scene's exact solution; the pancake's shock positions and heated preshock gas; the HDM
+universe's shocked fraction) and the wall-time ratio global / block.  Writes bench/block_steps.json and .md.
 """
 import json
 import os
@@ -24,6 +25,8 @@ CASES = (
     ("sedov2d", ["initial.n_side=64", "smoothing.method=asph"]),
     ("noh2d", ["initial.n_side=64"]),
     ("sod2d", ["initial.n_dense=128"]),
+    ("pancake2d_tilted", []),        # the acceptance's two scenes: to a/a_c = 1.5, and the HDM universe
+    ("hdm2d", []),
 )
 REPEATS = 2
 
@@ -35,9 +38,23 @@ def run(scene_name, sets, stepping):
     with tempfile.TemporaryDirectory() as out:
         s = sim.run(out)
     updates = (s["time_stepping"]["particle_updates"] if stepping == "block" else s["n_particles"] * s["n_steps"])
+    shock = s["diagnostics"].get("shock", {})
     return {"wall_s": s["wall_s"], "steps": s["n_steps"], "updates": updates, "errors": s["errors"],
-            "energy": s["conservation"]["energy"], "time_stepping": s["time_stepping"],
-            "n_particles": s["n_particles"]}
+            "energy": s["conservation"]["energy"], "momentum": s["conservation"]["momentum"],
+            "time_stepping": s["time_stepping"], "n_particles": s["n_particles"],
+            "x_shock": [shock[side]["x_shock"] for side in ("left", "right")] if "left" in shock else None,
+            "preshock_heated": shock.get("preshock_heated"),
+            "shocked_fraction": s.get("shock_heating", {}).get("shocked_fraction")}
+
+
+def judged(r):
+    """What a case is judged by: L1(rho) against the exact solution, or the shocks (pancake: the shock
+    positions and the preshock gas heated; HDM: the shocked fraction)."""
+    if r["errors"] is not None:
+        return f"L1(rho) {r['errors']['rho']:.4g}"
+    if r["x_shock"] is not None:
+        return f"x_shock {r['x_shock'][0]:.4f}, {r['x_shock'][1]:.4f}; preshock heated {r['preshock_heated']}"
+    return f"shocked {r['shocked_fraction']:.4f}"
 
 
 def main():
@@ -58,14 +75,14 @@ def main():
         json.dump({"meta": meta, "rows": rows}, fh, indent=1)
     lines = [f"{meta['cpu']}, {meta['cores']} cores, one thread, best of {REPEATS} interleaved\n",
              "| scene | N | global steps | substeps | deepest bin | woken | update ratio | wall global / block s "
-             "| wall ratio | L1(rho) global / block | energy change global / block |",
+             "| wall ratio | judged global / block | energy change global / block |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         g, b = r["global"], r["block"]
         lines.append(f"| {r['scene']} {' '.join(r['settings'])} | {g['n_particles']} | {g['steps']} | {b['steps']} | "
                      f"{b['time_stepping']['deepest_bin']} | {b['time_stepping']['woken']} | {r['update_ratio']:.2f} | "
-                     f"{g['wall_s']:.2f} / {b['wall_s']:.2f} | {r['wall_ratio']:.2f} | "
-                     f"{g['errors']['rho']:.4g} / {b['errors']['rho']:.4g} | {g['energy']:.1e} / {b['energy']:.1e} |")
+                     f"{g['wall_s']:.2f} / {b['wall_s']:.2f} | {r['wall_ratio']:.2f} | {judged(g)} / {judged(b)} | "
+                     f"{g['energy']:.1e} / {b['energy']:.1e} |")
     with open(os.path.join(HERE, "block_steps.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -8,9 +8,8 @@ Design (per scene, `DESIGNS`; docs/performance.md explains it):
 - one-at-a-time variations from each method's baseline (the scene's kernel) at one resolution
   (`oat_level`): every other viscosity switch, and the neighbour list rebuilt every step
   (`neighbours.rebuild_every=1`) instead of reused within the default skin 0.2;
-- block time steps (`time.stepping=block`) as one more one-at-a-time variation of each method's baseline,
-  on the scenes they cover (hydrodynamics alone: not the pancake or the HDM universe); every point keeps
-  its `time_stepping`.
+- block time steps (`time.stepping=block`) as one more one-at-a-time variation of each method's baseline;
+  every point keeps its `time_stepping`.
 The kinematic plane wave computes SPH and ASPH in one run (one cost, two errors) and has no viscosity or
 list reuse to vary.
 
@@ -209,12 +208,6 @@ def settings(design, method, level, kernel, switch=None, rebuild=False, block=Fa
     return sets + ([REBUILD] if rebuild else []) + ([BLOCK] if block else [])
 
 
-def takes_block_steps(scene):
-    """Block steps cover hydrodynamics alone (core/block_steps.py)."""
-    from pasph.scenes import get_scene
-
-    return set(get_scene(scene).physics) <= {"hydro"}
-
 
 def plan(scene):
     """[(variation, method, level, kernel, switch or None, rebuild, block)] of one scene: the grid, then the
@@ -231,8 +224,7 @@ def plan(scene):
         switches = [s for s in SWITCHES if s != baseline_switch(scene, m)]
         runs += [("switch", m, oat_level, d.kernels[0], s, False, False) for s in switches[:1 if QUICK else None]]
         runs.append(("neighbours", m, oat_level, d.kernels[0], None, True, False))
-        if takes_block_steps(scene):
-            runs.append(("stepping", m, oat_level, d.kernels[0], None, False, True))
+        runs.append(("stepping", m, oat_level, d.kernels[0], None, False, True))
     return runs
 
 

@@ -20,27 +20,18 @@ corrected to the shorter step (its drift so far is not redone).  This is what le
 cold gas on long steps.  Momentum and energy are conserved only to the integration error: a pair
 with one member inactive acts on the active member only.  The per-tick state lives in the particle
 fields `tick_begin` and `tick_end`, which travel with a particle across ranks; snapshots fall on top
-step ends, so a restart needs nothing more.
+step ends, so a restart needs nothing more.  The physics modules' forces (PM and external gravity) kick
+on the top step: half at its start, half at its end (`acc_long`), their own particles (dark matter)
+kicked and drifted once per top step; kicks are in the canonical momentum p = a v (docs/method.md).
 """
 import math
 
 import numpy as np
 
 from ..kernels.steps import neighbour_step_cap, own_steps, wake_ends
-from .config import ConfigError
 
 HEADROOM_BINS = 2       # bins kept below the shortest step at a top step's start, for limits that shrink in it
 BIN_SLACK = 1e-9        # a limit within this of a bin's length takes that bin: round-off never picks the bin
-
-
-def check_block_support(scene, cfg):
-    """Block steps cover hydrodynamics (SPH and ASPH): refuse what they do not (one line naming it)."""
-    if cfg.time.stepping != "block":
-        return
-    others = [name for name in scene.physics if name != "hydro"]
-    if others:
-        raise ConfigError("time.stepping", f"block steps run hydrodynamics alone in this release; {scene.name} "
-                          f"has {', '.join(others)}: use time.stepping = global")
 
 
 class BlockSteps:
@@ -54,6 +45,7 @@ class BlockSteps:
         self.tick_dt = 0.0
         self.end = self.ticks                # the current top step's end (earlier when it is ended early)
         self.tick_next = None                # the tick the current substep advances to (None between)
+        self.long_range = False              # whether modules' forces kick on the top step (acc_long)
         self.counts = {"top_steps": 0, "substeps": 0, "particle_updates": 0, "woken": 0, "deepest_bin": 0,
                        "below_own_limit": 0}
 
@@ -68,15 +60,40 @@ class BlockSteps:
         """The step lengths (time) of slots `rows`."""
         return (p.tick_end[rows] - p.tick_begin[rows]) * self.tick_dt
 
+    def row_rates(self, sim, begin, end):
+        """int dt / a over each [begin, end) of ticks (the comoving rate step of H, h and the switches; the
+        time itself without cosmology): one evaluation per distinct interval."""
+        if not sim.cosmology.comoving:
+            return (end - begin) * self.tick_dt
+        pairs, inverse = np.unique(np.stack([begin, end]), axis=1, return_inverse=True)
+        rates = np.array([sim.cosmology.rate_dt(self.t0 + int(b) * self.tick_dt, int(e - b) * self.tick_dt)
+                          for b, e in pairs.T])
+        return rates[inverse.ravel()] if len(rates) else np.zeros(0)
+
+    def shortest_rate(self, sim):
+        """The rate step (int dt / a) of the shortest step any particle takes now, ending at this substep:
+        the step the global scheme would take, which the caustic switch's horizon counts (collective)."""
+        p = sim.p
+        n = p.n_local
+        shortest = int(sim.comm.min(int((p.tick_end[:n] - p.tick_begin[:n]).min()) if n else self.ticks))
+        return float(self.row_rates(sim, np.array([self.tick_next - shortest]), np.array([self.tick_next]))[0])
+
     # ---- one top step ----------------------------------------------------------------------
     def advance(self, sim):
         """One top step of `sim` (every particle synchronised at both ends); returns its length.  It spans
         2^k of the shortest step, k up to max_bins - 2 (two bins kept for limits that shrink within it) or the
-        range of the particles' limits, clipped to the next output; a signal or a due checkpoint ends it
-        early, at the next substep (`end_early`)."""
-        p, comm, nlist = sim.p, sim.comm, sim.nlist
+        range of the particles' limits, clipped to the next output and to the steps every particle must take
+        (the expansion's, the modules', and the long-range acceleration's); a signal or a due checkpoint ends
+        it early, at the next substep (`end_early`; with long-range forces, at its end).  The modules' forces
+        (PM gravity, external gravity) kick on the top step: half at its start, half at its end, between
+        them the gas's hydro kicks on its own bins and the modules' own particles drift once."""
+        p, comm, nlist, cosmo = sim.p, sim.comm, sim.nlist, sim.cosmology
         if nlist.is_stale(p, sim.geometry, comm):            # the limiter reads the neighbours
-            nlist.build(p, sim.geometry, sim.boundaries, comm)
+            sim.rebuild_list()
+        self.long_range = "acc_long" in p.arrays
+        if self.long_range:
+            sim.long_range_accelerations()
+            p.acc[: p.n_local] -= p.acc_long[: p.n_local]    # acc: the hydro share, acc_long: the modules'
         n = p.n_local
         own = self.own_steps(sim)
         shortest = comm.min(float(own.min()) if n else math.inf)
@@ -84,7 +101,7 @@ class BlockSteps:
         sim.check_step(shortest)
         spread = math.ceil(math.log2(longest / shortest)) if longest < math.inf else self.ticks
         top = min(shortest * 2.0 ** min(spread, self.ticks.bit_length() - 1 - self.headroom),
-                  sim.output_time(sim.next_output) - sim.t)
+                  sim.output_time(sim.next_output) - sim.t, self.common_limit(sim))
         self.tick_dt = top / self.ticks
         self.end = self.ticks
         self.t0 = sim.t
@@ -102,7 +119,13 @@ class BlockSteps:
             if not changed:
                 break
         sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)
-        self.opening_kick(sim, rows)
+        a0 = cosmo.a(self.t0)
+        momentum = p.vel[:n] * a0                           # canonical p = a v
+        if self.long_range:
+            momentum += 0.5 * top * p.acc_long[:n]
+            for module in sim.modules:                      # their own particles: the whole top step at once
+                module.first_kick_drift(sim, a0, 0.5 * top, cosmo.drift(self.t0, top))
+        self.opening_kick(sim, rows, momentum)
         self.counts["top_steps"] += 1
         tick = 0
         while tick < self.end:
@@ -111,9 +134,24 @@ class BlockSteps:
             tick_next = int(comm.min(int(p.tick_end[:n].min()) if n else self.end))
             self.substep(sim, tick, tick_next)
             tick = tick_next
-            if tick < self.end and sim.sync_due(steps_before):
+            if tick < self.end and not self.long_range and sim.sync_due(steps_before):
                 self.end_early(sim)
         return tick * self.tick_dt
+
+    def common_limit(self, sim):
+        """The step every particle must keep to: the expansion's, the modules' (the dark matter's mesh
+        limit), and accel_factor sqrt(h / |a_long|) of the long-range acceleration (collective)."""
+        p, tc, cosmo = sim.p, sim.cfg.time, sim.cosmology
+        n = p.n_local
+        dt = cosmo.dt_limit(sim.t)
+        for module in sim.modules:
+            dt = min(dt, module.dt_limit(sim))
+        if self.long_range and n:
+            length = cosmo.physical_length(sim.smoothing.smallest_h(p, n), sim.t)
+            a_long = np.sqrt((p.acc_long[:n] ** 2).sum(axis=1))
+            with np.errstate(divide="ignore"):
+                dt = min(dt, float(np.min(tc.accel_factor * np.sqrt(length / a_long))))
+        return sim.comm.min(dt)
 
     def end_early(self, sim):
         """End the top step at the next substep: every step cut to end there (opening kicks corrected, as the
@@ -125,8 +163,8 @@ class BlockSteps:
         self.end = end
 
     def cut_steps(self, sim, cut, end):
-        """Steps of slots `cut` end at tick `end` (or, an array over the local slots, at theirs) instead: the excess of their opening half kicks taken back
-        (the drift they made with it is not redone)."""
+        """Steps of slots `cut` end at tick `end` (or, an array over the local slots, at theirs) instead: the
+        excess of their opening half kicks taken back (the drift they made with it is not redone)."""
         p = sim.p
         ends = end[cut] if np.ndim(end) else np.full(len(cut), end, dtype=np.int64)
         shorten = 0.5 * (ends - p.tick_end[cut]) * self.tick_dt       # < 0: the opening kick's excess
@@ -137,39 +175,72 @@ class BlockSteps:
 
     def substep(self, sim, tick, tick_next):
         """Advance every particle from `tick` to `tick_next`; compute and kick those whose step ends there."""
-        p = sim.p
+        p, cosmo = sim.p, sim.cosmology
         n = p.n_local
+        t_now = self.t0 + tick * self.tick_dt
         dt = (tick_next - tick) * self.tick_dt
         sim.last_dt = dt
-        p.pos[:n] += dt * p.vel_half[:n]
+        p.pos[:n] += cosmo.drift(t_now, dt) * p.vel_half[:n]
         sim.boundaries.apply(p.pos[:n], p.vel_half[:n], keep_x=sim.decomposition is not None)
-        sim.smoothing.predict_block(p, dt, (tick_next - p.tick_begin[:n]) * self.tick_dt)
-        p.rho[:n] *= np.exp(-p.divv[:n] * dt)
+        rate = cosmo.rate_dt(t_now, dt)
+        sim.smoothing.predict_block(p, rate, self.row_rates(sim, p.tick_begin[:n], np.full(n, tick_next)))
+        p.rho[:n] *= np.exp(-p.divv[:n] * rate)
+        t_new = self.t0 + tick_next * self.tick_dt
         lag = (tick_next - 0.5 * (p.tick_begin[:n] + p.tick_end[:n])) * self.tick_dt   # t - t_mid of each step
         np.add(p.vel_half[:n], lag[:, None] * p.acc[:n], out=p.vel[:n])
+        if self.long_range:
+            p.vel[:n] += (t_new - self.t0 - 0.5 * self.end * self.tick_dt) * p.acc_long[:n]
+        cosmo.to_peculiar(p.vel[:n], cosmo.a(t_new))
         np.add(p.u_half[:n], lag * p.dudt[:n], out=p.u[:n])
-        sim.t = self.t0 + tick_next * self.tick_dt
+        sim.t = t_new
         self.tick_next = tick_next
         try:
             sim.compute_forces()              # active rows only; may migrate particles between ranks
             rows = self.active_rows(p)
         finally:
             self.tick_next = None
-        n = p.n_local
         half = 0.5 * self.row_steps(p, rows)
-        p.vel[rows] = p.vel_half[rows] + half[:, None] * p.acc[rows]
+        momentum = p.vel_half[rows] + half[:, None] * p.acc[rows]      # canonical, the hydro kicks closed
         p.u[rows] = p.u_half[rows] + half * p.dudt[rows]
         sim.count_viscous_loss(half, rows)
-        sim.smoothing.finish_rows(p, rows, 2.0 * half)
+        sim.smoothing.finish_rows(p, rows, self.row_rates(sim, p.tick_begin[rows], p.tick_end[rows]))
         self.counts["substeps"] += 1
         self.counts["particle_updates"] += len(rows)
         if tick_next < self.end:              # at the top step's end the next top step sets every step
-            self.next_steps(sim, rows, tick_next)
+            self.set_velocities(sim, rows, momentum, t_new - self.t0 - 0.5 * self.end * self.tick_dt)
+            self.next_steps(sim, rows, tick_next, momentum)
+        else:
+            self.close_top_step(sim, momentum)
+        for module in sim.modules:
+            module.after_step(sim)
         sim.close_step(dt)
 
-    def next_steps(self, sim, rows, tick):
+    def set_velocities(self, sim, rows, momentum, lag_long):
+        """The peculiar velocities of slots `rows` from their canonical momenta, the long-range kick's
+        share at `lag_long` from the top step's middle added."""
+        p, cosmo = sim.p, sim.cosmology
+        velocity = momentum + lag_long * p.acc_long[rows] if self.long_range else momentum.copy()
+        cosmo.to_peculiar(velocity, cosmo.a(sim.t))
+        p.vel[rows] = velocity
+
+    def close_top_step(self, sim, momentum):
+        """Every particle synchronised at the top step's end: the modules' forces there and their closing
+        half kick (of the gas and of their own particles); acc holds the whole acceleration again."""
+        p, cosmo = sim.p, sim.cosmology
+        n = p.n_local
+        half = 0.5 * self.end * self.tick_dt
+        if self.long_range:
+            sim.long_range_accelerations()
+            momentum += half * p.acc_long[:n]
+            p.acc[:n] += p.acc_long[:n]
+            for module in sim.modules:
+                module.closing_kick(sim, cosmo.a(sim.t), half)
+        cosmo.to_peculiar(momentum, cosmo.a(sim.t))
+        p.vel[:n] = momentum
+
+    def next_steps(self, sim, rows, tick, momentum):
         """The next step of the particles in `rows` (their own limits, then the bin limiter), the wake-up of
-        their neighbours in mid-step, and the opening kicks."""
+        their neighbours in mid-step, and the opening kicks from their canonical `momentum`."""
         p, comm = sim.p, sim.comm
         n = p.n_local
         own = self.own_steps(sim)[rows]
@@ -186,13 +257,13 @@ class BlockSteps:
         if len(cut):
             self.cut_steps(sim, cut, ends)
             self.counts["woken"] += woken
-        self.opening_kick(sim, rows)
+        self.opening_kick(sim, rows, momentum)
 
-    def opening_kick(self, sim, rows):
-        """The first half kick of the steps that start now (slots `rows`)."""
+    def opening_kick(self, sim, rows, momentum):
+        """The first half kick of the steps that start now (slots `rows`, canonical `momentum` before it)."""
         p = sim.p
         half = 0.5 * self.row_steps(p, rows)
-        p.vel_half[rows] = p.vel[rows] + half[:, None] * p.acc[rows]
+        p.vel_half[rows] = momentum + half[:, None] * p.acc[rows]
         p.u_half[rows] = p.u[rows] + half * p.dudt[rows]
         sim.count_viscous_loss(half, rows)
         sim.smoothing.begin_steps(p, rows)
@@ -203,12 +274,13 @@ class BlockSteps:
 
     # ---- bins ------------------------------------------------------------------------------
     def own_steps(self, sim):
-        """Each local particle's own step limit (time)."""
+        """Each local particle's own step limit (time): the global step's limits per particle, of the hydro
+        acceleration (the long-range one bounds the top step, `common_limit`)."""
         p, tc = sim.p, sim.cfg.time
         n = p.n_local
         out = np.empty(n)
-        own_steps(sim.smoothing.smallest_h(p, n), p.vsig, p.acc, p.u, p.dudt, n, p.dim, tc.courant,
-                  tc.accel_factor, tc.energy_factor, out)
+        own_steps(sim.cosmology.physical_length(sim.smoothing.smallest_h(p, n), sim.t), p.vsig, p.acc, p.u, p.dudt,
+                  n, p.dim, tc.courant, tc.accel_factor, tc.energy_factor, out)
         return out
 
     def bin_ticks(self, own, tick, p, count):

@@ -186,7 +186,7 @@ BASE_SCHEMA = {
         "max_steps": pos_int(10_000_000, "stop after this many steps"),
         "stepping": P(str, "global", "global: every particle takes the smallest step; block: each particle "
                       "on a power-of-two bin of the top step by its own limits, only the particles whose step "
-                      "ends computed (hydrodynamics, SPH or ASPH, without gravity or cosmology)",
+                      "ends computed; long-range forces (PM, external gravity) on the top step",
                       choices=("global", "block")),
         "max_bins": Param(int, 12, "block steps: the top step is cut into 2^max_bins ticks and spans at most "
                           "2^(max_bins - 2) of the shortest step at its start (two bins kept for limits that "

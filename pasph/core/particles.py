@@ -63,6 +63,7 @@ GAS_FIELDS = {
     "tick_begin": (lambda D: (), np.int64),
     "tick_end": (lambda D: (), np.int64),
     "uncorrected": (lambda D: (), np.int64),     # ASPH on block steps: steps since the last ideal-H correction
+    "acc_long": (lambda D: (D,), np.float64),    # block steps: the modules' (gravity's) share of acc, top step
 }
 
 # Fields a run carries only when it reads them (`gas_fields`): ASPH's tensors and axes, the velocity
@@ -70,7 +71,7 @@ GAS_FIELDS = {
 # Plain SPH in 3D carries 31 numbers per particle instead of 94.
 ASPH_FIELDS = ("H", "G", "det_g", "h_lo", "h_hi", "moment", "M0", "L0")
 BLOCK_FIELDS = ("tick_begin", "tick_end")
-OPTIONAL_GAS_FIELDS = frozenset(ASPH_FIELDS + BLOCK_FIELDS + ("uncorrected",) + ("vgrad", "vcorr", "rho0", "u0", "shocked", "shock_a"))
+OPTIONAL_GAS_FIELDS = frozenset(ASPH_FIELDS + BLOCK_FIELDS + ("uncorrected", "acc_long") + ("vgrad", "vcorr", "rho0", "u0", "shocked", "shock_a"))
 
 
 def gas_fields(wanted=()):

@@ -29,7 +29,7 @@ from ..physics.modules import PHYSICS_MODULES
 from ..physics.smoothing import SPHSmoothing, make_smoothing
 from ..physics.viscosity import Viscosity
 from . import stop
-from .block_steps import BlockSteps, check_block_support
+from .block_steps import BlockSteps
 from .boundaries import Boundaries
 from .config import ConfigError
 from .neighbour_list import NeighbourList
@@ -73,6 +73,8 @@ register_field("ViscousHeatLossRates", length=2, time=-3,
 register_field("SmallestHAxes", length=1, a_scale=1, description="Smallest axis of H (ASPH; restart state)")
 register_field("LargestHAxes", length=1, a_scale=1, description="Largest axis of H (ASPH; restart state)")
 
+# Modules whose accelerations block steps take on the top step (`acc_long`)
+LONG_RANGE_PHYSICS = {"gravity", "external_gravity"}
 # What a scene may declare in `Scene.physics` besides the physics modules (physics/modules.py).
 IMPLEMENTED_PHYSICS = {"hydro", "cosmology"}
 # run.log: one line per step (io/log.py RunLog); a is 1 without cosmology, the totals include every species
@@ -113,7 +115,6 @@ class Simulation:
         unknown = set(scene.physics) - IMPLEMENTED_PHYSICS - set(PHYSICS_MODULES)
         if unknown:
             raise ConfigError("scene.name", f"{scene.name} needs physics this release lacks: {sorted(unknown)}")
-        check_block_support(scene, cfg)
         self.scene = scene
         self.cfg = cfg
         self.comm = comm
@@ -303,29 +304,47 @@ class Simulation:
         p, comm, nlist = self.p, self.comm, self.nlist
         self.refresh_ghosts(["pos"] + list(GHOST_TENSORS) + ["h", "det_g", "h_lo", "h_hi"])
         if nlist.is_stale(p, self.geometry, comm):
-            nlist.build(p, self.geometry, self.boundaries, comm)
-            for module in self.modules:
-                module.after_rebuild(self)
+            self.rebuild_list()
         self.smoothing.density(self)
         n = p.n_local
-        rows, flags, dt = self.active_rows(), None, self.last_dt
+        rows, flags, dt, horizon = self.active_rows(), None, self.last_dt, self.last_dt
         if rows is not None:
             flags = np.zeros(p.n_total, dtype=np.int8)
             flags[rows] = 1
-            dt = self.block.row_steps(p, rows)
+            dt = self.block.row_rates(self, p.tick_begin[rows], p.tick_end[rows])
+            horizon = self.block.shortest_rate(self)    # the caustic switch counts the global scheme's steps
         equation_of_state(self.cfg.hydro.gamma, p.rho[:n], p.u[:n], p.pressure[:n], p.cs[:n])
-        self.viscosity.update(p, self.smoothing, dt, rows)
+        self.viscosity.update(p, self.smoothing, horizon, rows)
         self.refresh_ghosts(["vel"] + list(GHOST_SCALARS + GHOST_TENSORS))
         box3, per3 = self.geometry3
         compute_forces(p, nlist, box3, per3, self.kid, self.smoothing.method == "asph",
                        self.cfg.smoothing.pair_average == "tensor", self.viscosity,
                        self.cfg.hydro.energy_equation == "symmetric", self.needs_gradient,
                        self.cosmology.viscous_hubble(self.t), self.threads, rows, flags)
-        self.cosmology.expansion_rates(p, n, self.t, self.cfg.hydro.gamma)
-        for module in self.modules:
-            module.accelerations(self)
+        self.cosmology.expansion_rates(p, n, self.t, self.cfg.hydro.gamma, rows)
+        if rows is None:                  # block steps: the modules' forces act on the top step (block_steps.py)
+            for module in self.modules:
+                module.accelerations(self)
         self.viscosity.after_forces(p, self.smoothing, dt, rows)
         nlist.steps_since_build += 1
+
+    def rebuild_list(self):
+        """A neighbour-list build (it may migrate particles and move the slabs), then the modules' upkeep."""
+        self.nlist.build(self.p, self.geometry, self.boundaries, self.comm)
+        for module in self.modules:
+            module.after_rebuild(self)
+
+    def long_range_accelerations(self):
+        """Block steps: the modules' accelerations of the gas (PM or external gravity) into `acc_long`, `acc`
+        left as it is (and their own particles' set, as on the global step)."""
+        p = self.p
+        n = p.n_local
+        kept = p.acc[:n].copy()
+        p.acc[:n] = 0.0
+        for module in self.modules:
+            module.accelerations(self)
+        p.acc_long[:n] = p.acc[:n]
+        p.acc[:n] = kept
 
     def refresh_ghosts(self, names, mirrored=True):
         """Remote ghosts first (their values come from other ranks), then the wall mirrors after
@@ -779,6 +798,7 @@ def run_gas_fields(scene, cfg):
     wanted |= {"vcorr"} if level == 2 else set()
     if cfg.time.stepping == "block":
         wanted |= set(BLOCK_FIELDS) | ({"uncorrected"} if cfg.smoothing.method == "asph" else set())
+        wanted |= {"acc_long"} if set(scene.physics) & LONG_RANGE_PHYSICS else set()
     for name in scene.physics:
         if name in PHYSICS_MODULES:
             wanted |= set(PHYSICS_MODULES[name].snapshot_fields.values())

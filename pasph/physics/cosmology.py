@@ -50,7 +50,7 @@ class Static:
     def to_peculiar(self, vel, a):
         """p -> v = p / a in place (a = 1: nothing)."""
 
-    def expansion_rates(self, p, n, t, gamma):
+    def expansion_rates(self, p, n, t, gamma, rows=None):
         """Comoving du/dt and the dropped viscous heating (none without expansion)."""
 
     def viscous_hubble(self, t):
@@ -111,11 +111,13 @@ class EinsteinDeSitter:
     def to_peculiar(self, vel, a):
         vel /= a
 
-    def expansion_rates(self, p, n, t, gamma):
-        """du/dt = (SPH pdV and heating, per comoving length) / a - 3 H (gamma - 1) u."""
+    def expansion_rates(self, p, n, t, gamma, rows=None):
+        """du/dt = (SPH pdV and heating, per comoving length) / a - 3 H (gamma - 1) u (block steps: of the
+        slots `rows` only, the ones the force pass computed)."""
         a, H = self.a(t), self.hubble(t)
-        p.dudt[:n] = p.dudt[:n] / a - 3.0 * H * (gamma - 1.0) * p.u[:n]
-        p.dudt_lost[:n] /= a
+        sel = slice(0, n) if rows is None else rows
+        p.dudt[sel] = p.dudt[sel] / a - 3.0 * H * (gamma - 1.0) * p.u[sel]
+        p.dudt_lost[sel] /= a
 
     def viscous_hubble(self, t):
         """a H when the viscosity sees the Hubble flow (cosmology.viscous_hubble_flow), else 0."""

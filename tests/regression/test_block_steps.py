@@ -1,6 +1,7 @@
 """Block timesteps (`time.stepping = block`) against the global step, judged by the exact solutions:
 where a few particles set the step (a blast into cold gas) they give the same errors at a fraction of
-the particle updates; where every particle's limit is alike (the Sod tube) the same errors too."""
+the particle updates; where every particle's limit is alike (the Sod tube) the same errors too; with PM
+gravity, dark matter and cosmology (the tilted pancake) the same shocks."""
 import pytest
 
 
@@ -93,3 +94,19 @@ def test_a_signal_stops_a_block_run_at_the_next_substep(tmp_path):
         stop._received.clear()
     assert sim.block.counts["top_steps"] == 1                 # still in the first top step
     assert read_snapshot(stopped.value.checkpoint).metadata["step"] == 21
+
+
+def test_tilted_pancake_on_block_steps_keeps_its_shocks(run_scene):
+    """Gas and dark matter, PM gravity on the top step, comoving kicks: the accretion shocks sit where the
+    global step puts them (within a sheet spacing), no preshock gas is heated, fewer gas updates."""
+    sets = ["initial.n_side=32"]
+    glob, glob_updates = errors_and_updates(run_scene, "pancake2d_tilted", sets, "global")
+    block, block_updates = errors_and_updates(run_scene, "pancake2d_tilted", sets, "block")
+    spacing = 1.0 / 32
+    for side in ("left", "right"):
+        shift = block["diagnostics"]["shock"][side]["x_shock"] - glob["diagnostics"]["shock"][side]["x_shock"]
+        assert abs(shift) < spacing, side
+    assert block["diagnostics"]["shock"]["preshock_heated"] == glob["diagnostics"]["shock"]["preshock_heated"] == 0
+    assert block_updates < 0.8 * glob_updates
+    assert block["time_stepping"]["deepest_bin"] >= 2
+    assert abs(block["conservation"]["momentum"]) < 1e-3

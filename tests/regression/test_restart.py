@@ -35,10 +35,12 @@ def test_restart_from_a_middle_snapshot_is_bit_identical(run_scene, tmp_path, sc
     assert resumed["errors"] == full["errors"]
 
 
-def test_comoving_restart_with_dark_matter_is_bit_identical(run_scene, tmp_path):
-    """The tilted pancake (gas + dark matter, PM gravity, EdS) restarted from a middle snapshot."""
+@pytest.mark.parametrize("stepping", ["global", "block"])
+def test_comoving_restart_with_dark_matter_is_bit_identical(run_scene, tmp_path, stepping):
+    """The tilted pancake (gas + dark matter, PM gravity, EdS) restarted from a middle snapshot (block steps:
+    the PM forces recomputed at each top step's start, as the uninterrupted run does)."""
     _, out = run_scene("pancake2d_tilted", "initial.n_side=16", "gravity.mesh=32", "cosmology.a_end=0.06",
-                       "output.snapshots=4")
+                       "output.snapshots=4", f"time.stepping={stepping}")
     restart_dir = tmp_path / "restart"
     assert main(["run", str(out / "snapshot_0001.h5"), "--out", str(restart_dir), "--quiet"]) == 0
     for k in (2, 3):

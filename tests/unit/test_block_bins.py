@@ -1,14 +1,10 @@
-"""The pieces of block timesteps: power-of-two bins that nest, the bin limiter and its wake-up, and the
-set-ups it refuses."""
+"""The pieces of block timesteps: power-of-two bins that nest, the bin limiter and its wake-up."""
 import numpy as np
 import pytest
 
 from pasph.cli import load_scene
 from pasph.core.block_steps import BIN_SLACK, BlockSteps, power_of_two_floor
-from pasph.core.config import ConfigError
-from pasph.core.simulation import Simulation
 from pasph.kernels.steps import neighbour_step_cap, wake_ends
-from pasph.parallel.comm import Comm
 
 
 def test_power_of_two_floor_is_exact_up_to_2_to_the_62():
@@ -74,11 +70,3 @@ def test_wake_up_cuts_short_a_long_step_next_to_a_short_new_one():
     woken = wake_ends(4, offsets, neighbours, begin, end, 8, 4, out)
     assert woken == 1
     assert out.tolist() == [9, 12, 64, 12]
-
-
-@pytest.mark.parametrize("scene", ["pancake1d", "hdm2d_small"])
-def test_block_steps_refuse_gravity_and_cosmology(scene):
-    s, cfg = load_scene(scene, ["time.stepping=block"])
-    with pytest.raises(ConfigError, match="hydrodynamics alone") as err:
-        Simulation.from_scene(s, cfg, Comm())
-    assert err.value.args[0].startswith("time.stepping")

@@ -112,7 +112,7 @@ class LatticeCentre:
         nlist = SimpleNamespace(offsets=np.array([0, len(pts)]), neighbours=np.arange(1, len(pts) + 1))
         box3, per3 = np.ones(3), np.zeros(3, dtype=np.bool_)
         self.smoothing.density(SimpleNamespace(p=p, nlist=nlist, step=0, geometry3=(box3, per3),
-                                               refresh_ghosts=self.refresh, threads=1))
+                                               refresh_ghosts=self.refresh, threads=1, active_rows=lambda: None))
         self.smoothing.finish(p, 1.0)
 
     def iterate(self, steps):
@@ -145,7 +145,7 @@ class Box:
         per3 = np.zeros(3, dtype=np.bool_)
         per3[:dim] = True
         self.sim = SimpleNamespace(p=p, geometry3=(box3, per3), refresh_ghosts=lambda names, mirrored=True: None, threads=1,
-                                   step=0)
+                                   step=0, active_rows=lambda: None)
         self.set_h(np.eye(dim) * ETA * (np.prod(self.box) / n) ** (1.0 / dim))
 
     def set_h(self, hten):

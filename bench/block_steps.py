@@ -5,6 +5,7 @@ pair compiles), one core; the table gives the best wall time of each, the gas pa
 particles x steps; block: the active particles summed over substeps), what judges the run (L1 of rho
 against the scene's exact solution; the pancake's shock positions and heated preshock gas; the HDM
 universe's shocked fraction) and the wall-time ratio global / block.  Writes bench/block_steps.json and .md.
+Arguments: scene names, to run only their cases.
 """
 import json
 import os
@@ -58,8 +59,9 @@ def judged(r):
 
 
 def main():
+    chosen = sys.argv[1:]                  # scene names: only those cases
     rows = []
-    for scene, sets in CASES:
+    for scene, sets in [c for c in CASES if not chosen or c[0] in chosen]:
         best = {}
         for _ in range(REPEATS):
             for stepping in ("global", "block"):

@@ -65,9 +65,9 @@ class BlockSteps:
         time itself without cosmology): one evaluation per distinct interval."""
         if not sim.cosmology.comoving:
             return (end - begin) * self.tick_dt
-        pairs, inverse = np.unique(np.stack([begin, end]), axis=1, return_inverse=True)
+        keys, inverse = np.unique(begin * (self.ticks + 1) + end, return_inverse=True)   # < 2^61 (max_bins <= 30)
         rates = np.array([sim.cosmology.rate_dt(self.t0 + int(b) * self.tick_dt, int(e - b) * self.tick_dt)
-                          for b, e in pairs.T])
+                          for b, e in zip(keys // (self.ticks + 1), keys % (self.ticks + 1))])
         return rates[inverse.ravel()] if len(rates) else np.zeros(0)
 
     def shortest_rate(self, sim):

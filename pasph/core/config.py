@@ -190,7 +190,7 @@ BASE_SCHEMA = {
                       choices=("global", "block")),
         "max_bins": Param(int, 12, "block steps: the top step is cut into 2^max_bins ticks and spans at most "
                           "2^(max_bins - 2) of the shortest step at its start (two bins kept for limits that "
-                          "shrink)", check=lambda v: 1 <= v <= 40, requirement="in [1, 40]"),
+                          "shrink)", check=lambda v: 1 <= v <= 30, requirement="in [1, 30]"),
         "bin_limiter": Param(int, 2, "block steps: a particle's step is at most 2^bin_limiter times its "
                              "neighbours' (Saitoh & Makino 2009; a woken particle ends its step early)",
                              check=lambda v: 1 <= v <= 10, requirement="in [1, 10]"),

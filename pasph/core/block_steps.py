@@ -46,6 +46,7 @@ class BlockSteps:
         self.end = self.ticks                # the current top step's end (earlier when it is ended early)
         self.tick_next = None                # the tick the current substep advances to (None between)
         self.long_range = False              # whether modules' forces kick on the top step (acc_long)
+        self.long_current = False            # whether acc_long holds them at the particles' positions
         self.counts = {"top_steps": 0, "substeps": 0, "particle_updates": 0, "woken": 0, "deepest_bin": 0,
                        "below_own_limit": 0}
 
@@ -88,12 +89,14 @@ class BlockSteps:
         (PM gravity, external gravity) kick on the top step: half at its start, half at its end, between
         them the gas's hydro kicks on its own bins and the modules' own particles drift once."""
         p, comm, nlist, cosmo = sim.p, sim.comm, sim.nlist, sim.cosmology
-        if nlist.is_stale(p, sim.geometry, comm):            # the limiter reads the neighbours
-            sim.rebuild_list()
         self.long_range = "acc_long" in p.arrays
         if self.long_range:
-            sim.long_range_accelerations()
+            if not self.long_current:         # a run's first top step: at the positions and in the order the
+                sim.long_range_accelerations()    # last top step's end had them (a restart's snapshot's)
             p.acc[: p.n_local] -= p.acc_long[: p.n_local]    # acc: the hydro share, acc_long: the modules'
+            self.long_current = False
+        if nlist.is_stale(p, sim.geometry, comm):            # the limiter reads the neighbours
+            sim.rebuild_list()
         n = p.n_local
         own = self.own_steps(sim)
         shortest = comm.min(float(own.min()) if n else math.inf)
@@ -231,6 +234,7 @@ class BlockSteps:
         half = 0.5 * self.end * self.tick_dt
         if self.long_range:
             sim.long_range_accelerations()
+            self.long_current = True          # the next top step starts from these
             momentum += half * p.acc_long[:n]
             p.acc[:n] += p.acc_long[:n]
             for module in sim.modules:

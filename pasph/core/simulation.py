@@ -592,6 +592,8 @@ class Simulation:
         p = self.p
         n = p.n_local
         self.wrap_x()
+        if self.block is not None:        # x moved by a box: the next top step recomputes what a restart would
+            self.block.long_current = False
         gas = {ds: p.arrays[name][:n] for ds, name in self.snapshot_fields.items()}
         gas.update(self.smoothing.tensor_datasets(p, n))
         temperature = self.scene.temperature(self.cfg, p.u[:n])

@@ -110,3 +110,37 @@ def test_tilted_pancake_on_block_steps_keeps_its_shocks(run_scene):
     assert block_updates < 0.8 * glob_updates
     assert block["time_stepping"]["deepest_bin"] >= 2
     assert abs(block["conservation"]["momentum"]) < 1e-3
+
+
+def test_two_rank_pancake_restart_on_block_steps_is_bit_identical(tmp_path):
+    """On 2 ranks a snapshot wraps x back into the box, so the PM forces the top step after it starts from
+    are computed again, as the restarted run computes them: the two continue bit for bit."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    import numpy as np
+
+    from pasph.io.snapshot import read_snapshot
+
+    mpiexec = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
+    if mpiexec is None:
+        pytest.skip("no mpiexec")
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    two = [mpiexec, "-n", "2", sys.executable, "-m", "pasph", "run"]
+    whole = [str(tmp_path / "whole"), "--quiet", "--set", "initial.n_side=16", "--set", "gravity.mesh=32", "--set",
+             "time.stepping=block", "--set", "output.snapshots=4"]
+    done = subprocess.run(two + ["pancake2d_tilted", "--out"] + whole, capture_output=True, text=True, timeout=240,
+                          env=env)
+    assert done.returncode == 0, done.stderr
+    done = subprocess.run(two + [str(tmp_path / "whole" / "snapshot_0001.h5"), "--out", str(tmp_path / "on"),
+                                 "--quiet"], capture_output=True, text=True, timeout=240, env=env)
+    assert done.returncode == 0, done.stderr
+    for k in (2, 3):
+        a = read_snapshot(tmp_path / "whole" / f"snapshot_{k:04d}.h5")
+        b = read_snapshot(tmp_path / "on" / f"snapshot_{k:04d}.h5")
+        for species in ("PartType0", "PartType1"):
+            oa, ob = np.argsort(a.species[species]["ParticleIDs"]), np.argsort(b.species[species]["ParticleIDs"])
+            for name, values in a.species[species].items():
+                assert np.array_equal(values[oa], b.species[species][name][ob]), f"{species}/{name}, snapshot {k}"

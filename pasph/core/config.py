@@ -218,7 +218,8 @@ BASE_SCHEMA = {
         "progress": P(bool, True, "progress bar on rank 0"),
         "checkpoint_every": Param(int, 0, "write DIR/checkpoint_SSSSSSSS.h5 (a restart file) every this many steps, "
                                   "replacing the previous one once complete (0: only when SIGINT or SIGTERM stops "
-                                  "the run)", check=non_negative, requirement=">= 0"),
+                                  "the run; block steps: at the next synchronised substep, with long-range forces "
+                                  "the top step's end)", check=non_negative, requirement=">= 0"),
         "check_ids": P(bool, False, "debug: check every step that no particle was lost or duplicated"),
         "parallel_hdf5": P(str, "auto", "snapshots on N ranks: collective MPI-IO (h5py built with MPI), "
                            "per-rank files joined by a virtual dataset, or auto (collective when available)",

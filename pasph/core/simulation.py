@@ -5,7 +5,8 @@ One step (global timestep, every particle active):
   -> [neighbour list check] -> density + h -> EOS -> viscosity switch -> ghost refresh
   -> forces -> kick v, u by dt/2.
 The timestep is the global minimum of the Courant, acceleration and
-energy-rate limits, clipped to land exactly on output times.  All
+energy-rate limits, clipped to land exactly on output times (`time.stepping
+= block`: each particle on its own bin, core/block_steps.py).  All
 communication goes through `comm` (a no-op on one rank).
 """
 import json

@@ -473,6 +473,21 @@ def finish_velocity_derivatives(n_local, dim, rho, want_gradient, divv, curl, cu
             curlv[i] = math.sqrt(curl[i, 0] ** 2 + curl[i, 1] ** 2 + curl[i, 2] ** 2) * inv_rho
 
 
+@njit(cache=True, inline="always")
+def range_slots(rows, row_lo, row_hi):
+    """The slots [j_lo, j_hi) that a force pass's range [row_lo, row_hi) covers: the rows themselves, or
+    (block steps, `rows` the active slots in ascending order) the slots of those positions."""
+    if rows is None:
+        return row_lo, row_hi
+    return rows[row_lo], rows[row_hi - 1] + 1
+
+
+@njit(cache=True, inline="always")
+def range_member(j, j_lo, j_hi, active):
+    """Whether slot j's sums are this range's to write: within its slots and (block steps) active."""
+    return j_lo <= j < j_hi and (active is None or active[j] != 0)
+
+
 @njit(cache=True, nogil=True)
 def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, row_lo, row_hi,
                offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2, visc_length,
@@ -492,8 +507,7 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
     sph_slot_terms(h, pressure, rho, dim, norm, slot)
     if row_hi <= row_lo:
         return
-    j_lo = row_lo if rows is None else rows[row_lo]          # the slots of this range
-    j_hi = row_hi if rows is None else rows[row_hi - 1] + 1
+    j_lo, j_hi = range_slots(rows, row_lo, row_hi)
     for ii in range(row_lo, row_hi):
         i = ii if rows is None else rows[ii]
         hi = h[i]
@@ -518,7 +532,7 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
         vs = 0.0
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbours[k]
-            mine_j = j_lo <= j < j_hi and (active is None or active[j] != 0)   # j's sums are this range's
+            mine_j = range_member(j, j_lo, j_hi, active)
             if mine_j and j < i:
                 continue                    # visited from j's row
             dx0 = min_image(xi0 - pos[j, 0], box, periodic, 0)
@@ -677,8 +691,7 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
     eta = np.zeros(3)
     if row_hi <= row_lo:
         return
-    j_lo = row_lo if rows is None else rows[row_lo]          # the slots of this range
-    j_hi = row_hi if rows is None else rows[row_hi - 1] + 1
+    j_lo, j_hi = range_slots(rows, row_lo, row_hi)
     for ii in range(row_lo, row_hi):
         i = ii if rows is None else rows[ii]
         mi = mass[i]
@@ -697,7 +710,7 @@ def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, a
         c00 = c01 = c02 = c10 = c11 = c12 = c20 = c21 = c22 = 0.0     # -sum m_j r_ij (x) grad W_i
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbours[k]
-            mine_j = j_lo <= j < j_hi and (active is None or active[j] != 0)   # j's sums are this range's
+            mine_j = range_member(j, j_lo, j_hi, active)
             if mine_j and j < i:
                 continue                    # visited from j's row
             dx0 = min_image(xi0 - pos[j, 0], box, periodic, 0)

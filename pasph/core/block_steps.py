@@ -110,7 +110,7 @@ class BlockSteps:
         self.t0 = sim.t
         steps_before = sim.step
         p.tick_begin[:n] = 0
-        p.tick_end[:n] = self.bin_ticks(own, 0, p, n)
+        p.tick_end[:n] = self.bin_ticks(own, 0)
         if "uncorrected" in p.arrays:
             p.uncorrected[:n] = 0
         rows = np.arange(n)
@@ -119,9 +119,8 @@ class BlockSteps:
             capped = self.limited(p, nlist, rows, 0)
             changed = comm.sum(int(np.count_nonzero(capped != p.tick_end[:n])))
             p.tick_end[:n] = capped
-            if not changed:
+            if not changed:                   # the ghosts hold these already
                 break
-        sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)
         a0 = cosmo.a(self.t0)
         momentum = p.vel[:n] * a0                           # canonical p = a v
         if self.long_range:
@@ -250,7 +249,7 @@ class BlockSteps:
         own = self.own_steps(sim)[rows]
         sim.check_step(comm.min(float(own.min()) if len(rows) else math.inf))
         p.tick_begin[rows] = tick
-        p.tick_end[rows] = tick + self.bin_ticks(own, tick, p, len(rows))
+        p.tick_end[rows] = tick + self.bin_ticks(own, tick)
         sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)
         p.tick_end[rows] = self.limited(p, sim.nlist, rows, tick)
         sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)
@@ -287,7 +286,7 @@ class BlockSteps:
                   n, p.dim, tc.courant, tc.accel_factor, tc.energy_factor, out)
         return out
 
-    def bin_ticks(self, own, tick, p, count):
+    def bin_ticks(self, own, tick):
         """The longest power-of-two number of ticks within each limit `own` that starts on a multiple of
         itself at `tick` and ends by the top step's end (at least one tick: a limit below one tick is
         counted in `below_own_limit`)."""

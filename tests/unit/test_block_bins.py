@@ -27,7 +27,7 @@ def test_bins_are_powers_of_two_within_the_limit_that_nest(tick):
     steps = block_steps()
     rng = np.random.default_rng(tick)
     own = 10.0 ** rng.uniform(-3.5, 0.5, 500)              # limits from below a tick to above the top step
-    ticks = steps.bin_ticks(own, tick, None, len(own))
+    ticks = steps.bin_ticks(own, tick)
     assert np.all(ticks >= 1) and np.array_equal(ticks & (ticks - 1), np.zeros_like(ticks))   # powers of two
     assert np.all(tick % ticks == 0)                                   # each starts on a multiple of itself
     assert np.all(tick + ticks <= steps.ticks)                         # and ends by the top step's end

@@ -37,7 +37,7 @@ def _scene_for(scene, values):
         if not getattr(scene, "source_file", ""):
             source = inspect.getsourcefile(scene)
             if source and not source.startswith(os.path.dirname(os.path.abspath(__file__))):
-                scene.source_file = os.path.abspath(source)      # so restarts and plots find it
+                scene.source_file = os.path.abspath(source)      # named in its snapshots, never imported from them
         return get_scene(scene.name, values)
     if isinstance(scene, Scene):
         return _scene_for(type(scene), values)
@@ -69,11 +69,14 @@ class Simulation:
         return cls(_Driver.from_scene(instance, cfg, comm), comm)
 
     @classmethod
-    def from_snapshot(cls, path, sets=(), comm=None, **sections):
-        """Continue a run from one of its snapshots (parameters given here override the stored ones)."""
+    def from_snapshot(cls, path, sets=(), comm=None, scene=None, **sections):
+        """Continue a run from one of its snapshots (parameters given here override the stored ones).  A user
+        scene's run needs its scene: registered already, or given here (`scene`: the Scene subclass or its
+        .py file); the file the snapshot names is never imported."""
         comm = comm or Comm.world()
         overrides = merge(sections, overrides_from_sets([sets] if isinstance(sets, str) else sets))
-        driver = _Driver.from_snapshot(path, comm, get_scene, overrides)
+        user_scene = None if scene is None else type(_scene_for(scene, {}))
+        driver = _Driver.from_snapshot(path, comm, overrides, user_scene)
         return cls(driver, comm, snapshot=path)
 
     @property

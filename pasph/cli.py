@@ -6,7 +6,9 @@ value, a corrupt snapshot) ends with one line naming the field and exit code 2,
 before any output file is created; a run that fails on the way (a non-finite
 state, a timestep below its floor) ends with one line and exit 3; SIGINT and
 SIGTERM end it with one line and exit 128 + the signal (130, 143), leaving no
-temporary file.  `pasph advise` that finds no setting meeting the request says so
+temporary file.  Data never runs code: scene code is imported only from a .py
+file the user names (`pasph run FILE.py`, `--scene FILE.py`), never from what a
+snapshot, scene file or fronts file says.  `pasph advise` that finds no setting meeting the request says so
 in one line and exits 1.
 """
 import argparse
@@ -35,9 +37,9 @@ EXIT_BAD_INPUT = 2      # the input cannot be run: scene files, --set, snapshots
 EXIT_RUNTIME = 3        # the run failed on the way: a non-finite state, a timestep below its floor
 
 
-def lookup_scene(name, values=None, dimension=None, box=None, scene_file=""):
+def lookup_scene(name, values=None):
     try:
-        return get_scene(name, values, dimension, box, scene_file)
+        return get_scene(name, values)
     except KeyError as exc:
         raise ConfigError("scene.name", exc.args[0]) from None
 
@@ -88,12 +90,15 @@ def cmd_run(args, comm):
         args.scene = "from_file"
     if args.scene.endswith((".h5", ".hdf5")):
         overrides = overrides_from_sets(args.set)
-        sim = Simulation.from_snapshot(args.scene, comm, lookup_scene, overrides)
+        sim = Simulation.from_snapshot(args.scene, comm, overrides, user_scene_code(args))
         check_cross_fields(sim.cfg)
         sim.scene.validate(sim.cfg)
         out = args.out or restart_directory(args.scene, sim.next_output - 1)
         check_no_clobber(args.scene, out, args.force)
     else:
+        if args.scene_code:
+            raise ConfigError("--scene", f"names the scene file of a snapshot to restart or plot; {args.scene} is "
+                              "not a snapshot (run a scene file itself: pasph run FILE.py)")
         scene, cfg = load_scene(args.scene, args.set)
         if args.quiet:
             cfg.values["output"]["progress"] = False
@@ -110,6 +115,12 @@ def cmd_run(args, comm):
     with output_lock(out, comm):
         sim.run(out)
     return 0
+
+
+def user_scene_code(args):
+    """The Scene class of the file the user named with --scene (imported on every rank), or None: the only
+    way a restart or a plot runs scene code."""
+    return load_scene_file(args.scene_code) if args.scene_code else None
 
 
 def restart_directory(snapshot, index):
@@ -220,6 +231,7 @@ def cmd_scenes(args, comm):
 def cmd_plot(args, comm):
     from .analysis.plots import plot_run
 
+    user_scene_code(args)
     if comm.is_root:
         kind = "map" if args.map else "log" if args.log else "figure"
         try:
@@ -334,6 +346,9 @@ def build_parser():
                      help="override one scene parameter (repeatable)")
     run.add_argument("--out", help="output directory (default out/SCENE; for a restart, DIR/restart_from_NNNN "
                      "beside the snapshot)")
+    run.add_argument("--scene", dest="scene_code", metavar="FILE.py",
+                     help="restart a user scene's snapshot: the scene file to import (a snapshot never makes "
+                     "pasph import code; docs/running.md)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--force", action="store_true",
                      help="a restart may write into the snapshot's own run directory (over its later outputs)")
@@ -348,6 +363,9 @@ def build_parser():
     plot.add_argument("--compare", action="append", default=[], metavar="DIR",
                       help="overlay another run of the same scene (pancakes: SPH beside ASPH; repeatable)")
     plot.add_argument("--snapshot", type=int, metavar="N", help="the run's snapshot N instead of the last")
+    plot.add_argument("--scene", dest="scene_code", metavar="FILE.py",
+                      help="a user scene's run: import this scene file to draw its figure and exact solution "
+                      "(without it the particles are drawn from the snapshot alone)")
     plot.add_argument("--map", action="store_true", help="2D maps of density and temperature (and H ellipses)")
     plot.add_argument("--log", action="store_true", help="run.log as time series: dt, conservation, caustic flags")
     plot.set_defaults(func=cmd_plot)

@@ -35,7 +35,6 @@ def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure"):
     default the last), with the last snapshots of the `compare` runs of the same scene overlaid where the
     figure supports it; kind "map" draws 2D maps instead, "log" the run.log time series.  Returns the PNG."""
     from ..core.simulation import scene_config_from_values
-    from ..scenes import get_scene
 
     if os.path.isfile(run_dir):
         paths, run_dir = [run_dir], os.path.dirname(os.path.abspath(run_dir))
@@ -51,7 +50,7 @@ def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure"):
         paths = paths[: snapshot % len(paths) + 1]
     snap = read_snapshot(paths[-1])
     meta = snap.metadata
-    scene = get_scene(meta["scene"], meta["config"], snap.dimension, snap.box_size, meta.get("scene_file", ""))
+    scene = plotted_scene(meta, snap)
     cfg = scene_config_from_values(scene, snap.metadata["config"], {})
     if kind == "map":
         output = output or os.path.join(run_dir, f"{scene.name}_map.png")
@@ -75,6 +74,17 @@ def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure"):
     draw = {"profile": plot_profile, "plane_wave": plot_plane_wave, "rotational_flow": plot_rotational_flow}
     draw[scene.figure](scene, cfg, paths, snap, output)
     return output
+
+
+def plotted_scene(meta, snap):
+    """The scene a snapshot names: a registered one (the built-ins, or a user's scene the command line
+    loaded with --scene), else a stand-in built from the snapshot alone; never an import."""
+    from ..scenes import SCENES, get_scene
+    from ..scenes.stored import stored_scene
+
+    if meta["scene"] in SCENES:
+        return get_scene(meta["scene"], meta["config"], snap.dimension, snap.box_size)
+    return stored_scene(meta["scene"], meta["config"], snap)
 
 
 def plot_profile(scene, cfg, paths, snap, output):
@@ -110,7 +120,9 @@ def plot_profile(scene, cfg, paths, snap, output):
         ax.set_xlabel(scene.profile_label)
     axes[0, 0].legend(loc="best", fontsize=8)
     fig.suptitle(f"{scene.name}: t = {snap.time:.4g}, {len(coord)} particles, "
-                 f"{cfg.kernel.name} kernel, {cfg.viscosity.switch} viscosity")
+                 f"{cfg.kernel.name} kernel, {cfg.viscosity.switch} viscosity"
+                 + ("" if getattr(scene, "code_loaded", True) else
+                    "\n(scene code not loaded: pass --scene FILE for its exact solution)"))
     fig.tight_layout()
     fig.savefig(output, dpi=110)
     plt.close(fig)

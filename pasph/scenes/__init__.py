@@ -1,5 +1,6 @@
 """Built-in scenes by name; each lives in its own module.  A user's scene (a Scene subclass in their own
-file) joins them through `register_scene` or `load_scene_file`."""
+file) joins them through `register_scene` or `load_scene_file`, and only when the user names it: no
+snapshot, scene file or fronts file makes pasph import code (docs/running.md, "What pasph trusts")."""
 import importlib.util
 import inspect
 import os
@@ -30,12 +31,10 @@ SCENES = {cls.name: cls for cls in (Sod1D, Sod2D, Sedov2D, Noh2D, Noh3D, Gresho2
                                     FromFile, RayleighTaylor2D)}
 
 
-def get_scene(name, values=None, dimension=None, box=None, scene_file=""):
+def get_scene(name, values=None, dimension=None, box=None):
     """The scene registered under `name`, for the configuration `values` (a scene whose shape comes from its
-    input, from_file, reads it there; a restart passes the snapshot's dimension and box, and the user's
-    scene file a snapshot names); KeyError lists the built-ins."""
-    if name not in SCENES and scene_file:
-        load_scene_file(scene_file)
+    input, from_file, reads it there; a restart passes the snapshot's dimension and box); KeyError lists
+    the built-ins.  It never imports anything: a user's scene must be registered first."""
     try:
         cls = SCENES[name]
     except KeyError:

@@ -48,10 +48,11 @@ def test_tutorial_commands(tmp_path):
         b = pasph.load(two / "snapshot_0004.h5").gas
         oa, ob = np.argsort(a["ParticleIDs"]), np.argsort(b["ParticleIDs"])
         assert np.max(np.abs(a["Densities"][oa] - b["Densities"][ob])) <= 1e-10 * a["Densities"].max()
-    pasph_cli("plot", str(out))
+    pasph_cli("plot", str(out), "--scene", SCENE_FILE)
     assert (out / "blob2d.png").stat().st_size > 0
     more = tmp_path / "more"
-    pasph_cli("run", str(out / "snapshot_0002.h5"), "--out", str(more), "--quiet", "--set", "time.t_end=0.15")
+    pasph_cli("run", str(out / "snapshot_0002.h5"), "--scene", SCENE_FILE, "--out", str(more), "--quiet",
+              "--set", "time.t_end=0.15")
     assert json.loads((more / "summary.json").read_text())["final_time"] == pytest.approx(0.15)
 
 
@@ -67,6 +68,8 @@ def test_tutorial_python_api(tmp_path):
     assert sim.gas["rho"].shape == (48 * 48,) and sim.gas["pos"].shape == (48 * 48, 2)
     snap = pasph.load(tmp_path / "api" / "snapshot_0004.h5")
     assert np.array_equal(np.sort(snap.gas["Densities"]), np.sort(sim.gas["rho"]))
+    resumed = pasph.Simulation.from_snapshot(str(tmp_path / "api" / "snapshot_0002.h5"), scene=Blob2D)
+    assert resumed.config.initial.contrast == 20.0
     by_path = pasph.Simulation.from_scene(SCENE_FILE, initial={"contrast": 20.0}, time={"t_end": 0.05})
     again = by_path.run(out=str(tmp_path / "by_path"))
     assert again["n_steps"] == summary["n_steps"]

@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-asph bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-blocks clean
+.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-asph bench-shear bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-blocks clean
 
 setup: $(STAMP)
 
@@ -63,6 +63,11 @@ bench: setup
 # ASPH's cost per update against SPH's (2D Sod 34k, sedov2d), three interleaved pairs each (~3 min; also in make bench).
 bench-asph: setup
 	$(BIN)/python bench/run_bench.py --asph
+
+# ASPH in shear (issue 23): the Gresho vortex at n_side 32, 48, 64 with SPH and ASPH, H's axis ratio against the
+# particles' own arrangement over time and the v_phi error (~2 min; docs/validation.md, "ASPH in shear").
+bench-shear: setup
+	$(BIN)/python bench/gresho_anisotropy.py --json bench/gresho_anisotropy.json
 
 # Every viscosity switch, SPH and ASPH, on Noh and Gresho (several minutes).
 bench-switches: setup

@@ -139,9 +139,12 @@ class ASPHSmoothing(SPHSmoothing):
         # estimate per particle (smoothing.ideal_shape), optionally averaged over its neighbours
         self.shape_estimate = self.ideal_weight > 0 and sm.ideal_shape != "normalised_moment"
         self.shape_average = sm.ideal_average == "neighbours" and self.shape_estimate
+        self.shape_kinds = []           # (kind, calibration): the estimator, then the vortical one
         if self.shape_estimate:
-            self.shape_kind = SHAPE_KINDS[sm.ideal_shape]
-            self.shape_x, self.shape_c = shape_calibration(self.shape_kind, dim, kid, self.eta_k)
+            kinds = [sm.ideal_shape] + ([sm.vortical_shape] if sm.vortical_shape not in ("same", sm.ideal_shape)
+                                        else [])
+            self.shape_kinds = [(SHAPE_KINDS[k], shape_calibration(SHAPE_KINDS[k], dim, kid, self.eta_k))
+                                for k in kinds]
 
     def initialise(self, p, shape=None):
         """Start from H = h S, h from the SPH density iteration and S the scene's initial shape
@@ -222,18 +225,30 @@ class ASPHSmoothing(SPHSmoothing):
         normalised-frame kinds' Newton step on y = dev ln P with y's response A to H (on the traceless
         basis).  With `smoothing.ideal_average = "neighbours"` the response is first averaged over the
         neighbours (a single particle's is noisy on a disordered arrangement, of either sign), and then
-        the estimates are.  The arrays live from here to `finish` (no particle moves between)."""
+        the estimates are.  With `smoothing.vortical_shape` a second estimator's shape is blended in by the
+        vorticity fraction (`vorticity_fraction`).  The arrays live from here to `finish` (no particle
+        moves between)."""
+        n = sim.p.n_local
+        targets = [self.shape_of_kind(sim, kind, calibration) for kind, calibration in self.shape_kinds]
+        if len(targets) == 1:
+            self.shape_target = targets[0]
+        else:
+            f = vorticity_fraction(sim.p.vgrad[:n])[:, None, None]
+            self.shape_target = (1.0 - f) * targets[0] + f * targets[1]
+
+    def shape_of_kind(self, sim, kind, calibration):
+        """The log unit-determinant ideal H of the local particles from the estimator `kind`."""
         p, nlist = sim.p, sim.nlist
         box3, per3 = sim.geometry3
         n, total, dim = p.n_local, p.n_total, self.dim
-        moment, quartic = moment_buffers(self.shape_kind, n, dim)
+        moment, quartic = moment_buffers(kind, n, dim)
         inside = np.empty(len(nlist.neighbours), dtype=np.bool_)
         chunks = row_chunks(nlist.offsets, n, sim.threads)
         run_chunks(lambda c: shape_moment(p.pos, p.G, n, nlist.offsets, nlist.neighbours, dim, box3, per3, self.kid,
-                                          self.shape_kind, moment, quartic, inside, *chunks[c]), len(chunks))
+                                          kind, moment, quartic, inside, *chunks[c]), len(chunks))
         target = np.zeros((total, dim, dim))        # ghost slots too, for the neighbour means
-        if self.shape_kind == SHAPE_KINDS["real_moment"]:
-            real_shape(moment, n, dim, self.shape_x, self.shape_c, target)
+        if kind == SHAPE_KINDS["real_moment"]:
+            real_shape(moment, n, dim, *calibration, target)
         else:
             response = response_buffer(total, dim)
             shape_response(moment, quartic, n, dim, target, response)
@@ -242,7 +257,7 @@ class ASPHSmoothing(SPHSmoothing):
             newton_shape(p.G, target, response, n, dim, target)
         if self.shape_average:
             self.neighbour_mean(sim, target, inside)
-        self.shape_target = target[:n]
+        return target[:n]
 
     def neighbour_mean(self, sim, field, inside, mirror=None):
         """Replace the local rows of `field` (one per slot, ghosts included) by their means over each
@@ -368,6 +383,21 @@ class ASPHSmoothing(SPHSmoothing):
         changed = set_from_metric(np.ascontiguousarray(metric), p.n_local, self.dim, lim.h_min, lim.h_max,
                                   lim.min_axis_ratio, limit, p.H, p.G, p.det_g, p.h, p.h_lo, p.h_hi)
         lim.actions += changed
+
+
+CONVERGING_WEIGHT = 5.0     # how much more a converging flow's div v counts against its vorticity
+
+
+def vorticity_fraction(vgrad):
+    """f = |w| / (|w| + |div v| c), c = 1 where the flow expands and CONVERGING_WEIGHT where it converges (|w|
+    the vorticity's magnitude; 0 where both vanish): about 1 in shear and rotation, where neighbours are
+    replaced as the flow shears, small in compression (a collapse, a shock's approach), where the evolved
+    H holds the arrangement's real deformation."""
+    spin = 0.5 * (vgrad - np.swapaxes(vgrad, 1, 2))
+    vort = np.sqrt(2.0 * (spin * spin).sum(axis=(1, 2)))
+    div = np.trace(vgrad, axis1=1, axis2=2)
+    denom = vort + np.where(div < 0.0, -CONVERGING_WEIGHT * div, div)
+    return np.where(denom > 0.0, vort / np.where(denom > 0.0, denom, 1.0), 0.0)
 
 
 def make_smoothing(cfg, dim, kid, h_max):

@@ -40,9 +40,10 @@ def run(out, scene, sets, ranks):
     return {k: v[order] for k, v in snap.gas.items()}, snap
 
 
-# every scene with both methods; the fast default leaves out two SPH cases whose paths sod2d and sedov2d
-# already take on N ranks (1D SPH on 2 ranks also runs in test_checkpoints)
-SLOW_CASES = {("noh2d", "sph"), ("sod1d", "sph")}
+# every scene with both methods; the fast default leaves out the cases whose paths sod2d and sedov2d
+# already take on N ranks (1D SPH on 2 ranks also runs in test_checkpoints; ASPH runs on sod1d, sod2d
+# and sedov2d)
+SLOW_CASES = {("noh2d", "sph"), ("sod1d", "sph"), ("noh2d", "asph")}
 RANK_CASES = [pytest.param(scene, method, id=f"{scene}-{method}",
                            marks=[pytest.mark.slow] if (scene, method) in SLOW_CASES else [])
               for scene in sorted(CASES) for method in ("sph", "asph")]
@@ -78,8 +79,10 @@ BLOCK_CASES = {
 
 
 @pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
-@pytest.mark.parametrize("case", [pytest.param(c, marks=[pytest.mark.slow] if c == "sedov2d-sph" else [])
-                                  for c in sorted(BLOCK_CASES)])          # ASPH's Sedov takes the same paths
+# ASPH's Sedov takes the SPH Sedov's paths; the 2-rank pancake on block steps also runs in
+# test_block_steps (its restart, bit for bit)
+@pytest.mark.parametrize("case", [pytest.param(c, marks=[pytest.mark.slow] if c in ("sedov2d-sph", "pancake2d-asph")
+                                               else []) for c in sorted(BLOCK_CASES)])
 def test_block_steps_agree_on_one_two_three_ranks(tmp_path, case):
     """Block steps on N ranks: the same bins, wake-ups and updates (the limiter reads ghosts' steps), and
     the same particles to round-off (ASPH with the caustic switch: H and the flags on a row subset)."""

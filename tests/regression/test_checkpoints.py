@@ -105,7 +105,8 @@ MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shuti
 
 @pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
 @pytest.mark.parametrize("scene,extra", [("gresho2d", ("initial.n_side=32", "time.t_end=0.2")),
-                                         ("sod1d", ("initial.boundary=reflecting", "time.t_end=0.1"))])
+                                         pytest.param("sod1d", ("initial.boundary=reflecting", "time.t_end=0.1"),
+                                                      marks=pytest.mark.slow)])
 def test_two_rank_resume_from_a_checkpoint_equals_the_uninterrupted_run_bit_for_bit(tmp_path, scene, extra):
     """On the rank count that wrote it, each rank reads back its own rows and the slab edges: the run that
     time.max_steps stopped after its step-20 checkpoint, resumed, ends equal to the whole run bit for bit.

@@ -233,7 +233,8 @@ class ASPHSmoothing(SPHSmoothing):
         if len(targets) == 1:
             self.shape_target = targets[0]
         else:
-            f = vorticity_fraction(sim.p.vgrad[:n])[:, None, None]
+            p = sim.p
+            f = vorticity_fraction(p.vgrad[:n], 1e-4 * p.cs[:n] / p.h[:n])[:, None, None]
             self.shape_target = (1.0 - f) * targets[0] + f * targets[1]
 
     def shape_of_kind(self, sim, kind, calibration):
@@ -388,15 +389,16 @@ class ASPHSmoothing(SPHSmoothing):
 CONVERGING_WEIGHT = 5.0     # how much more a converging flow's div v counts against its vorticity
 
 
-def vorticity_fraction(vgrad):
-    """f = |w| / (|w| + |div v| c), c = 1 where the flow expands and CONVERGING_WEIGHT where it converges (|w|
-    the vorticity's magnitude; 0 where both vanish): about 1 in shear and rotation, where neighbours are
-    replaced as the flow shears, small in compression (a collapse, a shock's approach), where the evolved
-    H holds the arrangement's real deformation."""
+def vorticity_fraction(vgrad, floor):
+    """f = |w| / (|w| + c |div v| + floor), c = 1 where the flow expands and CONVERGING_WEIGHT where it
+    converges (|w| the vorticity's magnitude; `floor` per particle, Balsara's 1e-4 c / h, keeps a flow at
+    rest at f = 0 instead of a ratio of round-off that differs between rank counts): about 1 in shear
+    and rotation, where neighbours are replaced as the flow shears, small in compression (a collapse, a
+    shock's approach), where the evolved H holds the arrangement's real deformation."""
     spin = 0.5 * (vgrad - np.swapaxes(vgrad, 1, 2))
     vort = np.sqrt(2.0 * (spin * spin).sum(axis=(1, 2)))
     div = np.trace(vgrad, axis1=1, axis2=2)
-    denom = vort + np.where(div < 0.0, -CONVERGING_WEIGHT * div, div)
+    denom = vort + np.where(div < 0.0, -CONVERGING_WEIGHT * div, div) + floor
     return np.where(denom > 0.0, vort / np.where(denom > 0.0, denom, 1.0), 0.0)
 
 

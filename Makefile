@@ -60,7 +60,8 @@ bench: setup
 	$(BIN)/python bench/run_bench.py
 	$(BIN)/python bench/memory.py
 
-# ASPH's cost per update against SPH's (2D Sod 34k, sedov2d), three interleaved pairs each (~3 min; also in make bench).
+# ASPH's cost per update against SPH's (2D Sod 34k, sedov2d), three interleaved pairs each, and its wall time
+# per run on sod2d, sedov2d, noh2d, gresho2d and kelvin_helmholtz2d at their defaults (~10 min).
 bench-asph: setup
 	$(BIN)/python bench/run_bench.py --asph
 

@@ -56,7 +56,18 @@ def run_case(scene_name, sets):
         "mean_neighbours": float(inside.sum() / max(p.n_local, 1)),
         "mean_list_length": float(len(nl.neighbours) / max(p.n_local, 1)),
         "neighbour_list_rebuilds": summary["neighbour_list_rebuilds"],
+        "error": scene_error(summary),
     }
+
+
+def scene_error(summary):
+    """The scene's own error measure: v_phi L1 (Gresho), the mode amplitude (Kelvin-Helmholtz), else
+    L1(rho)."""
+    diagnostics = summary.get("diagnostics") or {}
+    for key in ("vphi_l1", "mode_amplitude"):
+        if key in diagnostics:
+            return diagnostics[key]
+    return (summary.get("errors") or {}).get("rho", float("nan"))
 
 
 def strong_scaling(ranks=(1, 2), n_side=128, repeats=5):
@@ -194,6 +205,35 @@ def asph_cost(repeats=3):
     return rows
 
 
+RUN_COST_SCENES = ("sod2d", "sedov2d", "noh2d", "gresho2d", "kelvin_helmholtz2d")
+
+
+def asph_run_cost(repeats=2):
+    """ASPH's wall time per run against SPH's at each scene's defaults (issue 23: at most 2x), with the
+    error each run reaches; each repeat runs SPH then ASPH back to back, the ratio is the median of the
+    repeats'."""
+    rows = []
+    for scene_name in RUN_COST_SCENES:
+        pairs = [{m: run_case(scene_name, [f"smoothing.method={m}"]) for m in ("sph", "asph")} for _ in range(repeats)]
+        ratios = [pair["asph"]["wall_s"] / pair["sph"]["wall_s"] for pair in pairs]
+        middle = pairs[int(np.argsort(ratios)[len(ratios) // 2])]
+        rows.append({"scene": scene_name, "sph": middle["sph"], "asph": middle["asph"],
+                     "wall_ratio": float(np.median(ratios)), "wall_ratios": ratios,
+                     "step_ratio": middle["asph"]["n_steps"] / middle["sph"]["n_steps"]})
+    return rows
+
+
+def run_cost_table(rows):
+    lines = ["| scene (defaults) | SPH steps | ASPH steps | SPH wall [s] | ASPH wall [s] | wall per run, ASPH / SPH "
+             "(median; each pair) | SPH error | ASPH error |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        each = ", ".join(f"{x:.2f}" for x in r["wall_ratios"])
+        lines.append(f"| {r['scene']} | {r['sph']['n_steps']} | {r['asph']['n_steps']} | {r['sph']['wall_s']:.1f} | "
+                     f"{r['asph']['wall_s']:.1f} | {r['wall_ratio']:.2f} ({each}) | {r['sph']['error']:.4g} | "
+                     f"{r['asph']['error']:.4g} |")
+    return lines
+
+
 def asph_table(asph):
     lines = ["| ASPH against SPH | SPH steps | ASPH steps | step ratio | SPH updates/s | ASPH updates/s | "
              "cost per update, ASPH / SPH (median; each pair) |", "|---|---|---|---|---|---|---|"]
@@ -212,9 +252,11 @@ def asph_only():
         run_case("sod2d", ["initial.n_dense=64", "time.t_end=0.01", f"smoothing.method={method}"])
         run_case("sedov2d", ["initial.n_side=16", "time.t_end=0.001", f"smoothing.method={method}"])
     asph = asph_cost()
+    per_run = asph_run_cost()
     with open(os.path.join(HERE, "asph_cost.json"), "w") as fh:
-        json.dump({"date": time.strftime("%Y-%m-%d %H:%M:%S"), "asph_cost": asph}, fh, indent=2)
-    table = "\n".join(asph_table(asph))
+        json.dump({"date": time.strftime("%Y-%m-%d %H:%M:%S"), "asph_cost": asph, "asph_run_cost": per_run}, fh,
+                  indent=2)
+    table = "\n".join(asph_table(asph) + [""] + run_cost_table(per_run))
     with open(os.path.join(HERE, "asph_cost.md"), "w") as fh:
         fh.write(table + "\n")
     print(table)

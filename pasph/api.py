@@ -46,6 +46,18 @@ def _scene_for(scene, values):
     return get_scene(scene, values)
 
 
+def _scene_class(scene):
+    """The registered class of a Scene subclass, instance or .py file (not built: a restart builds it
+    from the snapshot's values)."""
+    if isinstance(scene, Scene):
+        scene = type(scene)
+    if inspect.isclass(scene) and issubclass(scene, Scene):
+        return register_scene(scene)
+    if isinstance(scene, str) and scene.endswith(".py"):
+        return load_scene_file(scene)
+    raise TypeError(f"scene must be a Scene subclass, an instance of one or a .py file, not {scene!r}")
+
+
 class Simulation:
     """One run: built from a scene and parameters (or a snapshot), run to its end by `run(out)`."""
 
@@ -75,7 +87,7 @@ class Simulation:
         .py file); the file the snapshot names is never imported."""
         comm = comm or Comm.world()
         overrides = merge(sections, overrides_from_sets([sets] if isinstance(sets, str) else sets))
-        user_scene = None if scene is None else type(_scene_for(scene, {}))
+        user_scene = None if scene is None else _scene_class(scene)
         driver = _Driver.from_snapshot(path, comm, overrides, user_scene)
         return cls(driver, comm, snapshot=path)
 

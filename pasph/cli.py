@@ -231,11 +231,11 @@ def cmd_scenes(args, comm):
 def cmd_plot(args, comm):
     from .analysis.plots import plot_run
 
-    user_scene_code(args)
+    user_scene = user_scene_code(args)
     if comm.is_root:
         kind = "map" if args.map else "log" if args.log else "figure"
         try:
-            path = plot_run(args.dir, args.output, args.compare, args.snapshot, kind)
+            path = plot_run(args.dir, args.output, args.compare, args.snapshot, kind, user_scene)
         except (OSError, ValueError) as exc:        # matplotlib: an unwritable or unknown --output
             raise ConfigError("--output", f"cannot write the figure: {exc}") from None
         print(path)

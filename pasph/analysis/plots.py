@@ -30,7 +30,7 @@ def snapshots(run_dir):
     return paths
 
 
-def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure"):
+def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure", user_scene=None):
     """Draw the scene's figure from a run directory or one snapshot file (`snapshot`: its index in the run;
     default the last), with the last snapshots of the `compare` runs of the same scene overlaid where the
     figure supports it; kind "map" draws 2D maps instead, "log" the run.log time series.  Returns the PNG."""
@@ -50,8 +50,8 @@ def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure"):
         paths = paths[: snapshot % len(paths) + 1]
     snap = read_snapshot(paths[-1])
     meta = snap.metadata
-    scene = plotted_scene(meta, snap)
-    cfg = scene_config_from_values(scene, snap.metadata["config"], {})
+    scene = plotted_scene(meta, snap, paths[-1], user_scene)
+    cfg = scene_config_from_values(scene, stored_config(meta), {})
     if kind == "map":
         output = output or os.path.join(run_dir, f"{scene.name}_map.png")
         plot_map(scene, cfg, snap, output)
@@ -61,35 +61,54 @@ def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure"):
         others = []
         for other_dir in compare:
             other = read_snapshot(snapshots(other_dir)[-1])
-            if other.metadata["scene"] != scene.name:
-                raise ConfigError("--compare", f"{other_dir} ran {other.metadata['scene']}, not {scene.name}")
-            other_cfg = scene_config_from_values(scene, other.metadata["config"], {})
+            if other.metadata.get("scene") != meta["scene"]:
+                raise ConfigError("--compare", f"{other_dir} ran {other.metadata.get('scene')!r}, not {scene.name}")
+            other_cfg = scene_config_from_values(scene, stored_config(other.metadata), {})
             label = f"{other_cfg.smoothing.method.upper()} ({other_cfg.viscosity.switch})"
             others.append((label, other_cfg, other))
         draw = plot_pancake if scene.figure == "pancake" else plot_hdm
         draw(scene, cfg, paths, snap, output, others)
         return output
     if compare:
-        raise ConfigError("--compare", f"the {scene.figure} figure of {scene.name} draws one run")
+        hint = "" if getattr(scene, "code_loaded", True) else \
+            " (without its scene code: pass --scene FILE.py for the scene's own figure)"
+        raise ConfigError("--compare", f"the {scene.figure} figure of {scene.name} draws one run{hint}")
     draw = {"profile": plot_profile, "plane_wave": plot_plane_wave, "rotational_flow": plot_rotational_flow}
     draw[scene.figure](scene, cfg, paths, snap, output)
     return output
 
 
-def plotted_scene(meta, snap):
-    """The scene a snapshot names: a registered one (the built-ins, or a user's scene the command line
-    loaded with --scene), else a stand-in built from the snapshot alone; never an import."""
+def plotted_scene(meta, snap, path, user_scene=None):
+    """The scene a snapshot names: a registered one (the built-ins, or `user_scene`, the class the command
+    line loaded with --scene), else a stand-in built from the snapshot alone; never an import."""
     from ..scenes import SCENES, get_scene
     from ..scenes.stored import stored_scene
 
-    if meta["scene"] in SCENES:
-        return get_scene(meta["scene"], meta["config"], snap.dimension, snap.box_size)
-    return stored_scene(meta["scene"], meta["config"], snap)
+    name = meta.get("scene") if isinstance(meta, dict) else None
+    if not isinstance(name, str) or not name:
+        raise ConfigError("plot", f"{path}: not a pasph snapshot (its metadata names no scene)")
+    if user_scene is not None and user_scene.name != name:
+        raise ConfigError("--scene", f"{getattr(user_scene, 'source_file', '') or user_scene.__name__} defines "
+                          f"the scene {user_scene.name!r}, but {path} was written by {name!r}")
+    if name in SCENES:
+        return get_scene(name, stored_config(meta), snap.dimension, snap.box_size)
+    return stored_scene(name, stored_config(meta), snap)
+
+
+def stored_config(meta):
+    """The snapshot's stored parameter values (a table; anything else is refused)."""
+    config = meta.get("config")
+    if not isinstance(config, dict):
+        raise ConfigError("plot", "the snapshot's metadata holds no parameter table (config)")
+    return config
 
 
 def plot_profile(scene, cfg, paths, snap, output):
     """rho, v, P and u of the last snapshot against the exact solution."""
     gas = snap.gas
+    missing = [k for k in ("Coordinates", "Velocities", "Densities", "Pressures", "InternalEnergies") if k not in gas]
+    if missing:
+        raise ConfigError("plot", f"{snap.path}: PartType0 lacks {', '.join(missing)}, which the profile shows")
     pos, vel = gas["Coordinates"], gas["Velocities"]
     coord = scene.profile_coordinate(cfg, pos)
     values = {

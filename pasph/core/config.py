@@ -338,7 +338,7 @@ def resolve(schema, overrides):
 
 # Parameters added after snapshots existed, with the value that continues such a snapshot's run as it was
 # written (a restart from a file whose stored configuration lacks one takes this, not the new default).
-WRITTEN_BEFORE = {"smoothing": {"ideal_every": 1}}
+WRITTEN_BEFORE = {"smoothing": {"ideal_every": 1, "vortical_shape": "same"}}
 
 
 def as_written(values):

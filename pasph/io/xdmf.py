@@ -20,6 +20,8 @@ from .snapshot import check_virtual_sources
 SPECIES = {"PartType0": "gas", "PartType1": "dark_matter"}
 NUMBER_TYPES = {"f": "Float", "i": "Int", "u": "UInt"}
 
+QUOTE = {'"': "&quot;"}      # a dataset name goes into an attribute value: its quotes escaped too
+
 
 def _data_item(file, path, shape, dtype):
     kind = NUMBER_TYPES.get(dtype.kind)
@@ -91,7 +93,7 @@ def _snapshot_grids(path, rel, counts):
                     kind = "Vector"
                 else:
                     continue
-                items.append(f'<Attribute Name="{escape(name)}" AttributeType="{kind}" Center="Node">'
+                items.append(f'<Attribute Name="{escape(name, QUOTE)}" AttributeType="{kind}" Center="Node">'
                              + _data_item(rel, f"/{group}/{name}", ds.shape, ds.dtype) + "</Attribute>")
             stem = os.path.splitext(os.path.basename(path))[0]
             out[group] = f'<Grid Name="{label}_{stem}" GridType="Uniform">' + "".join(items) + "</Grid>"

@@ -141,8 +141,8 @@ class ASPHSmoothing(SPHSmoothing):
         self.shape_average = sm.ideal_average == "neighbours" and self.shape_estimate
         self.shape_kinds = []           # (kind, calibration): the estimator, then the vortical one
         if self.shape_estimate:
-            kinds = [sm.ideal_shape] + ([sm.vortical_shape] if sm.vortical_shape not in ("same", sm.ideal_shape)
-                                        else [])
+            blend = sm.vortical_shape not in ("same", sm.ideal_shape) and dim > 1     # 1D has no vorticity
+            kinds = [sm.ideal_shape] + ([sm.vortical_shape] if blend else [])
             self.shape_kinds = [(SHAPE_KINDS[k], shape_calibration(SHAPE_KINDS[k], dim, kid, self.eta_k))
                                 for k in kinds]
 
@@ -234,7 +234,7 @@ class ASPHSmoothing(SPHSmoothing):
             self.shape_target = targets[0]
         else:
             p = sim.p
-            f = vorticity_fraction(p.vgrad[:n], 1e-4 * p.cs[:n] / p.h[:n])[:, None, None]
+            f = vorticity_fraction(self.velocity_gradient(p, n), 1e-4 * p.cs[:n] / p.h[:n])[:, None, None]
             self.shape_target = (1.0 - f) * targets[0] + f * targets[1]
 
     def shape_of_kind(self, sim, kind, calibration):

@@ -24,11 +24,13 @@ profile's, whatever the rounding of n_j, and the spacing stays square to within 
 row or two).  u = P / ((gamma - 1) rho(y)) from the exact profile at each particle.  Ids follow the rows
 (global, from the layout alone).
 
-Defaults: Wendland C4 at eta = 1.8 (~40 neighbours) and the Balsara switch.  With the base cubic
-spline at eta = 1.2348 (~19 neighbours) the particle noise of the shearing rows swamps the seed and M
-never grows at n_side <= 64 whatever the switch (inviscid included); with an always-on alpha = 1 the
-viscosity thickens the shear layer until the mode is stable.  Balsara's limiter (the shear layer has
-|curl v| >> |div v|) grew M fastest of the five switches (docs/validation.md has the measurements).
+Defaults: Wendland C4 at eta = 2.6 (~85 neighbours) and the Cullen-Dehnen switch with no alpha floor
+(viscosity.alpha_min = 0): the viscosity only where the flow converges, so the shear layer is
+inviscid, as in the SPH codes that pass this test.  With the base cubic spline at eta = 1.2348 (~19
+neighbours) the particle noise of the shearing rows swamps the seed and M never grows at n_side <= 64
+whatever the switch (inviscid included); with an always-on alpha = 1 the viscosity thickens the shear
+layer until the mode is stable; at eta = 1.8 with Balsara's switch (the earlier default) M(1.5) was
+41% low at 64 (docs/validation.md has the measurements).
 """
 import numpy as np
 
@@ -45,12 +47,10 @@ class KelvinHelmholtz2D(Scene):
                "mode amplitude against a grid-code reference")
     dimension = 2
     profile_label = "y"
-    # Wendland C4 at eta = 1.8 (~40 neighbours) and the Balsara switch: with the base cubic spline at
-    # eta = 1.2348 (~19 neighbours) particle noise swamps the seed and M never grows at n_side <= 64 under
-    # any switch, and an always-on alpha = 1 broadens the shear layer until it is stable; of the switches,
-    # Balsara's shear limiter lets M grow fastest (docs/validation.md).
+    # Wendland C4 at eta = 2.6 and Cullen-Dehnen without an alpha floor (the module docstring says why)
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 1.5}, "output": {"snapshots": 16},
-                "kernel": {"name": "wendland_c4", "eta": 1.8}, "viscosity": {"switch": "balsara"}}
+                "kernel": {"name": "wendland_c4", "eta": 2.6},
+                "viscosity": {"switch": "cullen_dehnen", "alpha_min": 0.0}}
     initial = {
         "n_side": pos_int(64, "particles per unit length in the light gas (the dense band has "
                               "sqrt(rho2 / rho1) times as many)"),

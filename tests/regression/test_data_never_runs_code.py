@@ -22,14 +22,18 @@ def trap(path, marker):
     path.write_text(f"open({str(marker)!r}, 'w').write('imported')\n" + src)
 
 
-def point_metadata_at(snapshot, scene_file):
-    """Rewrite the snapshot's metadata (/pasph/metadata_json) so that it names `scene_file` as the file its
-    scene came from."""
+def edit_metadata(snapshot, edit):
+    """Rewrite the snapshot's metadata (/pasph/metadata_json) through `edit(meta)`."""
     with h5py.File(snapshot, "r+") as fh:
         meta = json.loads(fh["pasph/metadata_json"][()].decode("utf-8"))
-        meta["scene_file"] = scene_file
+        edit(meta)
         del fh["pasph/metadata_json"]
         fh["pasph"].create_dataset("metadata_json", data=np.bytes_(json.dumps(meta).encode("utf-8")))
+
+
+def point_metadata_at(snapshot, scene_file):
+    """The snapshot's metadata names `scene_file` as the file its scene came from."""
+    edit_metadata(snapshot, lambda meta: meta.update(scene_file=scene_file))
 
 
 @pytest.fixture(scope="module")
@@ -80,3 +84,29 @@ def test_a_restart_imports_only_the_file_the_user_names(user_run, tmp_path):
     done = pasph("plot", str(user_run), "--scene", SCENE_FILE, "--output", str(tmp_path / "q.png"))
     assert done.returncode == 0 and (tmp_path / "q.png").stat().st_size > 0, done.stderr[-2000:]
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+def test_a_stand_in_scene_takes_odd_metadata_and_never_writes_outside_the_run(user_run, tmp_path):
+    """Plotting without scene code: a scene name that looks like a path names no path, parameters of any
+    JSON type are carried, --compare and a --scene for another scene are refused in one line."""
+    shipped = tmp_path / "run"
+    shipped.mkdir()
+    snapshot = shipped / "snapshot_0001.h5"
+    snapshot.write_bytes((user_run / "snapshot_0001.h5").read_bytes())
+
+    def odd(meta):
+        meta["scene"] = "../../escaped"
+        meta["config"]["initial"].update(nothing=None, nested={"a": [1, [2.5]]}, mixed=[1, 2.5, "x"])
+    edit_metadata(snapshot, odd)
+    done = pasph("plot", str(shipped), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert [p.name for p in shipped.glob("*.png")] == ["_.._escaped.png"]      # inside the run, no separator
+    assert not list(tmp_path.parent.parent.glob("escaped*"))
+    refused(pasph("plot", str(shipped), "--compare", str(shipped), cwd=tmp_path), "--compare", "--scene")
+    refused(pasph("plot", str(user_run), "--scene", str(tmp_path / "other.py"), cwd=tmp_path), "no such scene file")
+    other = tmp_path / "other.py"
+    other.write_text(open(SCENE_FILE).read().replace('name = "blob2d"', 'name = "other_blob"'))
+    refused(pasph("plot", str(user_run), "--scene", str(other), "--output", str(tmp_path / "o.png")), "other_blob",
+            "blob2d")
+    edit_metadata(snapshot, lambda meta: meta.update(config=[1, 2]))
+    refused(pasph("plot", str(shipped)), "parameter table")

@@ -40,10 +40,11 @@ def test_initial_particles_follow_the_mcnally_profile():
     rel = p.rho[:n] / exact - 1.0
     assert np.all(p.mass[:n] == p.mass[0])
     assert p.mass[:n].sum() == pytest.approx(1.5, rel=1e-12)
-    assert np.abs(rel).max() < 0.03                             # 1.9% measured, at the interfaces
-    assert np.abs(rel).mean() < 0.005                           # 0.27% measured
+    # eta = 2.6: the kernel (support ~0.08 in the light gas) smooths the ramps of width L = 0.025
+    assert np.abs(rel).max() < 0.04                             # 3.5% measured (eta 1.8: 1.9%), at the interfaces
+    assert np.abs(rel).mean() < 0.006                           # 0.47% measured
     d_interface = np.minimum(np.abs(pos[:, 1] - 0.25), np.abs(pos[:, 1] - 0.75))
-    assert np.abs(rel[d_interface > 0.1]).max() < 0.003         # uniform gas: 0.17% measured
+    assert np.abs(rel[d_interface > 0.1]).max() < 0.003         # uniform gas: 0.26% measured
     # the dense band holds twice the light gas's density on average, row by row
     band = np.abs(pos[:, 1] - 0.5) < 0.15
     assert p.rho[:n][band].mean() == pytest.approx(2.0, rel=3e-3)
@@ -59,7 +60,7 @@ def test_initial_particles_follow_the_mcnally_profile():
 def test_mode_grows_and_tracks_the_grid_reference(run_scene):
     """n_side = 32 (1543 particles) to t = 1: mass and momentum conserved, M dips then grows (as on the
     grid), and at t = 1 it lies within a factor of 2 of pyro's 32^2 grid and below the converged curve
-    (default kernel and switch: Wendland C4 at eta = 1.8, Balsara)."""
+    (default kernel and switch: Wendland C4 at eta = 2.6, Cullen-Dehnen without an alpha floor)."""
     s, out = run_scene("kelvin_helmholtz2d", "initial.n_side=32", "time.t_end=1.0", "output.snapshots=11")
     assert s["conservation"]["mass"] < 1e-14
     assert s["conservation"]["momentum"] < 1e-12
@@ -75,8 +76,8 @@ def test_mode_grows_and_tracks_the_grid_reference(run_scene):
     ref = kh.load_reference()
     grid_same_resolution = float(np.interp(1.0, ref["t"], ref["M_32"]))
     converged = float(kh.reference_amplitude(1.0))
-    assert 0.5 < series[1.0] / grid_same_resolution < 1.5   # 0.95 measured (M = 0.0241 against 0.0253)
-    assert series[1.0] < converged                          # not faster than the converged 0.0475 (0.51)
+    assert 0.5 < series[1.0] / grid_same_resolution < 1.5   # 1.23 measured (M = 0.0312 against 0.0253)
+    assert series[1.0] < converged                          # not faster than the converged 0.0475 (0.66)
     assert s["diagnostics"]["mode_amplitude_reference"] == pytest.approx(converged, rel=1e-9)
 
 

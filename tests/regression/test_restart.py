@@ -101,10 +101,13 @@ def test_a_snapshot_written_before_ideal_every_restarts_correcting_every_step(ru
     _, out = run_scene("sod2d", "initial.n_dense=32", "time.t_end=0.02", "smoothing.method='asph'",
                        "output.snapshots=3")
     path = out / "snapshot_0001.h5"
-    assert Simulation.from_snapshot(str(path)).config.smoothing.ideal_every == 4
+    stored = Simulation.from_snapshot(str(path)).config.smoothing
+    assert stored.ideal_every == 4 and stored.vortical_shape == "real_moment"
     with h5py.File(path, "r+") as fh:
         meta = json.loads(fh["pasph/metadata_json"][()].decode())
         del meta["config"]["smoothing"]["ideal_every"]
+        del meta["config"]["smoothing"]["vortical_shape"]
         del fh["pasph/metadata_json"]
         fh["pasph/metadata_json"] = np.bytes_(json.dumps(meta).encode())
-    assert Simulation.from_snapshot(str(path)).config.smoothing.ideal_every == 1
+    stored = Simulation.from_snapshot(str(path)).config.smoothing
+    assert stored.ideal_every == 1 and stored.vortical_shape == "same"

@@ -187,6 +187,15 @@ def pancake_trade(ranks=(1, 2)):
     return rows
 
 
+def median_pair(scene_name, sets, repeats, ratio):
+    """`repeats` pairs of runs, SPH then ASPH back to back: the pair whose `ratio` is the median, and every
+    pair's ratio."""
+    pairs = [{m: run_case(scene_name, sets + [f"smoothing.method={m}"]) for m in ("sph", "asph")}
+             for _ in range(repeats)]
+    ratios = [ratio(pair) for pair in pairs]
+    return pairs[int(np.argsort(ratios)[len(ratios) // 2])], ratios
+
+
 def asph_cost(repeats=3):
     """ASPH against SPH at the same particles and neighbours: wall time per particle update on the
     34k-particle 2D Sod lattice, and step counts on sedov2d 64^2 (the scene default).  Each repeat runs
@@ -194,10 +203,8 @@ def asph_cost(repeats=3):
     figures, are what compare across machines, and a pair shares the machine's speed of the moment)."""
     rows = []
     for scene_name, sets in (("sod2d", SOD_34K), ("sedov2d", [])):
-        pairs = [{m: run_case(scene_name, sets + [f"smoothing.method={m}"]) for m in ("sph", "asph")}
-                 for _ in range(repeats)]
-        ratios = [pair["sph"]["particle_updates_per_s"] / pair["asph"]["particle_updates_per_s"] for pair in pairs]
-        middle = pairs[int(np.argsort(ratios)[len(ratios) // 2])]
+        middle, ratios = median_pair(scene_name, sets, repeats, lambda pair: pair["sph"]["particle_updates_per_s"]
+                                     / pair["asph"]["particle_updates_per_s"])
         rows.append({"scene": scene_name, "settings": sets,
                      "sph": middle["sph"], "asph": middle["asph"],
                      "cost_per_update_ratio": float(np.median(ratios)), "cost_per_update_ratios": ratios,
@@ -214,9 +221,8 @@ def asph_run_cost(repeats=2):
     repeats'."""
     rows = []
     for scene_name in RUN_COST_SCENES:
-        pairs = [{m: run_case(scene_name, [f"smoothing.method={m}"]) for m in ("sph", "asph")} for _ in range(repeats)]
-        ratios = [pair["asph"]["wall_s"] / pair["sph"]["wall_s"] for pair in pairs]
-        middle = pairs[int(np.argsort(ratios)[len(ratios) // 2])]
+        middle, ratios = median_pair(scene_name, [], repeats,
+                                     lambda pair: pair["asph"]["wall_s"] / pair["sph"]["wall_s"])
         rows.append({"scene": scene_name, "sph": middle["sph"], "asph": middle["asph"],
                      "wall_ratio": float(np.median(ratios)), "wall_ratios": ratios,
                      "step_ratio": middle["asph"]["n_steps"] / middle["sph"]["n_steps"]})

@@ -325,6 +325,8 @@ class Simulation:
                        self.cfg.hydro.energy_equation == "symmetric", self.needs_gradient,
                        self.cosmology.viscous_hubble(self.t), self.threads, rows, flags)
         self.cosmology.expansion_rates(p, n, self.t, self.cfg.hydro.gamma, rows)
+        for module in self.modules:
+            module.sources(self, rows)
         if rows is None:                  # block steps: the modules' forces act on the top step (block_steps.py)
             for module in self.modules:
                 module.accelerations(self)
@@ -339,15 +341,16 @@ class Simulation:
 
     def long_range_accelerations(self):
         """Block steps: the modules' accelerations of the gas (PM or external gravity) into `acc_long`, `acc`
-        left as it is (and their own particles' set, as on the global step)."""
+        and `dudt` left as they are (and their own particles' set, as on the global step)."""
         p = self.p
         n = p.n_local
-        kept = p.acc[:n].copy()
+        kept, kept_rates = p.acc[:n].copy(), p.dudt[:n].copy()
         p.acc[:n] = 0.0
         for module in self.modules:
             module.accelerations(self)
         p.acc_long[:n] = p.acc[:n]
         p.acc[:n] = kept
+        p.dudt[:n] = kept_rates          # the substeps' rates stand (a module's heating is in `sources`)
 
     def refresh_ghosts(self, names, mirrored=True):
         """Remote ghosts first (their values come from other ranks), then the wall mirrors after

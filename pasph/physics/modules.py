@@ -80,7 +80,14 @@ class PhysicsModule:
         return None
 
     def accelerations(self, sim):
-        """Add this module's accelerations (sim.p.acc) and heating (sim.p.dudt), after the forces."""
+        """Add this module's long-range accelerations of the gas (sim.p.acc), after the forces: every step on
+        global steps, on the top step on block steps (`core/block_steps.py`).  Heating and cooling go in
+        `sources`, which every particle's own step sees."""
+
+    def sources(self, sim, rows):
+        """Add this module's local source terms of the gas (sim.p.dudt: heating, cooling) to the slots `rows`
+        (None: every local slot), after every force pass: on block steps, those whose step ends now, at the
+        rate of their own step."""
 
     def dt_limit(self, sim):
         """This rank's timestep limit from this module."""

@@ -390,7 +390,7 @@ def build_parser():
 def main(argv=None):
     args = build_parser().parse_args(argv)
     comm = Comm.world()
-    handlers = stop.install()
+    handlers = stop.install(comm.size, immediate=args.command != "run")
     np.seterr(all="ignore")       # a non-finite state is caught by the health check, with one line
     try:
         return args.func(args, comm)
@@ -403,7 +403,9 @@ def main(argv=None):
             print(f"pasph: error: {exc}", file=sys.stderr)
         return EXIT_RUNTIME
     except Interrupted as exc:
-        if comm.is_root:
+        if args.command != "run":
+            print(f"pasph: {args.command}: stopped by {exc}", file=sys.stderr)
+        elif comm.is_root:
             where = getattr(exc, "checkpoint", None)
             tail = f"; continue with: pasph run {where}" if where else ""
             print(f"pasph: stopped by {exc}: the snapshots written so far are complete{tail}", file=sys.stderr)

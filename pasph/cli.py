@@ -93,7 +93,7 @@ def cmd_run(args, comm):
         sim = Simulation.from_snapshot(args.scene, comm, overrides, user_scene_code(args))
         check_cross_fields(sim.cfg)
         sim.scene.validate(sim.cfg)
-        out = args.out or restart_directory(args.scene, sim.next_output - 1)
+        out = args.out or restart_directory(args.scene, sim.next_output - 1, comm)
         check_no_clobber(args.scene, out, args.force)
     else:
         if args.scene_code:
@@ -123,9 +123,16 @@ def user_scene_code(args):
     return load_scene_file(args.scene_code) if args.scene_code else None
 
 
-def restart_directory(snapshot, index):
-    """Where a restart writes by default: a new directory beside the snapshot, never over its run."""
-    return os.path.join(os.path.dirname(os.path.abspath(snapshot)), f"restart_from_{index:04d}")
+def restart_directory(snapshot, index, comm):
+    """Where a restart writes by default: a new directory beside the snapshot, never over its run or an
+    earlier restart's (restart_from_NNNN, then restart_from_NNNN_2, _3, ...; chosen on rank 0)."""
+    base = os.path.join(os.path.dirname(os.path.abspath(snapshot)), f"restart_from_{index:04d}")
+    choice = None
+    if comm.is_root:
+        choice, k = base, 2
+        while os.path.lexists(choice):
+            choice, k = f"{base}_{k}", k + 1
+    return comm.bcast(choice)
 
 
 def check_no_clobber(snapshot, out, force):
@@ -344,7 +351,7 @@ def build_parser():
                      "snapshot .h5/.hdf5 to restart, or HDF5 initial conditions")
     run.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                      help="override one scene parameter (repeatable)")
-    run.add_argument("--out", help="output directory (default out/SCENE; for a restart, DIR/restart_from_NNNN "
+    run.add_argument("--out", help="output directory (default out/SCENE; for a restart, DIR/restart_from_NNNN[_K] "
                      "beside the snapshot)")
     run.add_argument("--scene", dest="scene_code", metavar="FILE.py",
                      help="restart a user scene's snapshot: the scene file to import (a snapshot never makes "

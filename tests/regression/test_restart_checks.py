@@ -108,6 +108,11 @@ def test_a_restart_does_not_clobber_its_run(runs, tmp_path, ranks):
     done = pasph("run", str(run / "snapshot_0001.h5"), "--quiet", ranks=ranks)
     assert done.returncode == 0, done.stderr
     assert (run / "restart_from_0001" / "snapshot_0002.h5").exists()
+    first = (run / "restart_from_0001" / "summary.json").read_text()
+    again = pasph("run", str(run / "snapshot_0001.h5"), "--quiet", "--set", "time.t_end=0.015", ranks=ranks)
+    assert again.returncode == 0, again.stderr
+    assert (run / "restart_from_0001" / "summary.json").read_text() == first     # a second restart: its own
+    assert json.loads((run / "restart_from_0001_2" / "summary.json").read_text())["final_time"] == pytest.approx(0.015)
     assert (run / "snapshot_0002.h5").read_bytes() == later
     forced = pasph("run", str(run / "snapshot_0001.h5"), "--out", str(run), "--force", "--quiet", ranks=ranks)
     assert forced.returncode == 0, forced.stderr

@@ -27,6 +27,7 @@ from .core.kinematic import KinematicRun
 from .core.preflight import user_scene_frame
 from .core.stop import Interrupted
 from .core.simulation import Simulation, SimulationError
+from .io.hygiene import process_alive
 from .io.initial_conditions import is_initial_conditions
 from .io.snapshot import SnapshotError
 from .parallel.comm import Comm
@@ -179,7 +180,7 @@ def _take_lock(path, out):
                 pid = int(pid)
             except (OSError, ValueError):
                 host, pid = "", 0
-            if host == socket.gethostname() and pid > 0 and not _alive(pid):
+            if host == socket.gethostname() and pid > 0 and not process_alive(pid):
                 os.remove(path)               # stale: its run is gone
                 continue
             return (f"{out} is in use by another run (pid {pid} on {host or 'an unknown host'}); wait for it, "
@@ -190,16 +191,6 @@ def _take_lock(path, out):
             fh.write(me + "\n")
         return None
     return f"cannot take the lock {path}"
-
-
-def _alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def make_output_dir(out, comm):

@@ -12,6 +12,7 @@ communication goes through `comm` (a no-op on one rank).
 import json
 import math
 import os
+import re
 import resource
 import time as wallclock
 from dataclasses import dataclass
@@ -20,6 +21,7 @@ import numpy as np
 
 from .. import __version__
 from ..analysis.norms import l1_errors, relative_change, totals
+from ..io.hygiene import remove_stale_temporaries
 from ..io.log import RunLog, get_logger, progress_bar
 from ..io.snapshot import read_snapshot, register_field, write_snapshot
 from ..kernels.sph_kernel import KAPPA, kernel_id
@@ -159,6 +161,7 @@ class Simulation:
         self.id_sums = None
         self.viscous_loss = 0.0   # this rank's share of the viscous heat the caustic gate dropped so far
         self.last_checkpoint = None   # the newest complete checkpoint file of this run
+        self.resumed_checkpoint = None    # (path, ranks) of the checkpoint a restart came from
         self.restart_rows = None      # a restart's OwnRows: which snapshot rows this rank read
         self.modules = [PHYSICS_MODULES[name](cfg, self.dim) for name in scene.physics if name in PHYSICS_MODULES]
         for module in self.modules:
@@ -237,6 +240,8 @@ class Simulation:
         sim = cls(scene, cfg, comm, p, t=meta["time"], step=meta["step"], next_output=meta["next_output"],
                   initial_totals=totals0, x_extent=global_extent(comm, gas["Coordinates"][:, 0]))
         sim.restart_rows = rows
+        if CHECKPOINT_NAME.fullmatch(os.path.basename(path)):
+            sim.resumed_checkpoint = (os.path.abspath(path), int(meta.get("ranks", 1)))
         if rows.own("PartType0"):
             sim.decomposition.restore_edges(meta.get("slab_edges"))
         for module in sim.modules:
@@ -248,6 +253,16 @@ class Simulation:
         if sim.smoothing.method == "asph" and "LargestHAxes" not in gas:
             sim.smoothing.refresh_axes(p)
         return sim
+
+    def remove_resumed_checkpoint(self):
+        """A run resumed from a checkpoint, now complete, holds all of it: the checkpoint (and its rank files)
+        goes, with the unfinished writes its killed run left beside it."""
+        if self.resumed_checkpoint is None:
+            return
+        path, ranks = self.resumed_checkpoint
+        remove_state_files(path, ranks)
+        remove_stale_temporaries(os.path.dirname(path))
+        self.resumed_checkpoint = None
 
     def check_schedule(self, path):
         """A restart runs forward: its time lies before the end, and its next output after its time."""
@@ -649,6 +664,8 @@ class Simulation:
         """Advance to t_end writing snapshots; return the summary (also written to summary.json)."""
         tc = self.cfg.time
         n_global = self.comm.sum(self.p.n_local)
+        if self.comm.is_root:
+            remove_stale_temporaries(out_dir)       # a killed run's unfinished writes (the lock is ours)
         if self.next_output == 0:
             self.write_snapshot(out_dir)
         start_step = self.step
@@ -698,6 +715,7 @@ class Simulation:
         summary = self.summary(n_global, steps, wall)
         if self.comm.is_root:
             write_json_atomic(os.path.join(out_dir, "summary.json"), summary)
+            self.remove_resumed_checkpoint()
         self.log.info("%s: %d steps, t = %.4g, %.2f s wall, %.3g particle updates/s",
                       self.scene.name, steps, self.t, wall, summary["particle_updates_per_s"])
         return summary
@@ -811,6 +829,9 @@ def run_gas_fields(scene, cfg):
         if name in PHYSICS_MODULES:
             wanted |= set(PHYSICS_MODULES[name].snapshot_fields.values())
     return gas_fields(wanted)
+
+
+CHECKPOINT_NAME = re.compile(r"checkpoint_\d{8}\.h5")
 
 
 def remove_state_files(path, ranks):

@@ -95,9 +95,14 @@ def test_sigterm_writes_a_checkpoint_and_names_it(tmp_path):
     named = err.strip().split("continue with: pasph run ")[-1]
     assert os.path.basename(named).startswith("checkpoint_") and os.path.exists(named)
     assert len(glob.glob(str(out / "checkpoint_*.h5"))) == 1
+    stale, live = out / ".snapshot_0002.h5.tmp-999999999", out / f".snapshot_0003.h5.tmp-{os.getpid()}"
+    stale.write_bytes(b"a killed run's unfinished write")
+    live.write_bytes(b"a live process's write")
     done = subprocess.run([sys.executable, "-m", "pasph", "run", named, "--out", str(tmp_path / "more"), "--quiet"],
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
+    # the resumed run, complete, supersedes its checkpoint; the dead process's temporary goes with it
+    assert not glob.glob(str(out / "checkpoint_*")) and not stale.exists() and live.exists()
 
 
 MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")

@@ -27,7 +27,7 @@ from .core.kinematic import KinematicRun
 from .core.preflight import user_scene_frame
 from .core.stop import Interrupted
 from .core.simulation import Simulation, SimulationError
-from .io.hygiene import process_alive
+from .io.hygiene import not_a_regular_file, process_alive
 from .io.initial_conditions import is_initial_conditions
 from .io.snapshot import SnapshotError
 from .parallel.comm import Comm
@@ -58,6 +58,9 @@ def load_scene(spec, sets):
     overrides = overrides_from_sets(sets)
     file_values = {}
     if spec.endswith(".toml") or (os.path.sep in spec and not spec.endswith(".py")):
+        problem = not_a_regular_file(spec)
+        if problem is not None:
+            raise ConfigError("", f"cannot read scene file {spec}: {problem}")
         try:
             with open(spec, "rb") as fh:
                 text = fh.read().decode("utf-8")

@@ -15,6 +15,8 @@ import math
 import os
 from dataclasses import dataclass
 
+from ..io.hygiene import not_a_regular_file
+
 FRONTS_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "fronts.json")
 
 
@@ -164,7 +166,11 @@ def scene_fronts(fronts, scene):
 
 
 def load_fronts(path=FRONTS_PATH):
-    """The fronts file as a dict; FrontsError with one line if it is missing or not fronts JSON."""
+    """The fronts file as a dict; FrontsError with one line if it is missing, not a regular file or not
+    fronts JSON."""
+    problem = not_a_regular_file(path)
+    if problem is not None:
+        raise FrontsError(f"cannot read the fronts file {path}: {problem}")
     try:
         with open(path) as fh:
             data = json.load(fh)

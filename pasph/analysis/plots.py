@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..core.config import ConfigError  # noqa: E402
+from ..io.hygiene import not_a_regular_file  # noqa: E402
 from ..io.snapshot import read_snapshot  # noqa: E402
 
 
@@ -19,7 +20,8 @@ def snapshots(run_dir):
     an earlier, longer run are not taken for this one's), else every snapshot_NNNN.h5 there."""
     summary = os.path.join(run_dir, "summary.json")
     paths = []
-    if os.path.exists(summary):
+    if os.path.lexists(summary):
+        readable(summary)
         with open(summary) as fh:
             listed = json.load(fh).get("snapshots", [])
         paths = [os.path.join(run_dir, name) for name in listed if os.path.exists(os.path.join(run_dir, name))]
@@ -27,7 +29,16 @@ def snapshots(run_dir):
         paths = sorted(glob.glob(os.path.join(run_dir, "snapshot_[0-9][0-9][0-9][0-9].h5")))
     if not paths:
         raise ConfigError("", f"{run_dir}: no snapshot_NNNN.h5 files to plot")
+    for path in paths:
+        readable(path)
     return paths
+
+
+def readable(path):
+    """ConfigError unless `path` is a regular file (a FIFO would block the reader for ever)."""
+    problem = not_a_regular_file(path)
+    if problem is not None:
+        raise ConfigError("", f"{path}: {problem}")
 
 
 def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure", user_scene=None):
@@ -36,7 +47,8 @@ def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure", use
     figure supports it; kind "map" draws 2D maps instead, "log" the run.log time series.  Returns the PNG."""
     from ..core.simulation import scene_config_from_values
 
-    if os.path.isfile(run_dir):
+    if os.path.lexists(run_dir) and not os.path.isdir(run_dir):
+        readable(run_dir)
         paths, run_dir = [run_dir], os.path.dirname(os.path.abspath(run_dir))
     else:
         paths = snapshots(run_dir)

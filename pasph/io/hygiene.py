@@ -1,7 +1,9 @@
-"""What a run leaves behind: temporary files of writes that a killed process never finished, found by the
-pid in their name (`NAME.tmp-PID`, `.NAME.tmp-PID`), and whether that process is still alive."""
+"""Files as pasph meets them: temporary files of writes that a killed process never finished, found by the
+pid in their name (`NAME.tmp-PID`, `.NAME.tmp-PID`), whether that process is still alive, and whether a
+path to read is a regular file (a FIFO or a device would block or feed the reader for ever)."""
 import os
 import re
+import stat
 
 TEMPORARY = re.compile(r"\.tmp-(\d+)(\.[A-Za-z0-9]+)?$")
 
@@ -35,3 +37,22 @@ def remove_stale_temporaries(directory):
             except OSError:
                 pass
     return removed
+
+
+def not_a_regular_file(path):
+    """Why `path` is not a regular file to read (a directory, a FIFO that would block the reader for ever, a
+    device, a socket, or nothing at all), or None when it is one (a symbolic link to one included)."""
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return "no such file"
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    if stat.S_ISREG(mode):
+        return None
+    for test, what in ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+                       (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return f"is {what}, not a regular file"
+    return "is not a regular file"

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..core.config import ConfigError
 from ..core.units import UnitSystem
+from .hygiene import not_a_regular_file
 
 SWIFT_ETA = 1.2348          # SWIFT's h = eta (m / rho)^(1/D): the IC's h over it is the spacing
 MAX_DATASET_BYTES = 4 * 2 ** 30    # one dataset as float64, read whole on every rank
@@ -35,6 +36,8 @@ class InitialConditionFile:
 
 def is_initial_conditions(path):
     """An HDF5 file with PartType0 and no pasph metadata (a pasph snapshot has /pasph)."""
+    if not_a_regular_file(path) is not None:
+        return False                 # the snapshot reader names what it is instead
     try:
         with h5py.File(path, "r") as fh:
             return "PartType0" in fh and "pasph" not in fh
@@ -46,6 +49,9 @@ def _unreadable_as_bad_input(read):
     """`read(path, ...)` with h5py's errors on a damaged file (OSError, KeyError, RuntimeError) turned into
     one ConfigError naming the file."""
     def guarded(path, *args):
+        problem = not_a_regular_file(path)
+        if problem is not None:
+            raise ConfigError("initial.file", f"{path}: {problem}")
         try:
             return read(path, *args)
         except (OSError, KeyError, RuntimeError) as exc:

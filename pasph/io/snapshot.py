@@ -75,6 +75,7 @@ import h5py
 import numpy as np
 
 from pasph.core.units import UnitSystem
+from pasph.io.hygiene import not_a_regular_file
 
 __all__ = [
     "FORMAT_VERSION",
@@ -864,6 +865,8 @@ def check_virtual_sources(dataset, path: str, name: str) -> None:
         if file != "." and not os.path.exists(full):
             raise SnapshotError(f"{path}: {name} is a virtual dataset over {file}, which is missing "
                                 f"(a per-rank file of a multi-rank run)")
+        if file != "." and not_a_regular_file(full) is not None:
+            raise SnapshotError(f"{path}: {name}: its source {file} {not_a_regular_file(full)}")
         if file != "." and os.path.exists(full):
             try:
                 with h5py.File(full, "r") as fh:
@@ -883,10 +886,9 @@ def read_snapshot(path: str | os.PathLike, rows=None) -> Snapshot:
     missing, non-HDF5, truncated or incomplete file.
     """
     p = os.fspath(path)
-    if not os.path.exists(p):
-        raise SnapshotError(f"{p}: no such file")
-    if os.path.isdir(p):
-        raise SnapshotError(f"{p}: is a directory, not a snapshot file")
+    problem = not_a_regular_file(p)
+    if problem is not None:
+        raise SnapshotError(f"{p}: {problem}")
     try:
         handle = h5py.File(p, "r")
     except Exception as exc:  # h5py raises OSError (or others) for unreadable files

@@ -61,9 +61,12 @@ def load_scene_file(path):
     (ValueError when it defines none or several)."""
     from ..core.config import ConfigError
 
+    from ..io.hygiene import not_a_regular_file
+
     path = os.path.abspath(path)
-    if not os.path.isfile(path):
-        raise ConfigError("scene", f"{path}: no such scene file")
+    problem = not_a_regular_file(path)
+    if problem is not None:
+        raise ConfigError("scene", f"{path}: {'no such scene file' if problem == 'no such file' else problem}")
     module_name = "pasph_user_scene_" + os.path.splitext(os.path.basename(path))[0].replace("-", "_")
     spec = importlib.util.spec_from_file_location(module_name, path)
     module = importlib.util.module_from_spec(spec)

@@ -4,7 +4,8 @@
 Bad input (a malformed scene file, an unknown key, a wrong type, an impossible
 value, a corrupt snapshot) ends with one line naming the field and exit code 2,
 before any output file is created; a run that fails on the way (a non-finite
-state, a timestep below its floor) ends with one line and exit 3; SIGINT and
+state, a timestep below its floor, or an internal error: the traceback goes to
+DIR/failure.txt) ends with one line and exit 3; SIGINT and
 SIGTERM end it with one line and exit 128 + the signal (130, 143), leaving no
 temporary file.  Data never runs code: scene code is imported only from a .py
 file the user names (`pasph run FILE.py`, `--scene FILE.py`), never from what a
@@ -414,12 +415,44 @@ def main(argv=None):
     except Exception as exc:
         where = user_scene_frame(exc)
         if where is None:
-            raise
+            return internal_error(exc, args, comm)
         if comm.is_root:
             print(f"pasph: error: scene: {where}: {type(exc).__name__}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     finally:
         stop.restore(handlers)
+
+
+def internal_error(exc, args, comm):
+    """The last resort for an exception no check caught (a defect of pasph): its traceback to
+    DIR/failure.txt (DIR the run's output directory when it exists, else a new file in the temporary
+    directory; rank r > 0: failure.rankRRRR.txt), one line naming it, and exit 3 on every rank (on N ranks
+    by MPI_Abort, since the other ranks may wait in a collective for this one)."""
+    import tempfile
+    import traceback
+
+    out = getattr(args, "out", None) or getattr(args, "dir", None)
+    name = "failure.txt" if comm.rank == 0 else f"failure.rank{comm.rank:04d}.txt"
+    text = f"pasph {__version__}: {' '.join(sys.argv)}\nrank {comm.rank} of {comm.size}\n\n" + \
+        "".join(traceback.format_exception(exc))
+    try:
+        if out and os.path.isdir(out):
+            path = os.path.join(out, name)
+            with open(path, "w") as fh:
+                fh.write(text)
+        else:
+            fd, path = tempfile.mkstemp(prefix="pasph-failure-", suffix=".txt")
+            with os.fdopen(fd, "w") as fh:
+                fh.write(text)
+        details = f"details in {path}"
+    except OSError as write_error:
+        details = f"the traceback could not be written ({write_error.strerror or write_error})"
+    where = f" on rank {comm.rank}" if comm.size > 1 else ""
+    message = " ".join(str(exc).split())
+    print(f"pasph: internal error{where}: {type(exc).__name__}: {message}; {details}", file=sys.stderr, flush=True)
+    if comm.size > 1:
+        comm.abort(EXIT_RUNTIME)
+    return EXIT_RUNTIME
 
 
 if __name__ == "__main__":

@@ -162,6 +162,7 @@ class Simulation:
         self.viscous_loss = 0.0   # this rank's share of the viscous heat the caustic gate dropped so far
         self.last_checkpoint = None   # the newest complete checkpoint file of this run
         self.resumed_checkpoint = None    # (path, ranks) of the checkpoint a restart came from
+        self.diagnostics_failure = None   # what the scene's diagnostics raised (summary.json is written first)
         self.restart_rows = None      # a restart's OwnRows: which snapshot rows this rank read
         self.modules = [PHYSICS_MODULES[name](cfg, self.dim) for name in scene.physics if name in PHYSICS_MODULES]
         for module in self.modules:
@@ -716,6 +717,12 @@ class Simulation:
         if self.comm.is_root:
             write_json_atomic(os.path.join(out_dir, "summary.json"), summary)
             self.remove_resumed_checkpoint()
+        if self.diagnostics_failure is not None:       # written first, marked in summary.json's `failed`
+            failure, self.diagnostics_failure = self.diagnostics_failure, None
+            if isinstance(failure, SystemExit):
+                raise ConfigError("scene", f"{type(self.scene).__name__}.diagnostics called sys.exit"
+                                  f"({failure.code!r}); summary.json is written without its numbers")
+            raise failure
         self.log.info("%s: %d steps, t = %.4g, %.2f s wall, %.3g particle updates/s",
                       self.scene.name, steps, self.t, wall, summary["particle_updates_per_s"])
         return summary
@@ -733,7 +740,16 @@ class Simulation:
             everyone.arrays[name][: everyone.n_local] = values
         for dataset, values in self.smoothing.tensor_datasets(everyone, everyone.n_local).items():
             everyone.arrays[SNAPSHOT_FIELDS[dataset]][:] = values
-        return self.scene.diagnostics(self.cfg, self.t, everyone, **extra)
+        try:
+            result = self.scene.diagnostics(self.cfg, self.t, everyone, **extra)
+        except (Exception, SystemExit) as exc:      # the scene's code: the summary is written without them
+            self.diagnostics_failure = exc
+            return {}
+        if not isinstance(result, dict):
+            self.diagnostics_failure = TypeError(f"{type(self.scene).__name__}.diagnostics returned "
+                                                 f"{type(result).__name__}, not a dict")
+            return {}
+        return result
 
     def summary(self, n_global, steps, wall):
         p = self.p
@@ -772,6 +788,7 @@ class Simulation:
             **{m.summary_key: m.summary(self) for m in self.modules if m.summary_key},
             "diagnostics": dict(self.final_diagnostics(), **self.step_max),
             "snapshots": [os.path.basename(s) for s in self.snapshots_written],
+            "failed": {} if self.diagnostics_failure is None else {"diagnostics": failure_text(self.diagnostics_failure)},
         }
 
 
@@ -832,6 +849,14 @@ def run_gas_fields(scene, cfg):
 
 
 CHECKPOINT_NAME = re.compile(r"checkpoint_\d{8}\.h5")
+
+
+def failure_text(exc):
+    """One line for summary.json's `failed`: the exception and where in a user's scene file it was raised."""
+    from .preflight import user_scene_frame
+
+    where = user_scene_frame(exc)
+    return f"{type(exc).__name__}: {exc}" + (f" (at {where})" if where else "")
 
 
 def remove_state_files(path, ranks):

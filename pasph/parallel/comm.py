@@ -146,6 +146,11 @@ class Comm:
         """The underlying mpi4py communicator (for h5py's MPI-IO driver only), or None."""
         return self._mpi
 
+    def abort(self, code):
+        """End every rank now with exit status `code` (MPI_Abort); nothing on one rank."""
+        if self.parallel:
+            self._mpi.Abort(code)
+
     def barrier(self):
         if self._mpi is not None:
             self._mpi.Barrier()

@@ -42,8 +42,8 @@ def run(out, scene, sets, ranks):
 
 # every scene with both methods; the fast default leaves out the cases whose paths sod2d and sedov2d
 # already take on N ranks (1D SPH on 2 ranks also runs in test_checkpoints; ASPH runs on sod1d, sod2d
-# and sedov2d)
-SLOW_CASES = {("noh2d", "sph"), ("sod1d", "sph"), ("noh2d", "asph")}
+# and sedov2d, 2D SPH on sod2d)
+SLOW_CASES = {("noh2d", "sph"), ("sod1d", "sph"), ("noh2d", "asph"), ("sedov2d", "sph")}
 RANK_CASES = [pytest.param(scene, method, id=f"{scene}-{method}",
                            marks=[pytest.mark.slow] if (scene, method) in SLOW_CASES else [])
               for scene in sorted(CASES) for method in ("sph", "asph")]

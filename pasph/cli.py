@@ -412,6 +412,8 @@ def main(argv=None):
             tail = f"; continue with: pasph run {where}" if where else ""
             print(f"pasph: stopped by {exc}: the snapshots written so far are complete{tail}", file=sys.stderr)
         return 128 + exc.signum
+    except BrokenPipeError:
+        raise                     # the reader closed the pipe: __main__ ends it as SIGPIPE would (141)
     except Exception as exc:
         where = user_scene_frame(exc)
         if where is None:

@@ -32,30 +32,29 @@ def load(path):
 
 
 def _scene_for(scene, values):
+    """The scene to run: a built-in (or registered) name, or a user's scene (`_scene_class`), built for
+    `values`."""
+    user = isinstance(scene, Scene) or (inspect.isclass(scene) and issubclass(scene, Scene)) or \
+        (isinstance(scene, str) and scene.endswith(".py"))
+    return get_scene(_scene_class(scene).name if user else scene, values)
+
+
+def _scene_class(scene):
+    """The registered class of a Scene subclass, instance or .py file (registered, not built: a restart
+    builds it from the snapshot's values); a class records the file it was defined in, which its
+    snapshots name (never imported from them)."""
+    if isinstance(scene, Scene):
+        scene = type(scene)
     if inspect.isclass(scene) and issubclass(scene, Scene):
         register_scene(scene)
         if not getattr(scene, "source_file", ""):
             source = inspect.getsourcefile(scene)
             if source and not source.startswith(os.path.dirname(os.path.abspath(__file__))):
-                scene.source_file = os.path.abspath(source)      # named in its snapshots, never imported from them
-        return get_scene(scene.name, values)
-    if isinstance(scene, Scene):
-        return _scene_for(type(scene), values)
-    if isinstance(scene, str) and scene.endswith(".py"):
-        return get_scene(load_scene_file(scene).name, values)
-    return get_scene(scene, values)
-
-
-def _scene_class(scene):
-    """The registered class of a Scene subclass, instance or .py file (not built: a restart builds it
-    from the snapshot's values)."""
-    if isinstance(scene, Scene):
-        scene = type(scene)
-    if inspect.isclass(scene) and issubclass(scene, Scene):
-        return register_scene(scene)
+                scene.source_file = os.path.abspath(source)
+        return scene
     if isinstance(scene, str) and scene.endswith(".py"):
         return load_scene_file(scene)
-    raise TypeError(f"scene must be a Scene subclass, an instance of one or a .py file, not {scene!r}")
+    raise TypeError(f"scene must be a scene name, a Scene subclass, an instance of one or a .py file, not {scene!r}")
 
 
 class Simulation:

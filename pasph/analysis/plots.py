@@ -46,6 +46,7 @@ def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure", use
     default the last), with the last snapshots of the `compare` runs of the same scene overlaid where the
     figure supports it; kind "map" draws 2D maps instead, "log" the run.log time series.  Returns the PNG."""
     from ..core.simulation import scene_config_from_values
+    from ..scenes import snapshot_scene
 
     if os.path.lexists(run_dir) and not os.path.isdir(run_dir):
         readable(run_dir)
@@ -62,8 +63,9 @@ def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure", use
         paths = paths[: snapshot % len(paths) + 1]
     snap = read_snapshot(paths[-1])
     meta = snap.metadata
-    scene = plotted_scene(meta, snap, paths[-1], user_scene)
-    cfg = scene_config_from_values(scene, stored_config(meta), {})
+    name, config = snapshot_scene(meta, paths[-1], "plot", user_scene)
+    scene = plotted_scene(name, config, snap)
+    cfg = scene_config_from_values(scene, config, {})
     if kind == "map":
         output = output or os.path.join(run_dir, f"{scene.name}_map.png")
         plot_map(scene, cfg, snap, output)
@@ -73,9 +75,10 @@ def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure", use
         others = []
         for other_dir in compare:
             other = read_snapshot(snapshots(other_dir)[-1])
-            if other.metadata.get("scene") != meta["scene"]:
-                raise ConfigError("--compare", f"{other_dir} ran {other.metadata.get('scene')!r}, not {scene.name}")
-            other_cfg = scene_config_from_values(scene, stored_config(other.metadata), {})
+            other_name, other_config = snapshot_scene(other.metadata, other_dir, "--compare")
+            if other_name != name:
+                raise ConfigError("--compare", f"{other_dir} ran {other_name!r}, not {scene.name}")
+            other_cfg = scene_config_from_values(scene, other_config, {})
             label = f"{other_cfg.smoothing.method.upper()} ({other_cfg.viscosity.switch})"
             others.append((label, other_cfg, other))
         draw = plot_pancake if scene.figure == "pancake" else plot_hdm
@@ -90,29 +93,15 @@ def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure", use
     return output
 
 
-def plotted_scene(meta, snap, path, user_scene=None):
-    """The scene a snapshot names: a registered one (the built-ins, or `user_scene`, the class the command
-    line loaded with --scene), else a stand-in built from the snapshot alone; never an import."""
+def plotted_scene(name, config, snap):
+    """The scene a snapshot names (`snapshot_scene`): a registered one (the built-ins, or a user's scene the
+    command line loaded with --scene), else a stand-in built from the snapshot alone; never an import."""
     from ..scenes import SCENES, get_scene
     from ..scenes.stored import stored_scene
 
-    name = meta.get("scene") if isinstance(meta, dict) else None
-    if not isinstance(name, str) or not name:
-        raise ConfigError("plot", f"{path}: not a pasph snapshot (its metadata names no scene)")
-    if user_scene is not None and user_scene.name != name:
-        raise ConfigError("--scene", f"{getattr(user_scene, 'source_file', '') or user_scene.__name__} defines "
-                          f"the scene {user_scene.name!r}, but {path} was written by {name!r}")
     if name in SCENES:
-        return get_scene(name, stored_config(meta), snap.dimension, snap.box_size)
-    return stored_scene(name, stored_config(meta), snap)
-
-
-def stored_config(meta):
-    """The snapshot's stored parameter values (a table; anything else is refused)."""
-    config = meta.get("config")
-    if not isinstance(config, dict):
-        raise ConfigError("plot", "the snapshot's metadata holds no parameter table (config)")
-    return config
+        return get_scene(name, config, snap.dimension, snap.box_size)
+    return stored_scene(name, config, snap)
 
 
 def plot_profile(scene, cfg, paths, snap, output):

@@ -211,19 +211,20 @@ class Simulation:
         """Restart from any snapshot: configuration and full particle state come from the file.  A user
         scene's snapshot needs that scene registered (`user_scene`: the class the caller loaded from a file
         the user named); the file the snapshot's metadata names is never imported."""
+        from ..scenes import snapshot_scene
+
         rows = OwnRows(comm)
         snap = agreed(comm, read_snapshot, path, rows)
         meta = snap.metadata
-        if not isinstance(meta, dict) or "scene" not in meta or not isinstance(meta.get("config"), dict):
-            raise ConfigError("restart", f"{path}: not a pasph snapshot (no scene and config in its metadata)")
+        name, config = snapshot_scene(meta, path, "restart", user_scene)
         if meta.get("part_of"):
             raise ConfigError("restart", f"{path} is one rank's part of {meta['part_of']}: restart from that file")
         for section in ("initial", "scene"):
             if section in (overrides or {}):
                 raise ConfigError(section, f"{path}: a restart takes its particles and scene from the snapshot; "
                                   f"{section}.* cannot change")
-        scene = restart_scene(path, meta, snap, user_scene)
-        cfg = scene_config_from_values(scene, meta["config"], overrides or {})
+        scene = restart_scene(path, name, config, meta, snap)
+        cfg = scene_config_from_values(scene, config, overrides or {})
         check_restart_geometry(path, snap, scene, cfg)
         gas = snap.species["PartType0"]
         mine = slice(None) if rows.own("PartType0") else owned(scene, cfg, comm, gas["Coordinates"])
@@ -874,22 +875,19 @@ def peak_memory_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def restart_scene(path, meta, snap, user_scene=None):
-    """The registered scene a snapshot was written by; a user scene that is not registered is refused in
-    one line that names the file its run came from (information only: it is never imported)."""
+def restart_scene(path, name, config, meta, snap):
+    """The registered scene `name` a snapshot was written by (`snapshot_scene`); a user scene that is not
+    registered is refused in one line that names the file its run came from (information only: it is
+    never imported)."""
     from ..scenes import SCENES, get_scene
 
-    name = meta["scene"]
-    if user_scene is not None and user_scene.name != name:
-        raise ConfigError("--scene", f"{getattr(user_scene, 'source_file', '') or user_scene.__name__} defines "
-                          f"the scene {user_scene.name!r}, but {path} was written by {name!r}")
-    if not isinstance(name, str) or name not in SCENES:
+    if name not in SCENES:
         written = meta.get("scene_file")
         source = f" (its run loaded {written!r})" if isinstance(written, str) and written else ""
         raise ConfigError("--scene", f"{path} was written by the scene {name!r}{source}, which is not built in: "
                           "pasph imports scene code only from a file named by the user: pass --scene FILE "
                           "(Python: Simulation.from_snapshot(path, scene=...))")
-    return get_scene(name, meta["config"], snap.dimension, snap.box_size)
+    return get_scene(name, config, snap.dimension, snap.box_size)
 
 
 def scene_config_from_values(scene, values, overrides):

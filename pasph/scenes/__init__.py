@@ -44,6 +44,23 @@ def get_scene(name, values=None, dimension=None, box=None):
     return cls()
 
 
+def snapshot_scene(meta, path, field, user_scene=None):
+    """(scene name, stored parameter table) from a snapshot's metadata, the name checked against
+    `user_scene` (the class the user loaded with --scene); ConfigError(`field`) in one line when the
+    metadata lacks either, or names another scene than the user's."""
+    from ..core.config import ConfigError
+
+    name = meta.get("scene") if isinstance(meta, dict) else None
+    config = meta.get("config") if isinstance(meta, dict) else None
+    if not isinstance(name, str) or not name or not isinstance(config, dict):
+        raise ConfigError(field, f"{path}: not a pasph snapshot (its metadata lacks a scene name or a parameter "
+                                 "table, config)")
+    if user_scene is not None and user_scene.name != name:
+        raise ConfigError("--scene", f"{getattr(user_scene, 'source_file', '') or user_scene.__name__} defines "
+                          f"the scene {user_scene.name!r}, but {path} was written by {name!r}")
+    return name, config
+
+
 def register_scene(cls):
     """Make a Scene subclass runnable by name (`pasph run`, `plot` and restarts find it); returns it, so it
     also works as a class decorator."""

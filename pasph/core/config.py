@@ -143,11 +143,12 @@ BASE_SCHEMA = {
                          "real_moment (psi = sum w r_hat r_hat / |r|^D in real space, Owen et al. 1998, H ~ "
                          "psi^-c with c calibrated on stretched lattices)",
                          choices=("normalised_moment", "normalised_newton", "inverse_newton", "real_moment")),
-        "vortical_shape": P(str, "real_moment", "ASPH ideal H in shear: the shape of this estimator blended with "
-                            "ideal_shape's by the vorticity fraction f = |w| / (|w| + c |div v|), c = 1 where the "
-                            "flow expands and 5 where it converges (about 1 in shear and rotation, small in "
-                            "collapse), or ideal_shape's everywhere (same)",
-                            choices=("same", "normalised_newton", "inverse_newton", "real_moment")),
+        "vortical_shape": P(str, "round", "ASPH ideal H in shear: the ideal shape blended by the vorticity "
+                            "fraction f = |w| / (|w| + c |div v|), c = 1 where the flow expands and 5 where it "
+                            "converges (about 1 in shear and rotation, small in collapse), toward a circle "
+                            "(round: a sheared arrangement is statistically isotropic, its neighbours replaced), "
+                            "toward this estimator's shape, or not at all (same)",
+                            choices=("same", "round", "normalised_newton", "inverse_newton", "real_moment")),
         "ideal_average": P(str, "neighbours", "ASPH ideal H: each particle's own shape estimate (none), or its "
                            "mean over the neighbours inside its kernel, the Newton kinds' response averaged first "
                            "(neighbours; normalised_moment, which has no estimate to average, ignores it)",

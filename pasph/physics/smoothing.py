@@ -139,10 +139,12 @@ class ASPHSmoothing(SPHSmoothing):
         # estimate per particle (smoothing.ideal_shape), optionally averaged over its neighbours
         self.shape_estimate = self.ideal_weight > 0 and sm.ideal_shape != "normalised_moment"
         self.shape_average = sm.ideal_average == "neighbours" and self.shape_estimate
-        self.shape_kinds = []           # (kind, calibration): the estimator, then the vortical one
+        self.shape_kinds = []           # (kind, calibration): the estimator, then a vortical one
+        self.round_in_shear = False     # vortical_shape = round: the vortical shape is a circle
         if self.shape_estimate:
             blend = sm.vortical_shape not in ("same", sm.ideal_shape) and dim > 1     # 1D has no vorticity
-            kinds = [sm.ideal_shape] + ([sm.vortical_shape] if blend else [])
+            self.round_in_shear = blend and sm.vortical_shape == "round"
+            kinds = [sm.ideal_shape] + ([sm.vortical_shape] if blend and not self.round_in_shear else [])
             self.shape_kinds = [(SHAPE_KINDS[k], shape_calibration(SHAPE_KINDS[k], dim, kid, self.eta_k))
                                 for k in kinds]
 
@@ -225,17 +227,18 @@ class ASPHSmoothing(SPHSmoothing):
         normalised-frame kinds' Newton step on y = dev ln P with y's response A to H (on the traceless
         basis).  With `smoothing.ideal_average = "neighbours"` the response is first averaged over the
         neighbours (a single particle's is noisy on a disordered arrangement, of either sign), and then
-        the estimates are.  With `smoothing.vortical_shape` a second estimator's shape is blended in by the
-        vorticity fraction (`vorticity_fraction`).  The arrays live from here to `finish` (no particle
-        moves between)."""
+        the estimates are.  With `smoothing.vortical_shape` the shape is blended by the vorticity fraction
+        (`vorticity_fraction`) toward a circle (round) or toward a second estimator's shape.  The arrays
+        live from here to `finish` (no particle moves between)."""
         n = sim.p.n_local
         targets = [self.shape_of_kind(sim, kind, calibration) for kind, calibration in self.shape_kinds]
-        if len(targets) == 1:
+        if len(targets) == 1 and not self.round_in_shear:
             self.shape_target = targets[0]
         else:
             p = sim.p
             f = vorticity_fraction(self.velocity_gradient(p, n), 1e-4 * p.cs[:n] / p.h[:n])[:, None, None]
-            self.shape_target = (1.0 - f) * targets[0] + f * targets[1]
+            vortical = targets[1] if len(targets) > 1 else 0.0      # round: the log shape of a circle
+            self.shape_target = (1.0 - f) * targets[0] + f * vortical
 
     def shape_of_kind(self, sim, kind, calibration):
         """The log unit-determinant ideal H of the local particles from the estimator `kind`."""

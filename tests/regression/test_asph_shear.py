@@ -28,4 +28,4 @@ def test_gresho_asph_converges_and_keeps_h_round(run_scene):
     assert errors["asph", 48] < errors["asph", 32]
     for n in (32, 48):
         assert errors["asph", n] <= errors["sph", n], (n, errors)
-    assert errors["asph", 48] == pytest.approx(0.28, abs=0.03)      # docs/validation.md: 0.278
+    assert errors["asph", 48] == pytest.approx(0.30, abs=0.03)      # docs/validation.md: 0.299

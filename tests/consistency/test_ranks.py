@@ -6,16 +6,13 @@ so that a hang fails instead of blocking, and compares the final snapshots sorte
 """
 import json
 import os
-import shutil
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from cli_runs import needs_mpiexec, pasph_ok
 
 from pasph.io.snapshot import read_snapshot
 
-MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
 FIELDS = ("Coordinates", "Velocities", "Densities", "InternalEnergies")
 
 CASES = {
@@ -27,14 +24,7 @@ CASES = {
 
 
 def run(out, scene, sets, ranks):
-    cmd = [sys.executable, "-m", "pasph", "run", scene, "--out", str(out), "--quiet", "--set", "output.snapshots=2"]
-    for s in sets:
-        cmd += ["--set", s]
-    if ranks:
-        cmd = [MPIEXEC, "-n", str(ranks)] + cmd
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=240, env=env)
-    assert done.returncode == 0, done.stderr[-2000:]
+    pasph_ok("run", scene, "--out", out, "--quiet", ranks=ranks, sets=["output.snapshots=2", *sets], timeout=240)
     snap = read_snapshot(out / "snapshot_0001.h5")
     order = np.argsort(snap.gas["ParticleIDs"])
     return {k: v[order] for k, v in snap.gas.items()}, snap
@@ -49,7 +39,7 @@ RANK_CASES = [pytest.param(scene, method, id=f"{scene}-{method}",
               for scene in sorted(CASES) for method in ("sph", "asph")]
 
 
-@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+@needs_mpiexec
 @pytest.mark.parametrize("scene,method", RANK_CASES)
 def test_one_two_three_ranks_agree(tmp_path, scene, method):
     sets = CASES[scene] + [f"smoothing.method={method}"]
@@ -78,7 +68,7 @@ BLOCK_CASES = {
 }
 
 
-@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+@needs_mpiexec
 # ASPH's Sedov takes the SPH Sedov's paths; the 2-rank pancake on block steps also runs in
 # test_block_steps (its restart, bit for bit)
 @pytest.mark.parametrize("case", [pytest.param(c, marks=[pytest.mark.slow] if c in ("sedov2d-sph", "pancake2d-asph")
@@ -101,23 +91,16 @@ def test_block_steps_agree_on_one_two_three_ranks(tmp_path, case):
 
 
 def restart(out, snapshot, ranks):
-    cmd = [sys.executable, "-m", "pasph", "run", str(snapshot), "--out", str(out), "--quiet"]
-    if ranks:
-        cmd = [MPIEXEC, "-n", str(ranks)] + cmd
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
-    assert done.returncode == 0, done.stderr[-2000:]
+    pasph_ok("run", snapshot, "--out", out, "--quiet", ranks=ranks, timeout=240)
     snap = read_snapshot(out / "snapshot_0002.h5")
     order = np.argsort(snap.gas["ParticleIDs"])
     return {k: v[order] for k, v in snap.gas.items()}
 
 
-@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+@needs_mpiexec
 def test_snapshot_written_on_two_ranks_restarts_on_one(tmp_path):
     sets = ["initial.n_dense=64", "time.t_end=0.05", "output.snapshots=3", "smoothing.method=asph"]
-    cmd = [MPIEXEC, "-n", "2", sys.executable, "-m", "pasph", "run", "sod2d", "--out", str(tmp_path / "two"), "--quiet"]
-    for s in sets:
-        cmd += ["--set", s]
-    assert subprocess.run(cmd, capture_output=True, timeout=240).returncode == 0
+    pasph_ok("run", "sod2d", "--out", tmp_path / "two", "--quiet", ranks=2, sets=sets, timeout=240)
     middle = tmp_path / "two" / "snapshot_0001.h5"
     on_one = restart(tmp_path / "one", middle, 0)
     on_two = restart(tmp_path / "again", middle, 2)
@@ -129,7 +112,7 @@ def test_snapshot_written_on_two_ranks_restarts_on_one(tmp_path):
         assert np.max(np.abs(on_one[name] - original[name][order])) <= 1e-12 * scale, name
 
 
-@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+@needs_mpiexec
 def test_two_rank_snapshot_is_per_rank_files_joined_by_a_virtual_dataset(tmp_path):
     swiftsimio = pytest.importorskip("swiftsimio")
     sets = CASES["sedov2d"]
@@ -146,7 +129,7 @@ def test_two_rank_snapshot_is_per_rank_files_joined_by_a_virtual_dataset(tmp_pat
     assert np.max(np.abs(rho - one["Densities"])) <= 1e-12 * np.max(one["Densities"])
 
 
-@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+@needs_mpiexec
 @pytest.mark.parametrize("method", ["sph", "asph"])
 def test_ranks_with_no_particles_run_correctly(tmp_path, method):
     """Gas in half the periodic box, slabs held still: the ranks over the vacuum start with no particle
@@ -178,7 +161,7 @@ def run_species(out, scene, sets, ranks):
     return result, snap
 
 
-@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+@needs_mpiexec
 def test_pancake_gas_and_dark_matter_agree_on_one_two_three_ranks(tmp_path):
     """The tilted pancake (PM gravity on the distributed slab FFT, comoving), 51 steps: 1e-10.  Its flow
     crosses the periodic x boundary all the time, and N ranks rebuild the list no more often than one
@@ -204,18 +187,12 @@ def test_pancake_gas_and_dark_matter_agree_on_one_two_three_ranks(tmp_path):
                     assert diff <= 1e-10 * scale, f"{ranks} ranks: {species}/{name}"
 
 
-@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+@needs_mpiexec
 def test_pancake_written_on_two_ranks_restarts_on_one(tmp_path):
     """Gas and dark matter through the per-rank files + virtual-dataset master, continued on 1 rank."""
     sets = ["initial.n_side=16", "gravity.mesh=32", "cosmology.a_end=0.06", "output.snapshots=3"]
-    cmd = [MPIEXEC, "-n", "2", sys.executable, "-m", "pasph", "run", "pancake2d_tilted", "--out", str(tmp_path / "two"),
-           "--quiet"]
-    for s in sets:
-        cmd += ["--set", s]
-    assert subprocess.run(cmd, capture_output=True, timeout=240).returncode == 0
-    cont = [sys.executable, "-m", "pasph", "run", str(tmp_path / "two" / "snapshot_0001.h5"), "--out",
-            str(tmp_path / "one"), "--quiet"]
-    assert subprocess.run(cont, capture_output=True, timeout=240).returncode == 0
+    pasph_ok("run", "pancake2d_tilted", "--out", tmp_path / "two", "--quiet", ranks=2, sets=sets, timeout=240)
+    pasph_ok("run", tmp_path / "two" / "snapshot_0001.h5", "--out", tmp_path / "one", "--quiet", timeout=240)
     a = read_snapshot(tmp_path / "two" / "snapshot_0002.h5")
     b = read_snapshot(tmp_path / "one" / "snapshot_0002.h5")
     assert a.scale_factor == b.scale_factor

@@ -1,29 +1,18 @@
 """Snapshots through collective MPI-IO: runs where h5py is built with MPI (make setup-parallel-hdf5,
 then .venv-mpiio/bin/python -m pytest tests/mpi); skipped with the serial h5py wheel."""
 import os
-import shutil
-import subprocess
-import sys
 
 import h5py
 import numpy as np
 import pytest
+from cli_runs import MPIEXEC, pasph_ok
 
 from pasph.io.snapshot import read_snapshot
 
-MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
-ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-
 
 def run(out, ranks, *sets):
-    cmd = [sys.executable, "-m", "pasph", "run", "sedov2d", "--out", str(out), "--quiet",
-           "--set", "initial.n_side=32", "--set", "time.t_end=0.006", "--set", "output.snapshots=2"]
-    for s in sets:
-        cmd += ["--set", s]
-    if ranks:
-        cmd = [MPIEXEC, "-n", str(ranks)] + cmd
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=240, env=ENV)
-    assert done.returncode == 0, done.stderr[-2000:]
+    pasph_ok("run", "sedov2d", "--out", out, "--quiet", ranks=ranks, timeout=240,
+             sets=["initial.n_side=32", "time.t_end=0.006", "output.snapshots=2", *sets])
     snap = read_snapshot(out / "snapshot_0001.h5")
     order = np.argsort(snap.gas["ParticleIDs"])
     return {k: v[order] for k, v in snap.gas.items()}, snap

@@ -1,21 +1,17 @@
 """PM gravity under mpiexec: 1, 2 and 3 ranks give the serial accelerations and potential to 1e-12
 (CIC, and TSC with interlacing)."""
 import os
-import shutil
-import subprocess
-import sys
 
 import pytest
+from cli_runs import command, launch, needs_mpiexec
 
-MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+@needs_mpiexec
 @pytest.mark.parametrize("ranks", [1, 2, 3])
 def test_pm_accelerations_agree_across_rank_counts(ranks):
-    done = subprocess.run([MPIEXEC, "-n", str(ranks), sys.executable, os.path.join(HERE, "pm_ranks.py")],
-                          capture_output=True, text=True, timeout=120)
+    done = launch(command(ranks=ranks, script=os.path.join(HERE, "pm_ranks.py")), timeout=120)
     assert done.returncode == 0 and f"ranks {ranks}: PASS" in done.stdout, done.stdout + done.stderr[-2000:]
     assert done.stdout.count("max |a - a_serial|") == 72 and done.stdout.count("potential: error") == 24
     if ranks == 3:

@@ -115,28 +115,17 @@ def test_tilted_pancake_on_block_steps_keeps_its_shocks(run_scene):
 def test_two_rank_pancake_restart_on_block_steps_is_bit_identical(tmp_path):
     """On 2 ranks a snapshot wraps x back into the box, so the PM forces the top step after it starts from
     are computed again, as the restarted run computes them: the two continue bit for bit."""
-    import os
-    import shutil
-    import subprocess
-    import sys
-
     import numpy as np
+    from cli_runs import MPIEXEC, pasph_ok
 
     from pasph.io.snapshot import read_snapshot
 
-    mpiexec = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
-    if mpiexec is None:
+    if MPIEXEC is None:
         pytest.skip("no mpiexec")
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    two = [mpiexec, "-n", "2", sys.executable, "-m", "pasph", "run"]
-    whole = [str(tmp_path / "whole"), "--quiet", "--set", "initial.n_side=16", "--set", "gravity.mesh=32", "--set",
-             "time.stepping=block", "--set", "output.snapshots=4"]
-    done = subprocess.run(two + ["pancake2d_tilted", "--out"] + whole, capture_output=True, text=True, timeout=240,
-                          env=env)
-    assert done.returncode == 0, done.stderr
-    done = subprocess.run(two + [str(tmp_path / "whole" / "snapshot_0001.h5"), "--out", str(tmp_path / "on"),
-                                 "--quiet"], capture_output=True, text=True, timeout=240, env=env)
-    assert done.returncode == 0, done.stderr
+    pasph_ok("run", "pancake2d_tilted", "--out", tmp_path / "whole", "--quiet", ranks=2, timeout=240,
+             sets=["initial.n_side=16", "gravity.mesh=32", "time.stepping=block", "output.snapshots=4"])
+    pasph_ok("run", tmp_path / "whole" / "snapshot_0001.h5", "--out", tmp_path / "on", "--quiet", ranks=2,
+             timeout=240)
     for k in (2, 3):
         a = read_snapshot(tmp_path / "whole" / f"snapshot_{k:04d}.h5")
         b = read_snapshot(tmp_path / "on" / f"snapshot_{k:04d}.h5")

@@ -4,25 +4,22 @@ checkpoints); SIGTERM writes a checkpoint and names it."""
 import glob
 import os
 import random
-import shutil
 import signal
 import subprocess
-import sys
 import time
 
 import numpy as np
 import pytest
+from cli_runs import command, launch, needs_mpiexec, pasph_ok
 
 from pasph.io.snapshot import SnapshotError, read_snapshot
 
 SETS = ["initial.n_side=48", "time.t_end=0.03", "output.checkpoint_every=10", "output.snapshots=4"]
 
 
-def command(out, *extra):
-    cmd = [sys.executable, "-m", "pasph", "run", *extra, "--out", str(out), "--quiet"]
-    for s in SETS:
-        cmd += ["--set", s]
-    return cmd
+def sedov(out):
+    """argv of the checkpointed Sedov run into `out`."""
+    return command("run", "sedov2d", "--out", out, "--quiet", sets=SETS)
 
 
 def gas(path):
@@ -51,7 +48,7 @@ def read_step(path):
 @pytest.fixture(scope="module")
 def uninterrupted(tmp_path_factory):
     out = tmp_path_factory.mktemp("whole")
-    assert subprocess.run(command(out, "sedov2d"), capture_output=True, timeout=120).returncode == 0
+    assert launch(sedov(out), timeout=120).returncode == 0
     assert not glob.glob(str(out / "checkpoint_*"))          # removed at the end: the last snapshot has it all
     return gas(out / "snapshot_0003.h5")
 
@@ -59,7 +56,7 @@ def uninterrupted(tmp_path_factory):
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path, uninterrupted, seed):
     out = tmp_path / "killed"
-    proc = subprocess.Popen(command(out, "sedov2d"), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(sedov(out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 60
     while time.time() < deadline and not (out / "run.log").exists():
         time.sleep(0.01)
@@ -73,9 +70,7 @@ def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path, uninterrupte
     if os.path.basename(start) == "snapshot_0003.h5":
         final = gas(start)
     else:
-        done = subprocess.run([sys.executable, "-m", "pasph", "run", start, "--out", str(tmp_path / "resumed"),
-                               "--quiet"], capture_output=True, text=True, timeout=120)
-        assert done.returncode == 0, done.stderr
+        pasph_ok("run", start, "--out", tmp_path / "resumed", "--quiet", timeout=120)
         final = gas(tmp_path / "resumed" / "snapshot_0003.h5")
     expected, snap = uninterrupted
     assert final[1].metadata["step"] == snap.metadata["step"]
@@ -85,7 +80,7 @@ def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path, uninterrupte
 
 def test_sigterm_writes_a_checkpoint_and_names_it(tmp_path):
     out = tmp_path / "term"
-    proc = subprocess.Popen(command(out, "sedov2d"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(sedov(out), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
     while time.time() < deadline and not (out / "snapshot_0001.h5").exists():
         time.sleep(0.01)
@@ -98,17 +93,12 @@ def test_sigterm_writes_a_checkpoint_and_names_it(tmp_path):
     stale, live = out / ".snapshot_0002.h5.tmp-999999999", out / f".snapshot_0003.h5.tmp-{os.getpid()}"
     stale.write_bytes(b"a killed run's unfinished write")
     live.write_bytes(b"a live process's write")
-    done = subprocess.run([sys.executable, "-m", "pasph", "run", named, "--out", str(tmp_path / "more"), "--quiet"],
-                          capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stderr
+    pasph_ok("run", named, "--out", tmp_path / "more", "--quiet", timeout=120)
     # the resumed run, complete, supersedes its checkpoint; the dead process's temporary goes with it
     assert not glob.glob(str(out / "checkpoint_*")) and not stale.exists() and live.exists()
 
 
-MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
-
-
-@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+@needs_mpiexec
 @pytest.mark.parametrize("scene,extra", [("gresho2d", ("initial.n_side=32", "time.t_end=0.2")),
                                          pytest.param("sod1d", ("initial.boundary=reflecting", "time.t_end=0.1"),
                                                       marks=pytest.mark.slow)])
@@ -119,25 +109,17 @@ def test_two_rank_resume_from_a_checkpoint_equals_the_uninterrupted_run_bit_for_
     sit outside the slab of the rank that holds them (they move at the next list build); the walled Sod tube
     (outer slab edges at +-inf) holds 8x more particles on one side, so its slabs were rebalanced and only
     the recorded edges continue it."""
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    two = [MPIEXEC, "-n", "2"]
-    def launch(out, *more):
-        cmd = [sys.executable, "-m", "pasph", "run", scene, "--out", str(out), "--quiet"]
-        for entry in extra + ("neighbours.skin=0.5", "output.checkpoint_every=10", "output.snapshots=4") + more:
-            cmd += ["--set", entry]
-        return two + cmd
-
+    sets = extra + ("neighbours.skin=0.5", "output.checkpoint_every=10", "output.snapshots=4")
     whole = tmp_path / "whole"
-    assert subprocess.run(launch(whole), capture_output=True, timeout=240, env=env).returncode == 0
+    pasph_ok("run", scene, "--out", whole, "--quiet", ranks=2, sets=sets, timeout=240)
     cut = tmp_path / "cut"
-    stopped = subprocess.run(launch(cut, "time.max_steps=25"), capture_output=True, text=True, timeout=240, env=env)
+    stopped = launch(command("run", scene, "--out", cut, "--quiet", ranks=2, sets=sets + ("time.max_steps=25",)),
+                     timeout=240)
     assert stopped.returncode == 3, stopped.stderr
     checkpoint = cut / "checkpoint_00000020.h5"
     assert checkpoint.exists()
-    done = subprocess.run(two + [sys.executable, "-m", "pasph", "run", str(checkpoint), "--out", str(tmp_path / "on"),
-                                 "--quiet", "--set", "time.max_steps=100000"],
-                          capture_output=True, text=True, timeout=240, env=env)
-    assert done.returncode == 0, done.stderr
+    pasph_ok("run", checkpoint, "--out", tmp_path / "on", "--quiet", ranks=2, sets=["time.max_steps=100000"],
+             timeout=240)
     resumed, snap = gas(tmp_path / "on" / "snapshot_0003.h5")
     expected, reference = gas(whole / "snapshot_0003.h5")
     assert snap.metadata["step"] == reference.metadata["step"]

@@ -9,6 +9,7 @@ import pytest
 
 from cli_runs import MPIEXEC
 from cli_runs import pasph as run_pasph
+
 from pasph.core.config import build_schema, resolve
 from pasph.io.snapshot import read_snapshot
 from pasph.scenes import get_scene

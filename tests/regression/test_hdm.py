@@ -1,29 +1,19 @@
 """The 2D Hot-Dark-Matter universe (hdm2d_small): linear growth before shell crossing on 2 ranks, 1 vs 2
 ranks after 20 steps, and the shock-heated gas of SPH against ASPH at z = 0 on 1 and 2 ranks."""
 import json
-import os
-import shutil
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from cli_runs import needs_mpiexec, pasph_ok
 
 from pasph.io.snapshot import read_snapshot
 
-MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
 SPH = ["smoothing.method=sph", "viscosity.switch=monaghan", "viscosity.caustic_persist=false"]
-pytestmark = pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+pytestmark = needs_mpiexec
 
 
 def run(out, sets, ranks):
-    cmd = [MPIEXEC, "-n", str(ranks), sys.executable, "-m", "pasph", "run", "hdm2d_small", "--out", str(out),
-           "--quiet"]
-    for s in sets:
-        cmd += ["--set", s]
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
-    assert done.returncode == 0, done.stderr[-2000:]
+    pasph_ok("run", "hdm2d_small", "--out", out, "--quiet", ranks=ranks, sets=sets, timeout=300)
     return json.loads((out / "summary.json").read_text())
 
 
@@ -142,10 +132,7 @@ def test_restart_keeps_the_shock_history(tmp_path):
     sets = ["cosmology.a_end=0.6", "output.snapshots=3"]
     whole = run(tmp_path / "whole", sets, 2)
     assert whole["shock_heating"]["shocked"] > 0
-    cont = [sys.executable, "-m", "pasph", "run", str(tmp_path / "whole" / "snapshot_0001.h5"), "--out",
-            str(tmp_path / "cont"), "--quiet"]
-    done = subprocess.run(cont, capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr[-2000:]
+    pasph_ok("run", tmp_path / "whole" / "snapshot_0001.h5", "--out", tmp_path / "cont", "--quiet", timeout=300)
     a = read_snapshot(tmp_path / "whole" / "snapshot_0002.h5").gas
     b = read_snapshot(tmp_path / "cont" / "snapshot_0002.h5").gas
     oa, ob = np.argsort(a["ParticleIDs"]), np.argsort(b["ParticleIDs"])

@@ -63,9 +63,10 @@ def test_plot_to_an_unwritable_output_and_complex_ic(tmp_path):
 def test_a_reader_that_closes_the_pipe_gets_no_traceback(args):
     """`pasph scenes | head -1`: the reader goes away before pasph writes; exit 141 (SIGPIPE's), stderr empty."""
     import subprocess
-    import sys
 
-    child = subprocess.Popen([sys.executable, "-m", "pasph", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    from cli_runs import command
+
+    child = subprocess.Popen(command(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     child.stdout.close()            # before the child has imported anything: its first write finds no reader
     err = child.stderr.read().decode()
     assert child.wait(timeout=120) == 141, err

@@ -4,12 +4,9 @@ FILE" and exit 3, with the traceback in that file, the outputs already written k
 written (its `failed` naming the diagnostics) when the scene's diagnostics fail."""
 import json
 import os
-import subprocess
-import sys
 
 import pytest
-
-from cli_runs import MPIEXEC
+from cli_runs import MPIEXEC, command, launch
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RUN = ["run", "sod1d", "--quiet", "--set", "time.t_end=0.01", "--set", "output.snapshots=3"]
@@ -23,11 +20,7 @@ PHASES = {
 
 
 def inject(target, rank, args, ranks, cwd):
-    cmd = [sys.executable, os.path.join(HERE, "fault_runner.py"), target, str(rank), *args]
-    if ranks:
-        cmd = [MPIEXEC, "-n", str(ranks)] + cmd
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=env, cwd=cwd)
+    return launch(command(target, rank, *args, ranks=ranks, script=os.path.join(HERE, "fault_runner.py")), cwd=cwd)
 
 
 def internal_error(done, target):

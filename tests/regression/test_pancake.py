@@ -1,12 +1,9 @@
 """Cosmological pancakes: Zel'dovich before the caustic, the accretion shocks after it (docs/validation.md)."""
 import glob
 import json
-import os
-import shutil
-import subprocess
-import sys
 
 import pytest
+from cli_runs import needs_mpiexec, pasph_ok
 
 from pasph.analysis.pancake import postshock_misfit as misfit
 from pasph.core.config import build_schema, resolve
@@ -88,10 +85,7 @@ def test_pancake1d_after_the_caustic_matches_the_reference(run_scene):
     assert t_misfit < 0.15 and rho_misfit < 0.15
 
 
-MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
-
-
-@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+@needs_mpiexec
 @pytest.mark.parametrize("n_side,mesh,bounds", [
     # the fast default's 16^3 on a 32^3 mesh (~15 s); measured: density L1 0.093, positions 0.019 (gas) and
     # 0.015 (dark matter), velocities 0.11 and 0.06 of the maximum
@@ -103,13 +97,9 @@ def test_pancake3d_matches_zeldovich_before_the_caustic_on_two_ranks(tmp_path, n
     """The 3D pancake on 2 ranks to a = 0.9 a_c: the density, positions and velocities of both species
     against Zel'dovich (relative L1, max errors)."""
     out = tmp_path / "p3"
-    cmd = [MPIEXEC, "-n", "2", sys.executable, "-m", "pasph", "run", "pancake3d", "--out", str(out), "--quiet",
-           "--set", f"cosmology.a_end={0.9 * A_C}", "--set", "output.snapshots=2", "--set", f"initial.n_side={n_side}"]
-    if mesh:
-        cmd += ["--set", f"gravity.mesh={mesh}"]
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=900, env=env)
-    assert done.returncode == 0, done.stderr[-2000:]
+    sets = [f"cosmology.a_end={0.9 * A_C}", "output.snapshots=2", f"initial.n_side={n_side}"]
+    pasph_ok("run", "pancake3d", "--out", out, "--quiet", ranks=2,
+             sets=sets + ([f"gravity.mesh={mesh}"] if mesh else []), timeout=900)
     summary = json.loads((out / "summary.json").read_text())
     z = summary["diagnostics"]["zeldovich"]
     assert summary["n_particles"] == n_side ** 3 and summary["n_ranks"] == 2

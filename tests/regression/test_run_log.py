@@ -3,19 +3,17 @@ line with step, t, a, dt, the caustic count, list rebuilds, imbalance and the co
 import os
 import signal
 import subprocess
-import sys
 import time
 
 import numpy as np
+from cli_runs import command
 
 COLUMNS = "# step time scale_factor dt caustic_flagged neighbour_list_rebuilds imbalance mass momentum energy"
 
 
 def test_a_killed_run_leaves_its_log(tmp_path):
     out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "pasph", "run", "gresho2d", "--out", str(out), "--quiet",
-           "--set", "initial.n_side=48"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(command("run", "gresho2d", "--out", out, "--quiet", sets=["initial.n_side=48"]), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     log = out / "run.log"
     try:
         deadline = time.time() + 120

@@ -1,26 +1,22 @@
 """SIGTERM and SIGINT end a run with one line and exit 128 + signal (143, 130), no traceback, no temporary file
 left, the snapshots written so far intact; under mpiexec every rank stops."""
 import os
-import shutil
 import signal
 import subprocess
 import sys
 import time
 
 import pytest
+from cli_runs import MPI_ENV, MPIEXEC, command, needs_mpiexec
 
 from pasph.io.snapshot import read_snapshot
 
-MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
 
-
-def start(out, ranks):
-    cmd = [sys.executable, "-m", "pasph", "run", "gresho2d", "--out", str(out), "--quiet",
-           "--set", "initial.n_side=48", "--set", "output.snapshots=200"]
-    if ranks:
-        cmd = [MPIEXEC, "-n", str(ranks)] + cmd
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+def start(out, ranks, **popen):
+    """A long Gresho run into `out` (under mpiexec for ranks > 0), its output piped."""
+    cmd = command("run", "gresho2d", "--out", out, "--quiet", ranks=ranks,
+                  sets=["initial.n_side=48", "output.snapshots=200"])
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=MPI_ENV, **popen)
 
 
 @pytest.mark.parametrize("sig, code, ranks", [(signal.SIGTERM, 143, 0), (signal.SIGINT, 130, 0),
@@ -119,7 +115,7 @@ def rank_pids(out):
     return pids
 
 
-@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+@needs_mpiexec
 @pytest.mark.parametrize("attempt", range(3))
 def test_a_second_signal_to_one_rank_ends_every_rank_at_once(tmp_path, attempt):
     """Two SIGINTs 5 ms apart to one rank of a 2-rank run: every rank ends within 10 s (the second signal
@@ -150,14 +146,10 @@ def test_a_second_signal_to_one_rank_ends_every_rank_at_once(tmp_path, attempt):
     assert not rank_pids(out)
 
 
-@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+@needs_mpiexec
 def test_a_signal_to_the_process_group_stops_a_two_rank_run(tmp_path):
     """SIGINT to the whole process group of `mpiexec -n 2` (a terminal's Ctrl-C): one clean stop."""
-    cmd = [MPIEXEC, "-n", "2", sys.executable, "-m", "pasph", "run", "gresho2d", "--out", str(tmp_path / "run"),
-           "--quiet", "--set", "initial.n_side=48", "--set", "output.snapshots=200"]
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                            start_new_session=True)
+    proc = start(tmp_path / "run", 2, start_new_session=True)
     deadline = time.time() + 120
     while time.time() < deadline and proc.poll() is None and not (tmp_path / "run" / "snapshot_0002.h5").exists():
         time.sleep(0.05)

@@ -4,28 +4,20 @@ and `pasph scenes NAME --toml`."""
 import json
 import os
 import re
-import shutil
-import subprocess
 import sys
 
 import numpy as np
 import pytest
+from cli_runs import MPIEXEC, pasph_ok
 
 import pasph
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCENE_FILE = os.path.join(ROOT, "docs", "tutorial", "blob2d.py")
-MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
 
 
 def pasph_cli(*args, ranks=0):
-    cmd = [sys.executable, "-m", "pasph", *args]
-    if ranks:
-        cmd = [MPIEXEC, "-n", str(ranks)] + cmd
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
-    assert done.returncode == 0, done.stderr[-2000:]
-    return done
+    return pasph_ok(*args, ranks=ranks, timeout=300)
 
 
 def test_the_tutorial_shows_the_scene_file_verbatim():

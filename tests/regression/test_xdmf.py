@@ -2,31 +2,23 @@
 opens) reads as a time series whose point data are the snapshots' fields, on a 2-rank run whose snapshots
 are virtual datasets over rank files; every DataItem names an existing dataset of the stated shape."""
 import os
-import shutil
-import subprocess
-import sys
 import xml.etree.ElementTree as ET
 
 import h5py
 import numpy as np
 import pytest
+from cli_runs import MPIEXEC, pasph, pasph_ok, refused
 
 from pasph.io.snapshot import read_snapshot
 
 meshio = pytest.importorskip("meshio")
-MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
 
 
 def test_xdmf_time_series_of_a_two_rank_run(tmp_path):
     out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "pasph", "run", "hdm2d_small", "--out", str(out), "--quiet",
-           "--set", "cosmology.a_end=0.1", "--set", "output.snapshots=3"]
-    if MPIEXEC:
-        cmd = [MPIEXEC, "-n", "2"] + cmd
-    assert subprocess.run(cmd, capture_output=True, timeout=240).returncode == 0
-    done = subprocess.run([sys.executable, "-m", "pasph", "export", "xdmf", str(out)], capture_output=True,
-                          text=True, timeout=120)
-    assert done.returncode == 0, done.stderr
+    pasph_ok("run", "hdm2d_small", "--out", out, "--quiet", ranks=2 if MPIEXEC else 0,
+             sets=["cosmology.a_end=0.1", "output.snapshots=3"], timeout=240)
+    done = pasph_ok("export", "xdmf", out, timeout=120)
     assert done.stdout.split() == [str(out / "run.xdmf"), str(out / "run_dark_matter.xdmf")]
     for name in ("run.xdmf", "run_dark_matter.xdmf"):
         root = ET.parse(out / name).getroot()
@@ -52,8 +44,6 @@ def test_xdmf_time_series_of_a_two_rank_run(tmp_path):
 
 def test_export_names_a_missing_rank_file_and_a_damaged_snapshot(tmp_path):
     """A 2-rank snapshot whose rank file is gone, or a scribbled file: one line, exit 2, no descriptor."""
-    from cli_runs import MPIEXEC, pasph, refused
-
     if MPIEXEC is None:
         pytest.skip("no mpiexec")
     run = tmp_path / "run"

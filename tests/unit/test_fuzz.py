@@ -135,12 +135,9 @@ def test_damaged_snapshots_keep_the_error_contract(tmp_path, capsys, snapshot, d
 
 def test_fuzzed_set_values_on_two_ranks_end_every_rank():
     """Eight generated cases under mpiexec -n 2, each within a timeout: the same contract, and no rank left."""
-    import os
-    import subprocess
-    import sys
+    from cli_runs import MPIEXEC, pasph
 
-    mpiexec = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
-    if mpiexec is None:
+    if MPIEXEC is None:
         pytest.skip("no mpiexec")
     cases = []
 
@@ -150,12 +147,9 @@ def test_fuzzed_set_values_on_two_ranks_end_every_rank():
         cases.append(case)
 
     collect()
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     for k, (scene, sets) in enumerate(cases):
-        cmd = [mpiexec, "-n", "2", sys.executable, "-m", "pasph", "run", scene, "--quiet", "--out",
-               os.path.join(os.environ.get("TMPDIR", "/tmp"), f"pasph_fuzz2_{os.getpid()}_{k}")]
-        for s in sets + ["time.max_steps=3", "output.snapshots=2"]:
-            cmd += ["--set", s]
-        done = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=env)
+        out = os.path.join(os.environ.get("TMPDIR", "/tmp"), f"pasph_fuzz2_{os.getpid()}_{k}")
+        done = pasph("run", scene, "--quiet", "--out", out, ranks=2,
+                     sets=sets + ["time.max_steps=3", "output.snapshots=2"])
         check_contract(done.returncode, done.stderr)
-        shutil.rmtree(cmd[cmd.index("--out") + 1], ignore_errors=True)
+        shutil.rmtree(out, ignore_errors=True)

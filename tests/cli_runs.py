@@ -1,0 +1,49 @@
+"""The command line as the tests drive it, shared by every test directory (`tests/conftest.py` puts this
+folder on the path): `pasph` or a Python script in a subprocess, under `mpiexec -n N` for N > 0 ranks,
+with the environment OpenMPI needs as root and a timeout so that a hang fails; and the one-line error
+contract."""
+import os
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
+MPI_ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+needs_mpiexec = pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+
+
+def command(*args, ranks=0, sets=(), script=None):
+    """argv of `python -m pasph ARGS --set S ...` (of `python SCRIPT ARGS` with `script`), under
+    `mpiexec -n ranks` when ranks > 0."""
+    cmd = [sys.executable, *([script] if script else ["-m", "pasph"]), *map(str, args)]
+    for s in sets:
+        cmd += ["--set", s]
+    return ([MPIEXEC, "-n", str(ranks)] if ranks else []) + cmd
+
+
+def launch(cmd, cwd=None, timeout=60):
+    """Run argv `cmd` with the MPI environment: the CompletedProcess, text output."""
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=MPI_ENV, cwd=cwd)
+
+
+def pasph(*args, ranks=0, sets=(), cwd=None, timeout=60):
+    """`python -m pasph ARGS` (under `mpiexec -n ranks` when ranks > 0): the CompletedProcess, text output."""
+    return launch(command(*args, ranks=ranks, sets=sets), cwd=cwd, timeout=timeout)
+
+
+def pasph_ok(*args, **kwargs):
+    """`pasph`, which must exit 0 (the failure shows the end of its stderr)."""
+    done = pasph(*args, **kwargs)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return done
+
+
+def refused(done, *words):
+    """Bad input: exit 2, one line `pasph: error: ...` holding every word of `words`, no traceback."""
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2, done.stderr[-2000:]
+    assert len(lines) == 1 and lines[0].startswith("pasph: error:"), done.stderr
+    assert all(w in lines[0] for w in words), lines[0]
+    assert "Traceback" not in done.stdout + done.stderr

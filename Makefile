@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-asph bench-shear bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-blocks clean
+.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-asph bench-shear bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-blocks bench-bitwise clean
 
 setup: $(STAMP)
 
@@ -93,6 +93,11 @@ bench-blocks: setup
 	$(BIN)/python bench/block_potential.py
 	$(BIN)/python bench/block_steps.py
 
+# Bit-for-bit fingerprints of 34 short runs over every code path a refactor must keep (~5 min;
+# docs/method.md, "The force pass"): `make bench-bitwise BEFORE=old.json` lists what differs.
+bench-bitwise: setup
+	$(BIN)/python bench/bitwise.py --json bench/bitwise.json $(if $(BEFORE),--compare $(BEFORE))
+
 # Toro's tests 1-5 and Sod tubes at pressure ratios 1e3-1e10, SPH and ASPH (tests/extremes runs them smaller).
 bench-extremes: setup
 	$(BIN)/python bench/extremes.py
@@ -116,5 +121,5 @@ $(PYSPH)/.installed-stamp:
 	touch $@
 
 clean:
-	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md bench/hdm.json bench/hdm.md bench/extremes.json bench/extremes.md bench/memory.json bench/memory.md bench/peers.json bench/peers.md bench/block_steps.json bench/block_steps.md \
+	rm -rf out bench/results.json bench/results.md bench/switches.json bench/switches.md bench/hdm.json bench/hdm.md bench/extremes.json bench/extremes.md bench/memory.json bench/memory.md bench/peers.json bench/peers.md bench/block_steps.json bench/block_steps.md bench/bitwise.json \
 		bench/trade.json bench/trade.md bench/trade_quick* .pytest_cache

@@ -20,8 +20,9 @@ import numpy as np
 from .. import __version__
 from ..io.log import get_logger
 from ..io.snapshot import register_field, write_snapshot
-from ..kernels.hydro import aniso_density, density_h, hydro_forces, metric_squares
+from ..kernels.hydro import PairList, aniso_density, density_h, force_settings, hydro_forces
 from ..kernels.sph_kernel import KAPPA, kernel_id
+from ..physics.hydro import force_sums, particle_group, smoothing_group
 from ..physics.smoothing import ASPHSmoothing
 from . import stop
 from .boundaries import Boundaries
@@ -146,13 +147,9 @@ class KinematicRun:
             p.pressure[:n] = pressure
             p.cs[:n] = 1.0
             p.alpha[:n] = 0.0
-            metric = np.empty((p.n_total, dim, dim))
-            metric_squares(p.G, p.n_total, dim, metric)
-            hydro_forces(p.pos, p.vel, p.mass, p.u, p.h, p.H, p.G, metric, p.det_g, p.rho, p.pressure, p.cs,
-                         p.alpha, p.balsara, p.heat, p.inversion, n, offsets, neighbours, dim, box3, per3,
-                         self.kid,
-                         aniso, False, 0.0, 0.01, False, 0.0, 1, 0.0, 0,
-                         p.acc, p.dudt, p.divv, p.curlv, p.vsig, p.vgrad, p.vcorr, p.dudt_lost)
+            hydro_forces(smoothing_group(p, aniso), particle_group(p), force_sums(p),
+                         force_settings(dim, box3, per3, self.kid, False, 0.0, 0.01, False, 0.0, 1, 0.0, 0),
+                         PairList(offsets, neighbours), n)
             out[method] = (rho_smoothed, p.acc[:n].copy())
             p.h[:n] = h_sph
         return out

@@ -7,9 +7,11 @@ so each pair force is antisymmetric and momentum and energy are conserved to
 round-off (method note, section 3).
 """
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from .neighbours import min_image
 from .rows import row_chunks, run_chunks
@@ -351,11 +353,30 @@ def conduction(alpha_u, rho_i, rho_j, p_i, p_j, du_ij, gr, r):
     return alpha_u * v_u * du_ij / rho_ij * gr / r
 
 
-def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat,
-                 inversion, n_local, offsets, neighbours, dim, box, periodic, kid, aniso, tensor_average,
-                 alpha_beta_ratio, eps2, symmetric_energy, alpha_u, want_gradient, hubble, unheated,
-                 acc, dudt, divv, curlv, vsig, vgrad, vcorr, dudt_lost, threads=1, visc_length=None, rows=None,
-                 active=None):
+# The force pass's inputs, in named groups (a kernel of ~40 positional arguments was the alternative).
+# `Particles`, the per-slot fields the pairs read; the smoothing, `ScalarSmoothing` (SPH) or
+# `TensorSmoothing` (ASPH), whose type selects the pair geometry at compile time; `ForceSums`, what the
+# pass writes; `ForceSettings`, its scalars; `PairList`, the CSR neighbour list.
+Particles = namedtuple("Particles", "pos vel mass u rho pressure cs alpha balsara heat inversion")
+ScalarSmoothing = namedtuple("ScalarSmoothing", "h")
+TensorSmoothing = namedtuple("TensorSmoothing", "hten gten mten det_g")
+ForceSums = namedtuple("ForceSums", "acc dudt divv curlv vsig vgrad vcorr dudt_lost")
+PairSums = namedtuple("PairSums", "acc dudt divv curl vsig vgrad vcorr dudt_lost")
+ForceSettings = namedtuple("ForceSettings", "dim box periodic kid tensor_average alpha_beta_ratio eps2 visc_length "
+                                            "symmetric_energy alpha_u want_gradient hubble unheated")
+PairList = namedtuple("PairList", "offsets neighbours")
+
+
+def force_settings(dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2, symmetric_energy, alpha_u,
+                   want_gradient, hubble, unheated, visc_length=None):
+    """`ForceSettings` with every scalar of one type whatever the caller passed (one compiled loop), and
+    mu_ij's length `visc_length` x the pair's mean h (None: kappa / 2, half the support)."""
+    return ForceSettings(int(dim), box, periodic, int(kid), bool(tensor_average), float(alpha_beta_ratio),
+                         float(eps2), 0.5 * KAPPA[kid] if visc_length is None else float(visc_length),
+                         bool(symmetric_energy), float(alpha_u), int(want_gradient), float(hubble), int(unheated))
+
+
+def hydro_forces(smoothing, particles, sums, settings, pairs, n_local, threads=1, rows=None, active=None):
     """Momentum and energy equations with Monaghan artificial viscosity, SPH or ASPH.
 
     dv_i/dt = -sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2 + Pi_ij) grad W_ij
@@ -371,7 +392,7 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     drive a cold particle's u negative next to a hot one (the symmetric form can).
     grad W_ij is the kernel average (grad W(r, h_i) + grad W(r, h_j)) / 2, or with
     `tensor_average` the gradient of W(r, (h_i + h_j)/2) (ASPH: W(r, (G_i + G_j)/2)).
-    SPH (aniso = False) uses the scalar h; ASPH (aniso = True) uses the tensors
+    `ScalarSmoothing` (SPH) uses the scalar h; `TensorSmoothing` (ASPH) uses the tensors
     G = H^-1 (`gten`, `det_g`; `mten` = G G, from `metric_squares`, so that a candidate outside both
     ellipses costs two quadratic forms) and, for the viscosity, eta_ij = Hbar^-1 r with
     Hbar = (H_i + H_j)/2, so an isotropic H = h I gives the SPH numbers.
@@ -379,7 +400,7 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     du_i += sum_j m_j alpha_u v_u (u_i - u_j) / rho_ij  r_hat . grad W_ij, v_u = sqrt(|P_i - P_j| / rho_ij):
     it diffuses u only across pressure jumps (the start-up blip at a contact), antisymmetrically.
     Pi_ij = f_ij (-a_ij c_ij mu_ij + b_ij mu_ij^2) / rho_ij for approaching pairs, mu_ij's length h_ij
-    `visc_length` times the pair's mean h (ASPH: Hbar; None: kappa / 2, half the support, the same length
+    `visc_length` times the pair's mean h (ASPH: Hbar; kappa / 2 is half the support, the same length
     for every kernel at equal support; 1: the kernel's own h, as Monaghan writes it for the Gaussian),
     a_ij = (alpha_i + alpha_j)/2, b_ij = alpha_beta_ratio * a_ij, f_ij the mean Balsara factor.
     Also returns, per particle, the velocity gradient L_i = -(1/rho_i) sum_j m_j v_ij (x) grad W(r, h_i)
@@ -401,28 +422,18 @@ def hydro_forces(pos, vel, mass, u, h, hten, gten, mten, det_g, rho, pressure, c
     Block steps: `rows`, the active slots in ascending order, and `active` (1 on them, over every
     slot) compute those rows only; every other row keeps its values.
     """
-    if aniso and want_gradient < 1:
+    s, p, dim = sums, particles, settings.dim
+    if isinstance(smoothing, TensorSmoothing) and settings.want_gradient < 1:
         raise ValueError("ASPH sums the velocity gradient (H evolves with it): want_gradient must be 1 or 2")
-    zero_force_outputs(n_local, dim, cs, want_gradient, acc, dudt, divv, vsig, vgrad, vcorr, dudt_lost, rows)
-    visc_length = 0.5 * KAPPA[kid] if visc_length is None else float(visc_length)
+    zero_force_outputs(n_local, dim, p.cs, settings.want_gradient, s.acc, s.dudt, s.divv, s.vsig, s.vgrad, s.vcorr,
+                       s.dudt_lost, rows)
     curl = np.zeros((n_local, 3))      # |curl v| needs its components summed first
-    chunks = row_chunks(offsets, n_local, threads, rows)
-
-    def pass_over(c):
-        lo, hi = chunks[c]
-        if aniso:
-            asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat,
-                        inversion, lo, hi, offsets, neighbours, dim, box, periodic, kid, tensor_average,
-                        alpha_beta_ratio, eps2, visc_length, symmetric_energy, alpha_u, want_gradient, hubble,
-                        unheated, acc, dudt, vsig, vgrad, vcorr, dudt_lost, rows, active)
-        else:
-            sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, lo, hi,
-                       offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2,
-                       visc_length, symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, divv, curl,
-                       vsig, vgrad, vcorr, dudt_lost, rows, active)
-
-    run_chunks(pass_over, len(chunks))
-    finish_velocity_derivatives(n_local, dim, rho, want_gradient, divv, curl, curlv, vgrad, vcorr, rows)
+    pair_sums = PairSums(s.acc, s.dudt, s.divv, curl, s.vsig, s.vgrad, s.vcorr, s.dudt_lost)
+    chunks = row_chunks(pairs.offsets, n_local, threads, rows)
+    run_chunks(lambda c: pair_forces(smoothing, p, pair_sums, settings, pairs, *chunks[c], rows, active),
+               len(chunks))
+    finish_velocity_derivatives(n_local, dim, p.rho, settings.want_gradient, s.divv, curl, s.curlv, s.vgrad,
+                                s.vcorr, rows)
 
 
 @njit(cache=True)
@@ -488,33 +499,235 @@ def range_member(j, j_lo, j_hi, active):
     return j_lo <= j < j_hi and (active is None or active[j] != 0)
 
 
+# The pair geometry, the one thing SPH and ASPH do differently in the force pass: a stub per piece and
+# its two implementations, chosen at compile time by the smoothing group's type (inlined: no call).
+def smoothing_slot_terms(smoothing, particles, dim, norm, out):
+    """Per slot, once per force pass: P / rho^2 in column 2, and SPH's 1/h and C_D / h^(D+1)."""
+
+
+def smoothing_row_terms(smoothing, slot, i, dim, kappa):
+    """Row i's smoothing as scalars: SPH h_i, (kappa h_i)^2, 1/h_i, C_D / h_i^(D+1); ASPH M_i and H_i."""
+
+
+def pair_gradients(smoothing, row, slot, scratch, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average):
+    """(inside, r, 1/r, s, b, s_i, g_i, s_j, g_j): whether the pair is inside either support, and the
+    pair's mean kernel gradient s b, i's own s_i g_i and j's own s_j g_j (j's at r_ji is minus it), each
+    a scale times a vector (SPH: f times r; ASPH: 1 times the gradient) so that SPH keeps its products."""
+
+
+def pair_mu(smoothing, row, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, visc_length, eps2, dim):
+    """mu_ij of an approaching pair: h_ij v.r / (r^2 + eps^2 h_ij^2) (SPH) or v . eta / (|eta|^2 + eps^2),
+    eta = Hbar^-1 r (ASPH)."""
+
+
+def approach_speed(smoothing, vr_h, r, inv_r):
+    """3 v_ij . r_hat (negative when approaching), in each scheme's own product order."""
+
+
+def correction_products(smoothing, w, dx0, dx1, dx2, g0, g1, g2):
+    """The nine terms w r (x) g of the correction matrix C (SPH: g = r, the symmetric products once)."""
+
+
+def is_scalar(smoothing):
+    return smoothing.instance_class is ScalarSmoothing
+
+
+@overload(smoothing_slot_terms, inline="always")
+def _slot_terms(smoothing, particles, dim, norm, out):
+    if is_scalar(smoothing):
+        def scalar(smoothing, particles, dim, norm, out):
+            sph_slot_terms(smoothing.h, particles.pressure, particles.rho, dim, norm, out)
+        return scalar
+
+    def tensor(smoothing, particles, dim, norm, out):
+        rho, pressure = particles.rho, particles.pressure
+        for s in range(out.shape[0]):
+            out[s, 0] = out[s, 1] = 0.0
+            out[s, 2] = pressure[s] / (rho[s] * rho[s]) if rho[s] > 0.0 else 0.0
+    return tensor
+
+
+@overload(smoothing_row_terms, inline="always")
+def _row_terms(smoothing, slot, i, dim, kappa):
+    if is_scalar(smoothing):
+        def scalar(smoothing, slot, i, dim, kappa):
+            hi = smoothing.h[i]
+            return hi, (kappa * hi) ** 2, slot[i, 0], slot[i, 1]
+        return scalar
+
+    def tensor(smoothing, slot, i, dim, kappa):
+        return (tensor_components(smoothing.mten, i, dim), tensor_components(smoothing.hten, i, dim))
+    return tensor
+
+
+@overload(pair_gradients, inline="always")
+def _pair_gradients(smoothing, row, slot, scratch, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average):
+    if is_scalar(smoothing):
+        def scalar(smoothing, row, slot, scratch, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average):
+            hi, si2, inv_hi, gfac_i = row
+            hj = smoothing.h[j]
+            sj2 = (kappa * hj) ** 2
+            if (r2 >= si2 and r2 >= sj2) or r2 == 0.0:
+                return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+            r = math.sqrt(r2)
+            inv_r = 1.0 / r
+            fi, fj, fbar = sph_pair_factors(kid, dim, norm, r, inv_r, r2, hi, hj, inv_hi,
+                                            slot[j, 0], gfac_i, slot[j, 1], si2, sj2, tensor_average)
+            return True, r, inv_r, fbar, dx0, dx1, dx2, fi, dx0, dx1, dx2, fj, dx0, dx1, dx2
+        return scalar
+
+    def tensor(smoothing, row, slot, scratch, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average):
+        if r2 == 0.0:
+            return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        r = math.sqrt(r2)
+        a00, a01, a02, a10, a11, a12, a20, a21, a22 = row[0]
+        mten, det_g = smoothing.mten, smoothing.det_g
+        # M r of each member, and |G r|^2 = r . M r
+        mi0, mi1, mi2 = tensor_times(a00, a01, a02, a10, a11, a12, a20, a21, a22, dx0, dx1, dx2)
+        qi2 = mi0 * dx0 + mi1 * dx1 + mi2 * dx2
+        mj0 = mten[j, 0, 0] * dx0
+        mj1 = 0.0
+        mj2 = 0.0
+        if dim > 1:
+            mj0 += mten[j, 0, 1] * dx1
+            mj1 = mten[j, 1, 0] * dx0 + mten[j, 1, 1] * dx1
+        if dim > 2:
+            mj0 += mten[j, 0, 2] * dx2
+            mj1 += mten[j, 1, 2] * dx2
+            mj2 = mten[j, 2, 0] * dx0 + mten[j, 2, 1] * dx1 + mten[j, 2, 2] * dx2
+        qj2 = mj0 * dx0 + mj1 * dx1 + mj2 * dx2
+        kappa2 = kappa * kappa
+        if qi2 >= kappa2 and qj2 >= kappa2:
+            return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        fi = gradient_factor(kid, dim, norm, det_g[i], qi2, kappa2)
+        fj = gradient_factor(kid, dim, norm, det_g[j], qj2, kappa2)
+        gi0, gi1, gi2 = fi * mi0, fi * mi1, fi * mi2
+        gj0, gj1, gj2 = fj * mj0, fj * mj1, fj * mj2
+        if tensor_average:
+            dx, gbar, hinv, gmean, eta = scratch
+            dx[0], dx[1], dx[2] = dx0, dx1, dx2
+            for a in range(dim):
+                for b in range(dim):
+                    gmean[a, b] = 0.5 * (smoothing.gten[i, a, b] + smoothing.gten[j, a, b])
+            det_mean = inverse_small(gmean, dim, hinv)
+            aniso_gradient(kid, dim, norm, gmean, det_mean, dx, gbar, eta)
+            gb0, gb1, gb2 = gbar[0], gbar[1], gbar[2]
+        else:
+            gb0, gb1, gb2 = 0.5 * (gi0 + gj0), 0.5 * (gi1 + gj1), 0.5 * (gi2 + gj2)
+        return True, r, 0.0, 1.0, gb0, gb1, gb2, 1.0, gi0, gi1, gi2, 1.0, gj0, gj1, gj2
+    return tensor
+
+
+@overload(pair_mu, inline="always")
+def _pair_mu(smoothing, row, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, visc_length, eps2, dim):
+    if is_scalar(smoothing):
+        def scalar(smoothing, row, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, visc_length, eps2, dim):
+            return sph_mu(visc_length, row[0], smoothing.h[j], vr_h, r2, eps2)
+        return scalar
+
+    def tensor(smoothing, row, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, visc_length, eps2, dim):
+        # eta_ij = Hbar^-1 r in support-2h units; mu = v . eta / (|eta|^2 + eps^2)
+        h00, h01, h02, h10, h11, h12, h20, h21, h22 = row[1]
+        hten = smoothing.hten
+        b00 = 0.5 * (h00 + hten[j, 0, 0]) * visc_length
+        b01 = b02 = b10 = b11 = b12 = b20 = b21 = b22 = 0.0
+        if dim > 1:
+            b01 = 0.5 * (h01 + hten[j, 0, 1]) * visc_length
+            b10 = 0.5 * (h10 + hten[j, 1, 0]) * visc_length
+            b11 = 0.5 * (h11 + hten[j, 1, 1]) * visc_length
+        if dim > 2:
+            b02 = 0.5 * (h02 + hten[j, 0, 2]) * visc_length
+            b12 = 0.5 * (h12 + hten[j, 1, 2]) * visc_length
+            b20 = 0.5 * (h20 + hten[j, 2, 0]) * visc_length
+            b21 = 0.5 * (h21 + hten[j, 2, 1]) * visc_length
+            b22 = 0.5 * (h22 + hten[j, 2, 2]) * visc_length
+        e0, e1, e2 = inverse_times(b00, b01, b02, b10, b11, b12, b20, b21, b22, dim, dx0, dx1, dx2)
+        ve = 0.0 + e0 * (dv0 + hubble * dx0)
+        eta2 = 0.0 + e0 * e0
+        if dim > 1:
+            ve += e1 * (dv1 + hubble * dx1)
+            eta2 += e1 * e1
+        if dim > 2:
+            ve += e2 * (dv2 + hubble * dx2)
+            eta2 += e2 * e2
+        return ve / (eta2 + eps2)
+    return tensor
+
+
+@overload(approach_speed, inline="always")
+def _approach_speed(smoothing, vr_h, r, inv_r):
+    if is_scalar(smoothing):
+        return lambda smoothing, vr_h, r, inv_r: 3.0 * vr_h * inv_r
+    return lambda smoothing, vr_h, r, inv_r: 3.0 * vr_h / r
+
+
+@overload(correction_products, inline="always")
+def _correction_products(smoothing, w, dx0, dx1, dx2, g0, g1, g2):
+    if is_scalar(smoothing):
+        def scalar(smoothing, w, dx0, dx1, dx2, g0, g1, g2):
+            p01, p02, p12 = w * dx0 * dx1, w * dx0 * dx2, w * dx1 * dx2
+            return w * dx0 * dx0, p01, p02, p01, w * dx1 * dx1, p12, p02, p12, w * dx2 * dx2
+        return scalar
+
+    def tensor(smoothing, w, dx0, dx1, dx2, g0, g1, g2):
+        return (w * dx0 * g0, w * dx0 * g1, w * dx0 * g2, w * dx1 * g0, w * dx1 * g1, w * dx1 * g2,
+                w * dx2 * g0, w * dx2 * g1, w * dx2 * g2)
+    return tensor
+
+
+def pair_scratch(smoothing):
+    """Scratch arrays of the tensor-averaged ASPH kernel (none for SPH)."""
+
+
+@overload(pair_scratch, inline="always")
+def _pair_scratch(smoothing):
+    if is_scalar(smoothing):
+        return lambda smoothing: ()
+    return lambda smoothing: (np.zeros(3), np.zeros(3), np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3))
+
+
+@njit(cache=True, inline="always")
+def add_outer(t, i, dim, w, a0, a1, a2, b0, b1, b2):
+    """t[i] += w a (x) b over the first `dim` components (one array argument: a single reference count)."""
+    a = (a0, a1, a2)
+    b = (b0, b1, b2)
+    for p in range(dim):
+        for q in range(dim):
+            t[i, p, q] += w * a[p] * b[q]
+
+
 @njit(cache=True, nogil=True)
-def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, inversion, row_lo, row_hi,
-               offsets, neighbours, dim, box, periodic, kid, tensor_average, alpha_beta_ratio, eps2, visc_length,
-               symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc, dudt, divv, curl, vsig, vgrad, vcorr,
-               dudt_lost, rows=None, active=None):
-    """`hydro_forces` with a scalar h: the kernel W(r, h) of each member (their mean gradient, or with
-    `tensor_average` that of W(r, (h_i + h_j) / 2)).  Vectors are held as scalar components (arrays of
-    three would live in memory, not registers: 1.3x on this loop).  Sums the velocity gradient
-    (`want_gradient` >= 1) or div v and the curl's components un-normalised.  Block steps: `rows` (the
-    active slots, ascending; [row_lo, row_hi) are positions in it) and `active` (1 on those slots): a pair
-    with an inactive member updates the active one only."""
+def pair_forces(smoothing, particles, sums, settings, pairs, row_lo, row_hi, rows=None, active=None):
+    """`hydro_forces` over the rows [row_lo, row_hi), SPH or ASPH by the type of `smoothing`: the pair
+    geometry (`pair_gradients`, `pair_mu`) is the only difference.  Vectors and the sums are held as scalar
+    components (registers, not memory: 1.3x on this loop).  Sums the velocity gradient (`want_gradient` >= 1;
+    ASPH always) or div v and the curl's components, un-normalised; `finish_velocity_derivatives` divides.
+    Block steps: `rows` (the active slots, ascending; [row_lo, row_hi) are positions in it) and `active` (1 on
+    those slots): a pair with an inactive member updates the active one only."""
+    pos, vel, mass, u, rho, pressure = (particles.pos, particles.vel, particles.mass, particles.u, particles.rho,
+                                        particles.pressure)
+    cs, alpha, balsara, heat, inversion = (particles.cs, particles.alpha, particles.balsara, particles.heat,
+                                           particles.inversion)
+    acc, dudt, divv, curl, vsig = sums.acc, sums.dudt, sums.divv, sums.curl, sums.vsig
+    vgrad, vcorr, dudt_lost = sums.vgrad, sums.vcorr, sums.dudt_lost
+    offsets, neighbours = pairs.offsets, pairs.neighbours
+    dim, box, periodic, kid = settings.dim, settings.box, settings.periodic, settings.kid
+    tensor_average, want_gradient, hubble = settings.tensor_average, settings.want_gradient, settings.hubble
+    symmetric_energy, alpha_u, unheated = settings.symmetric_energy, settings.alpha_u, settings.unheated
     kappa = KAPPA[kid]
     norm = NORM[kid, dim - 1]
     y_axis = dim > 1
     z_axis = dim > 2
-    slot = np.empty((h.shape[0], 3))
-    sph_slot_terms(h, pressure, rho, dim, norm, slot)
+    slot = np.empty((rho.shape[0], 3))
+    smoothing_slot_terms(smoothing, particles, dim, norm, slot)
+    scratch = pair_scratch(smoothing)
     if row_hi <= row_lo:
         return
     j_lo, j_hi = range_slots(rows, row_lo, row_hi)
     for ii in range(row_lo, row_hi):
         i = ii if rows is None else rows[ii]
-        hi = h[i]
         mi = mass[i]
-        si2 = (kappa * hi) ** 2
-        inv_hi = slot[i, 0]
-        gfac_i = slot[i, 1]
+        row = smoothing_row_terms(smoothing, slot, i, dim, kappa)
         pi_term = slot[i, 2]
         xi0, xi1, xi2 = pos[i, 0], (pos[i, 1] if y_axis else 0.0), (pos[i, 2] if z_axis else 0.0)
         vi0, vi1, vi2 = vel[i, 0], (vel[i, 1] if y_axis else 0.0), (vel[i, 2] if z_axis else 0.0)
@@ -527,8 +740,8 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
         curl0 = 0.0
         curl1 = 0.0
         curl2 = 0.0
-        l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0     # sum m_j v_ij (x) r_ij f_i
-        c00 = c01 = c02 = c11 = c12 = c22 = 0.0                        # sum m_j r_ij (x) r_ij f_i
+        l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0     # -sum m_j v_ij (x) grad W_i
+        c00 = c01 = c02 = c10 = c11 = c12 = c20 = c21 = c22 = 0.0     # -sum m_j r_ij (x) grad W_i
         vs = 0.0
         for k in range(offsets[i], offsets[i + 1]):
             j = neighbours[k]
@@ -539,36 +752,33 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
             dx1 = min_image(xi1 - pos[j, 1], box, periodic, 1) if y_axis else 0.0
             dx2 = min_image(xi2 - pos[j, 2], box, periodic, 2) if z_axis else 0.0
             r2 = dx0 * dx0 + dx1 * dx1 + dx2 * dx2
-            hj = h[j]
-            sj2 = (kappa * hj) ** 2
-            if (r2 >= si2 and r2 >= sj2) or r2 == 0.0:
+            # the pair's mean gradient sb b, i's own si (gi0, gi1, gi2) and j's own sj (gj0, gj1, gj2)
+            inside, r, inv_r, sb, b0, b1, b2, si, gi0, gi1, gi2, sj, gj0, gj1, gj2 = pair_gradients(
+                smoothing, row, slot, scratch, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average)
+            if not inside:
                 continue
             dv0 = vi0 - vel[j, 0]
             dv1 = vi1 - vel[j, 1] if y_axis else 0.0
             dv2 = vi2 - vel[j, 2] if z_axis else 0.0
             vr = dx0 * dv0 + dx1 * dv1 + dx2 * dv2
-            r = math.sqrt(r2)
-            inv_r = 1.0 / r
-            # grad W of i's own kernel f_i r, of j's f_j r (j's own gradient at r_ji is -f_j r), the pair's f r
-            fi, fj, fbar = sph_pair_factors(kid, dim, norm, r, inv_r, r2, hi, hj, inv_hi, slot[j, 0], gfac_i,
-                                            slot[j, 1], si2, sj2, tensor_average)
             visc = 0.0
             vr_h = vr + hubble * r2        # physical approach speed x r
             if vr_h < 0.0:
-                mu = sph_mu(visc_length, hi, hj, vr_h, r2, eps2)
+                mu = pair_mu(smoothing, row, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble,
+                             settings.visc_length, settings.eps2, dim)
                 visc = monaghan_pi(mu, alpha[i], alpha[j], balsara[i], balsara[j], cs[i], cs[j], rho[i], rho[j],
-                                   alpha_beta_ratio)
+                                   settings.alpha_beta_ratio)
                 if unheated == UNHEATED_INVISCID and heat[i] + heat[j] == 0.0:
                     visc = 0.0
-                v_sig = cs[i] + cs[j] - 3.0 * vr_h * inv_r
+                v_sig = cs[i] + cs[j] - approach_speed(smoothing, vr_h, r, inv_r)
             else:
                 v_sig = cs[i] + cs[j]
             mj = mass[j]
             pj_term = slot[j, 2]
             q_press = pi_term + pj_term
-            g = (q_press + visc) * fbar
-            gv = fbar * vr
-            gr = fbar * r2
+            g = (q_press + visc) * sb
+            gv = sb * (b0 * dv0 + b1 * dv1 + b2 * dv2)
+            gr = sb * (b0 * dx0 + b1 * dx1 + b2 * dx2)
             gv_h = gv + hubble * gr
             # the pair's viscous dissipation goes to its heated members: halves when both are, all to
             # one when only it is (energy is lost only between two unheated particles)
@@ -577,34 +787,37 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
             cond = conduction(alpha_u, rho[i], rho[j], pressure[i], pressure[j], u[i] - u[j], gr, r)
             if v_sig > vs:
                 vs = v_sig
-            ax -= mj * g * dx0
-            ay -= mj * g * dx1
-            az -= mj * g * dx2
+            ax -= mj * g * b0
+            ay -= mj * g * b1
+            az -= mj * g * b2
             du += mj * (du_i + cond)
             if lost:
                 du_lost += 0.5 * mj * visc * gv_h
-            # own-kernel velocity derivatives: -m v_ij (x) grad W = -m f v_ij (x) r_ij; for j both r and v
-            # flip sign and f_j replaces f_i
+            # own-kernel velocity derivatives, -m_j v_ij (x) grad W_i; for j both r and v flip sign
+            wi = mj * si
             if want_gradient > 0:
-                wi = mj * fi
-                l00 -= wi * dv0 * dx0
-                l01 -= wi * dv0 * dx1
-                l02 -= wi * dv0 * dx2
-                l10 -= wi * dv1 * dx0
-                l11 -= wi * dv1 * dx1
-                l12 -= wi * dv1 * dx2
-                l20 -= wi * dv2 * dx0
-                l21 -= wi * dv2 * dx1
-                l22 -= wi * dv2 * dx2
+                l00 -= wi * dv0 * gi0
+                l01 -= wi * dv0 * gi1
+                l02 -= wi * dv0 * gi2
+                l10 -= wi * dv1 * gi0
+                l11 -= wi * dv1 * gi1
+                l12 -= wi * dv1 * gi2
+                l20 -= wi * dv2 * gi0
+                l21 -= wi * dv2 * gi1
+                l22 -= wi * dv2 * gi2
                 if want_gradient > 1:
-                    c00 -= wi * dx0 * dx0
-                    c01 -= wi * dx0 * dx1
-                    c02 -= wi * dx0 * dx2
-                    c11 -= wi * dx1 * dx1
-                    c12 -= wi * dx1 * dx2
-                    c22 -= wi * dx2 * dx2
-            else:
-                wi = mj * fi
+                    p00, p01, p02, p10, p11, p12, p20, p21, p22 = correction_products(smoothing, wi, dx0, dx1, dx2,
+                                                                                      gi0, gi1, gi2)
+                    c00 -= p00
+                    c01 -= p01
+                    c02 -= p02
+                    c10 -= p10
+                    c11 -= p11
+                    c12 -= p12
+                    c20 -= p20
+                    c21 -= p21
+                    c22 -= p22
+            else:                           # SPH only: ASPH always sums the gradient
                 div_sum -= wi * vr
                 curl0 -= wi * (dv2 * dx1 - dv1 * dx2)
                 curl1 -= wi * (dv0 * dx2 - dv2 * dx0)
@@ -614,19 +827,19 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
             du_j = pair_energy(pj_term, q_press, symmetric_energy, share_j, visc, gv, gv_h)
             if v_sig > vsig[j]:
                 vsig[j] = v_sig
-            acc[j, 0] += mi * g * dx0
+            acc[j, 0] += mi * g * b0
             if y_axis:
-                acc[j, 1] += mi * g * dx1
+                acc[j, 1] += mi * g * b1
             if z_axis:
-                acc[j, 2] += mi * g * dx2
+                acc[j, 2] += mi * g * b2
             dudt[j] += mi * (du_j - cond)
             if lost:
                 dudt_lost[j] += 0.5 * mi * visc * gv_h
-            wj = mi * fj
+            wj = mi * sj
             if want_gradient > 0:
-                add_outer(vgrad, j, dim, -wj, dv0, dv1, dv2, dx0, dx1, dx2)
+                add_outer(vgrad, j, dim, -wj, dv0, dv1, dv2, gj0, gj1, gj2)
                 if want_gradient > 1:
-                    add_outer(vcorr, j, dim, -wj, dx0, dx1, dx2, dx0, dx1, dx2)
+                    add_outer(vcorr, j, dim, -wj, dx0, dx1, dx2, gj0, gj1, gj2)
             else:
                 divv[j] -= wj * vr
                 curl[j, 0] -= wj * (dv2 * dx1 - dv1 * dx2)
@@ -648,219 +861,13 @@ def sph_forces(pos, vel, mass, u, h, rho, pressure, cs, alpha, balsara, heat, in
             add_outer(vgrad, i, dim, 1.0, 0.0, 0.0, 1.0, l20, l21, l22)
             if want_gradient > 1:
                 add_outer(vcorr, i, dim, 1.0, 1.0, 0.0, 0.0, c00, c01, c02)
-                add_outer(vcorr, i, dim, 1.0, 0.0, 1.0, 0.0, c01, c11, c12)
-                add_outer(vcorr, i, dim, 1.0, 0.0, 0.0, 1.0, c02, c12, c22)
+                add_outer(vcorr, i, dim, 1.0, 0.0, 1.0, 0.0, c10, c11, c12)
+                add_outer(vcorr, i, dim, 1.0, 0.0, 0.0, 1.0, c20, c21, c22)
         else:
             divv[i] += div_sum
             curl[i, 0] += curl0
             curl[i, 1] += curl1
             curl[i, 2] += curl2
-
-
-@njit(cache=True, inline="always")
-def add_outer(t, i, dim, w, a0, a1, a2, b0, b1, b2):
-    """t[i] += w a (x) b over the first `dim` components (one array argument: a single reference count)."""
-    a = (a0, a1, a2)
-    b = (b0, b1, b2)
-    for p in range(dim):
-        for q in range(dim):
-            t[i, p, q] += w * a[p] * b[q]
-
-
-@njit(cache=True, nogil=True)
-def asph_forces(pos, vel, mass, u, hten, gten, mten, det_g, rho, pressure, cs, alpha, balsara, heat, inversion,
-                row_lo, row_hi, offsets, neighbours, dim, box, periodic, kid, tensor_average,
-                alpha_beta_ratio, eps2, visc_length, symmetric_energy, alpha_u, want_gradient, hubble, unheated, acc,
-                dudt, vsig, vgrad, vcorr, dudt_lost, rows=None, active=None):
-    """`hydro_forces` with tensors: the ASPH kernel W(r, G) = det(G) C w(|G r|) of each member (their
-    mean gradient, or with `tensor_average` that of W(r, (G_i + G_j) / 2)) and the viscosity's
-    eta_ij = Hbar^-1 r.  Sums the full velocity gradient (`want_gradient` >= 1 always: H evolves
-    with it) and its correction matrix (2) un-normalised; `finish_velocity_derivatives` divides.  Vectors,
-    M_i, the viscosity's mean H and the sums as scalar components (registers, not memory); the
-    tensor-averaged kernel, which needs a small matrix inverse, uses scratch arrays.  Block steps: `rows` and
-    `active` as in `sph_forces`."""
-    kappa = KAPPA[kid]
-    norm = NORM[kid, dim - 1]
-    kappa2 = kappa * kappa
-    y_axis = dim > 1
-    z_axis = dim > 2
-    dx = np.zeros(3)
-    gbar = np.zeros(3)
-    hinv = np.zeros((3, 3))
-    gmean = np.zeros((3, 3))
-    eta = np.zeros(3)
-    if row_hi <= row_lo:
-        return
-    j_lo, j_hi = range_slots(rows, row_lo, row_hi)
-    for ii in range(row_lo, row_hi):
-        i = ii if rows is None else rows[ii]
-        mi = mass[i]
-        pi_term = pressure[i] / (rho[i] * rho[i])
-        xi0, xi1, xi2 = pos[i, 0], (pos[i, 1] if y_axis else 0.0), (pos[i, 2] if z_axis else 0.0)
-        vi0, vi1, vi2 = vel[i, 0], (vel[i, 1] if y_axis else 0.0), (vel[i, 2] if z_axis else 0.0)
-        a00, a01, a02, a10, a11, a12, a20, a21, a22 = tensor_components(mten, i, dim)
-        h00, h01, h02, h10, h11, h12, h20, h21, h22 = tensor_components(hten, i, dim)
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
-        du = 0.0
-        du_lost = 0.0
-        vs = 0.0
-        l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0     # -sum m_j v_ij (x) grad W_i
-        c00 = c01 = c02 = c10 = c11 = c12 = c20 = c21 = c22 = 0.0     # -sum m_j r_ij (x) grad W_i
-        for k in range(offsets[i], offsets[i + 1]):
-            j = neighbours[k]
-            mine_j = range_member(j, j_lo, j_hi, active)
-            if mine_j and j < i:
-                continue                    # visited from j's row
-            dx0 = min_image(xi0 - pos[j, 0], box, periodic, 0)
-            dx1 = min_image(xi1 - pos[j, 1], box, periodic, 1) if y_axis else 0.0
-            dx2 = min_image(xi2 - pos[j, 2], box, periodic, 2) if z_axis else 0.0
-            dv0 = vi0 - vel[j, 0]
-            dv1 = vi1 - vel[j, 1] if y_axis else 0.0
-            dv2 = vi2 - vel[j, 2] if z_axis else 0.0
-            r2 = dx0 * dx0 + dx1 * dx1 + dx2 * dx2
-            vr = dx0 * dv0 + dx1 * dv1 + dx2 * dv2
-            if r2 == 0.0:
-                continue
-            r = math.sqrt(r2)
-            # M r of each member, and |G r|^2 = r . M r
-            mi0, mi1, mi2 = tensor_times(a00, a01, a02, a10, a11, a12, a20, a21, a22, dx0, dx1, dx2)
-            qi2 = mi0 * dx0 + mi1 * dx1 + mi2 * dx2
-            mj0 = mten[j, 0, 0] * dx0
-            mj1 = 0.0
-            mj2 = 0.0
-            if y_axis:
-                mj0 += mten[j, 0, 1] * dx1
-                mj1 = mten[j, 1, 0] * dx0 + mten[j, 1, 1] * dx1
-            if z_axis:
-                mj0 += mten[j, 0, 2] * dx2
-                mj1 += mten[j, 1, 2] * dx2
-                mj2 = mten[j, 2, 0] * dx0 + mten[j, 2, 1] * dx1 + mten[j, 2, 2] * dx2
-            qj2 = mj0 * dx0 + mj1 * dx1 + mj2 * dx2
-            if qi2 >= kappa2 and qj2 >= kappa2:
-                continue
-            # gi, gj: grad W(r_ij) of i's and of j's own kernel (j's own gradient at r_ji is -gj)
-            fi = gradient_factor(kid, dim, norm, det_g[i], qi2, kappa2)
-            fj = gradient_factor(kid, dim, norm, det_g[j], qj2, kappa2)
-            gi0, gi1, gi2 = fi * mi0, fi * mi1, fi * mi2
-            gj0, gj1, gj2 = fj * mj0, fj * mj1, fj * mj2
-            if tensor_average:
-                dx[0], dx[1], dx[2] = dx0, dx1, dx2
-                for a in range(dim):
-                    for b in range(dim):
-                        gmean[a, b] = 0.5 * (gten[i, a, b] + gten[j, a, b])
-                det_mean = inverse_small(gmean, dim, hinv)
-                aniso_gradient(kid, dim, norm, gmean, det_mean, dx, gbar, eta)
-                gb0, gb1, gb2 = gbar[0], gbar[1], gbar[2]
-            else:
-                gb0, gb1, gb2 = 0.5 * (gi0 + gj0), 0.5 * (gi1 + gj1), 0.5 * (gi2 + gj2)
-            visc = 0.0
-            vr_h = vr + hubble * r2        # physical approach speed x r
-            if vr_h < 0.0:
-                # eta_ij = Hbar^-1 r in support-2h units; mu = v . eta / (|eta|^2 + eps^2)
-                b00 = 0.5 * (h00 + hten[j, 0, 0]) * visc_length
-                b01 = b02 = b10 = b11 = b12 = b20 = b21 = b22 = 0.0
-                if y_axis:
-                    b01 = 0.5 * (h01 + hten[j, 0, 1]) * visc_length
-                    b10 = 0.5 * (h10 + hten[j, 1, 0]) * visc_length
-                    b11 = 0.5 * (h11 + hten[j, 1, 1]) * visc_length
-                if z_axis:
-                    b02 = 0.5 * (h02 + hten[j, 0, 2]) * visc_length
-                    b12 = 0.5 * (h12 + hten[j, 1, 2]) * visc_length
-                    b20 = 0.5 * (h20 + hten[j, 2, 0]) * visc_length
-                    b21 = 0.5 * (h21 + hten[j, 2, 1]) * visc_length
-                    b22 = 0.5 * (h22 + hten[j, 2, 2]) * visc_length
-                e0, e1, e2 = inverse_times(b00, b01, b02, b10, b11, b12, b20, b21, b22, dim, dx0, dx1, dx2)
-                ve = 0.0 + e0 * (dv0 + hubble * dx0)
-                eta2 = 0.0 + e0 * e0
-                if y_axis:
-                    ve += e1 * (dv1 + hubble * dx1)
-                    eta2 += e1 * e1
-                if z_axis:
-                    ve += e2 * (dv2 + hubble * dx2)
-                    eta2 += e2 * e2
-                mu = ve / (eta2 + eps2)
-                visc = monaghan_pi(mu, alpha[i], alpha[j], balsara[i], balsara[j], cs[i], cs[j], rho[i], rho[j],
-                                   alpha_beta_ratio)
-                if unheated == UNHEATED_INVISCID and heat[i] + heat[j] == 0.0:
-                    visc = 0.0
-                v_sig = cs[i] + cs[j] - 3.0 * vr_h / r
-            else:
-                v_sig = cs[i] + cs[j]
-            mj = mass[j]
-            pj_term = pressure[j] / (rho[j] * rho[j])
-            q_press = pi_term + pj_term
-            g = q_press + visc
-            gv = gb0 * dv0 + gb1 * dv1 + gb2 * dv2
-            gr = gb0 * dx0 + gb1 * dx1 + gb2 * dx2
-            gv_h = gv + hubble * gr
-            # the pair's viscous dissipation goes to its heated members: halves when both are, all to
-            # one when only it is (energy is lost only between two unheated particles)
-            share_i, share_j, lost = heating_shares(heat[i], heat[j], inversion[i], inversion[j], unheated, visc)
-            du_i = pair_energy(pi_term, q_press, symmetric_energy, share_i, visc, gv, gv_h)
-            cond = conduction(alpha_u, rho[i], rho[j], pressure[i], pressure[j], u[i] - u[j], gr, r)
-            if v_sig > vs:
-                vs = v_sig
-            ax -= mj * g * gb0
-            ay -= mj * g * gb1
-            az -= mj * g * gb2
-            du += mj * (du_i + cond)
-            if lost:
-                du_lost += 0.5 * mj * visc * gv_h
-            # own-kernel velocity gradient (for j both r and v flip sign: the same products with gj)
-            l00 -= mj * dv0 * gi0
-            l01 -= mj * dv0 * gi1
-            l02 -= mj * dv0 * gi2
-            l10 -= mj * dv1 * gi0
-            l11 -= mj * dv1 * gi1
-            l12 -= mj * dv1 * gi2
-            l20 -= mj * dv2 * gi0
-            l21 -= mj * dv2 * gi1
-            l22 -= mj * dv2 * gi2
-            if want_gradient > 1:
-                c00 -= mj * dx0 * gi0
-                c01 -= mj * dx0 * gi1
-                c02 -= mj * dx0 * gi2
-                c10 -= mj * dx1 * gi0
-                c11 -= mj * dx1 * gi1
-                c12 -= mj * dx1 * gi2
-                c20 -= mj * dx2 * gi0
-                c21 -= mj * dx2 * gi1
-                c22 -= mj * dx2 * gi2
-            if not mine_j:
-                continue
-            du_j = pair_energy(pj_term, q_press, symmetric_energy, share_j, visc, gv, gv_h)
-            if v_sig > vsig[j]:
-                vsig[j] = v_sig
-            acc[j, 0] += mi * g * gb0
-            if y_axis:
-                acc[j, 1] += mi * g * gb1
-            if z_axis:
-                acc[j, 2] += mi * g * gb2
-            dudt[j] += mi * (du_j - cond)
-            if lost:
-                dudt_lost[j] += 0.5 * mi * visc * gv_h
-            add_outer(vgrad, j, dim, -mi, dv0, dv1, dv2, gj0, gj1, gj2)
-            if want_gradient > 1:
-                add_outer(vcorr, j, dim, -mi, dx0, dx1, dx2, gj0, gj1, gj2)
-        # earlier rows have added their pairs with i already; later rows skip it
-        if vs > vsig[i]:
-            vsig[i] = vs
-        acc[i, 0] += ax
-        if y_axis:
-            acc[i, 1] += ay
-        if z_axis:
-            acc[i, 2] += az
-        dudt[i] += du
-        dudt_lost[i] += du_lost
-        add_outer(vgrad, i, dim, 1.0, 1.0, 0.0, 0.0, l00, l01, l02)
-        add_outer(vgrad, i, dim, 1.0, 0.0, 1.0, 0.0, l10, l11, l12)
-        add_outer(vgrad, i, dim, 1.0, 0.0, 0.0, 1.0, l20, l21, l22)
-        if want_gradient > 1:
-            add_outer(vcorr, i, dim, 1.0, 1.0, 0.0, 0.0, c00, c01, c02)
-            add_outer(vcorr, i, dim, 1.0, 0.0, 1.0, 0.0, c10, c11, c12)
-            add_outer(vcorr, i, dim, 1.0, 0.0, 0.0, 1.0, c20, c21, c22)
 
 
 @njit(cache=True, nogil=True)

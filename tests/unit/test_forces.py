@@ -3,11 +3,11 @@ import numpy as np
 import pytest
 
 from pasph.core.particles import Particles
-from pasph.kernels.hydro import (UNHEATED_INVISCID, UNHEATED_LOST, UNHEATED_TO_CLOSER, aniso_density, density_h,
-                                 hydro_forces, metric_squares)
+from pasph.kernels.hydro import (UNHEATED_INVISCID, UNHEATED_LOST, UNHEATED_TO_CLOSER, PairList, aniso_density,
+                                 density_h, force_settings, hydro_forces)
 from pasph.kernels.neighbours import neighbour_pairs
 from pasph.kernels.sph_kernel import KAPPA, KERNEL_IDS, kernel_gradient_factor
-from pasph.physics.hydro import equation_of_state
+from pasph.physics.hydro import equation_of_state, force_sums, particle_group, smoothing_group
 
 
 def evaluate(p, n_local, kid, eta_k, symmetric=False, alpha_u=0.0, gamma=5.0 / 3.0, aniso=False,
@@ -28,12 +28,10 @@ def evaluate(p, n_local, kid, eta_k, symmetric=False, alpha_u=0.0, gamma=5.0 / 3
         density_h(p.pos, p.mass, p.h, p.rho, n_local, offsets, neighbours, radius, dim, np.ones(3), per, kid,
                   eta_k, 1e-12, 100, 0.0, np.inf, np.zeros(n_local, np.int8))
     equation_of_state(gamma, p.rho[:n_local], p.u[:n_local], p.pressure[:n_local], p.cs[:n_local])
-    metric = np.empty((p.n_total, p.dim, p.dim))
-    metric_squares(p.G, p.n_total, p.dim, metric)
-    hydro_forces(p.pos, p.vel, p.mass, p.u, p.h, p.H, p.G, metric, p.det_g, p.rho, p.pressure, p.cs,
-                 p.alpha, p.balsara, p.heat, p.inversion, n_local, offsets, neighbours, dim, np.ones(3), per, kid,
-                 aniso, tensor_average, 2.0, 0.01, symmetric, alpha_u, want_gradient, 0.0, unheated,
-                 p.acc, p.dudt, p.divv, p.curlv, p.vsig, p.vgrad, p.vcorr, p.dudt_lost)
+    settings = force_settings(dim, np.ones(3), per, kid, tensor_average, 2.0, 0.01, symmetric, alpha_u,
+                              want_gradient, 0.0, unheated)
+    hydro_forces(smoothing_group(p, aniso), particle_group(p), force_sums(p), settings, PairList(offsets, neighbours),
+                 n_local)
 
 
 def set_tensors(p, n, h_axes, angles):
@@ -195,12 +193,8 @@ def test_corrected_velocity_gradient_is_exact_for_a_linear_flow():
     offsets, neighbours = neighbour_pairs(p.pos[:n], n, radius, 2, np.zeros(2), np.ones(2), per[:2])
     aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, n, offsets, neighbours, 2, np.ones(3), per, kid)
     equation_of_state(5.0 / 3.0, p.rho[:n], p.u[:n], p.pressure[:n], p.cs[:n])
-    metric = np.empty((p.n_total, p.dim, p.dim))
-    metric_squares(p.G, p.n_total, p.dim, metric)
-    hydro_forces(p.pos, p.vel, p.mass, p.u, p.h, p.H, p.G, metric, p.det_g, p.rho, p.pressure, p.cs,
-                 p.alpha, p.balsara, p.heat, p.inversion, n, offsets, neighbours, 2, np.ones(3), per, kid,
-                 True, False, 2.0, 0.01, False, 0.0, 2, 0.0, 0,
-                 p.acc, p.dudt, p.divv, p.curlv, p.vsig, p.vgrad, p.vcorr, p.dudt_lost)
+    settings = force_settings(2, np.ones(3), per, kid, False, 2.0, 0.01, False, 0.0, 2, 0.0, 0)
+    hydro_forces(smoothing_group(p, True), particle_group(p), force_sums(p), settings, PairList(offsets, neighbours), n)
     smoothing = ASPHSmoothing.__new__(ASPHSmoothing)
     smoothing.corrected_gradient = True
     corrected = smoothing.velocity_gradient(p, n)
@@ -244,8 +238,6 @@ def test_viscosity_length_sets_h_ij_in_mu(kernel, aniso):
     p.heat[:2] = 1.0
     set_tensors(p, 2, np.array([[0.08], [0.06]]), np.zeros(2))
     offsets, neighbours = np.array([0, 1, 2]), np.array([1, 0], dtype=np.int32)
-    metric = np.empty((2, 1, 1))
-    metric_squares(p.G, 2, 1, metric)
     f_pair = 0.5 * sum(kernel_gradient_factor(kid, 1, 0.1, h) for h in p.h[:2])    # grad W = f (x_i - x_j)
     for length in (None, 1.0):
         factor = 0.5 * KAPPA[kid] if length is None else length
@@ -254,10 +246,10 @@ def test_viscosity_length_sets_h_ij_in_mu(kernel, aniso):
         mu = hij * vr / (0.01 + 0.01 * hij * hij)
         pi = (-0.8 * mu + 2.0 * mu * mu) / 1.1                 # mean c 0.8, mean rho 1.1
         expected = -1.0 * pi * f_pair * (p.pos[0, 0] - p.pos[1, 0])
-        hydro_forces(p.pos, p.vel, p.mass, p.u, p.h, p.H, p.G, metric, p.det_g, p.rho, p.pressure, p.cs,
-                     p.alpha, p.balsara, p.heat, p.inversion, 2, offsets, neighbours, 1, np.ones(3),
-                     np.zeros(3, dtype=np.bool_), kid, aniso, False, 2.0, 0.01, False, 0.0, 1, 0.0, 0,
-                     p.acc, p.dudt, p.divv, p.curlv, p.vsig, p.vgrad, p.vcorr, p.dudt_lost, visc_length=length)
+        settings = force_settings(1, np.ones(3), np.zeros(3, dtype=np.bool_), kid, False, 2.0, 0.01, False, 0.0, 1,
+                                  0.0, 0, visc_length=length)
+        hydro_forces(smoothing_group(p, aniso), particle_group(p), force_sums(p), settings,
+                     PairList(offsets, neighbours), 2)
         assert p.acc[0, 0] == pytest.approx(expected, rel=1e-12)
         assert p.acc[1, 0] == pytest.approx(-expected, rel=1e-12)
 

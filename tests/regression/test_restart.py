@@ -102,7 +102,7 @@ def test_a_snapshot_written_before_ideal_every_restarts_correcting_every_step(ru
                        "output.snapshots=3")
     path = out / "snapshot_0001.h5"
     stored = Simulation.from_snapshot(str(path)).config.smoothing
-    assert stored.ideal_every == 4 and stored.vortical_shape == "real_moment"
+    assert stored.ideal_every == 4 and stored.vortical_shape == "round"
     with h5py.File(path, "r+") as fh:
         meta = json.loads(fh["pasph/metadata_json"][()].decode())
         del meta["config"]["smoothing"]["ideal_every"]

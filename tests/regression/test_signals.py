@@ -93,10 +93,11 @@ def test_the_verbs_that_read_stop_at_a_signal_with_its_exit_code(small_run, monk
                     "scenes": (cli, ["scenes", "sod1d"])}[verb]
     name = {"plot": "plot_run", "export": "write_xdmf", "advise": "load_fronts", "scenes": "build_schema"}[verb]
     monkeypatch.setattr(target, name, interrupted)
+    before = signal.getsignal(signal.SIGINT)     # Python's own handler, or SIG_IGN under a background job
     assert cli.main(argv) == code
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"pasph: {verb}: stopped by {signal.Signals(sig).name}"]
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before
 
 
 def rank_pids(out):

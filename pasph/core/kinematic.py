@@ -20,7 +20,7 @@ import numpy as np
 from .. import __version__
 from ..io.log import get_logger
 from ..io.snapshot import register_field, write_snapshot
-from ..kernels.hydro import PairList, aniso_density, density_h, force_settings, hydro_forces
+from ..kernels.hydro import PairList, aniso_density, density_h, force_settings, h_solve, hydro_forces
 from ..kernels.sph_kernel import KAPPA, kernel_id
 from ..physics.hydro import force_sums, particle_group, smoothing_group
 from ..physics.smoothing import ASPHSmoothing
@@ -136,11 +136,11 @@ class KinematicRun:
         for method in ("sph", "asph"):
             aniso = method == "asph"
             if aniso:
-                aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, n, offsets, neighbours, dim,
+                aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, n, PairList(offsets, neighbours), dim,
                               box3, per3, self.kid, False)
             else:
-                density_h(p.pos, p.mass, p.h, p.rho, n, offsets, neighbours, support, dim, box3, per3,
-                          self.kid, 1.0, 1.0, 1, 0.0, math.inf, np.zeros(n, np.int8))      # one pass at the given h
+                density_h(p.pos, p.mass, p.h, p.rho, n, PairList(offsets, neighbours), support, dim, box3, per3,
+                          self.kid, h_solve(1.0, 1.0, 1, 0.0, math.inf), np.zeros(n, np.int8))  # one pass at the given h
             rho_smoothed = p.rho[:n].copy()
             # the pressure force with the exact rho and P, no viscosity
             p.rho[:n] = rho_exact

@@ -18,10 +18,20 @@ from .rows import row_chunks, run_chunks
 from .sph_kernel import KAPPA, NORM, w_dw
 
 
+# The h-density iteration's settings: rho_i h_i^D = m_i eta_k^D to relative `tol` in at most `max_iter`
+# steps, h within [h_min, h_max].
+HSolve = namedtuple("HSolve", "eta_k tol max_iter h_min h_max")
+
+
+def h_solve(eta_k, tol, max_iter, h_min, h_max):
+    """`HSolve` with each value of one type whatever the caller passed (one compiled kernel)."""
+    return HSolve(float(eta_k), float(tol), int(max_iter), float(h_min), float(h_max))
+
+
 @njit(cache=True, nogil=True)
-def density_h(pos, mass, h, rho, n_local, offsets, neighbours, list_radius, dim, box, periodic,
-              kid, eta_k, tol, max_iter, h_min, h_max, outside, row_lo=0, row_hi=-1, rows=None):
-    """Solve rho_i(h_i) h_i^D = m_i eta_k^D per local particle by safeguarded Newton.
+def density_h(pos, mass, h, rho, n_local, pairs, list_radius, dim, box, periodic, kid, solve, outside, row_lo=0,
+              row_hi=-1, rows=None):
+    """Solve rho_i(h_i) h_i^D = m_i eta_k^D per local particle by safeguarded Newton (`solve`: `HSolve`).
 
     rho_i = sum_j m_j W(r_ij, h_i) (gather, own h, self term included).  h is
     capped so that its support stays inside the particle's list radius; a
@@ -38,6 +48,8 @@ def density_h(pos, mass, h, rho, n_local, offsets, neighbours, list_radius, dim,
     """
     if row_hi < 0:
         row_hi = n_local if rows is None else rows.shape[0]
+    offsets, neighbours = pairs.offsets, pairs.neighbours
+    eta_k, tol, max_iter, h_min, h_max = solve.eta_k, solve.tol, solve.max_iter, solve.h_min, solve.h_max
     kappa = KAPPA[kid]
     norm = NORM[kid, dim - 1]
     w0, _ = w_dw(kid, dim, 0.0)
@@ -871,8 +883,8 @@ def pair_forces(smoothing, particles, sums, settings, pairs, row_lo, row_hi, row
 
 
 @njit(cache=True, nogil=True)
-def aniso_density(pos, mass, gten, det_g, rho, moment, n_local, offsets, neighbours, dim, box, periodic, kid,
-                  want_moment=True, row_lo=0, row_hi=-1, rows=None):
+def aniso_density(pos, mass, gten, det_g, rho, moment, n_local, pairs, dim, box, periodic, kid, want_moment=True,
+                  row_lo=0, row_hi=-1, rows=None):
     """ASPH summation density rho_i = sum_j m_j W(r_ij, G_i) (own tensor, self term included), and with
     `want_moment` the second moment of the neighbours in the particle's normalised frame,
     psi_i = sum_j w(eta_ij)^2 eta_hat eta_hat^T, eta = G_i r_ij: isotropic exactly when H matches the
@@ -881,6 +893,7 @@ def aniso_density(pos, mass, gten, det_g, rho, moment, n_local, offsets, neighbo
     rows by default; with `rows`, block steps' active slots, positions [row_lo, row_hi) of it)."""
     if row_hi < 0:
         row_hi = n_local if rows is None else rows.shape[0]
+    offsets, neighbours = pairs.offsets, pairs.neighbours
     norm = NORM[kid, dim - 1]
     kappa2 = KAPPA[kid] * KAPPA[kid]
     w0, _ = w_dw(kid, dim, 0.0)

@@ -13,7 +13,7 @@ the axes (the limiter).
 import numpy as np
 
 from ..core.config import ConfigError
-from ..kernels.hydro import aniso_density, density_h, metric_squares
+from ..kernels.hydro import PairList, aniso_density, density_h, h_solve, metric_squares
 from ..kernels.rows import row_chunks, run_chunks
 from ..kernels.sph_kernel import KAPPA
 from ..kernels.tensors import (SHAPE_KINDS, advect_metric, axis_extremes, blend_to_shape, ideal_correction,
@@ -80,11 +80,12 @@ class SPHSmoothing:
             active = sim.active_rows()        # None: every row (block steps: those whose step ends)
             chunks = row_chunks(nlist.offsets, n, sim.threads, active)
             results = [None] * len(chunks)
+            pairs = PairList(nlist.offsets, nlist.neighbours)
+            solve = h_solve(self.eta_k, self.tol, self.max_iter, self.h_min, self.h_max)
 
             def rows(c):
-                results[c] = density_h(p.pos, p.mass, p.h, p.rho, n, nlist.offsets, nlist.neighbours, usable,
-                                       self.dim, box3, per3, self.kid, self.eta_k, self.tol, self.max_iter,
-                                       self.h_min, self.h_max, outside, *chunks[c], active)
+                results[c] = density_h(p.pos, p.mass, p.h, p.rho, n, pairs, usable, self.dim, box3, per3, self.kid,
+                                       solve, outside, *chunks[c], active)
 
             run_chunks(rows, len(chunks))
             n_out = sum(r[0] for r in results)
@@ -201,9 +202,9 @@ class ASPHSmoothing(SPHSmoothing):
             self.correcting = sim.comm.max(len(self.due)) > 0      # the shape estimate is collective
         want_moment = self.correcting and not self.shape_estimate      # the original step reads the pass's moment
         chunks = row_chunks(sim.nlist.offsets, p.n_local, sim.threads, rows)
-        run_chunks(lambda c: aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, p.n_local,
-                                           sim.nlist.offsets, sim.nlist.neighbours, self.dim, box3, per3, self.kid,
-                                           want_moment, *chunks[c], rows), len(chunks))
+        pairs = PairList(sim.nlist.offsets, sim.nlist.neighbours)
+        run_chunks(lambda c: aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, p.n_local, pairs, self.dim,
+                                           box3, per3, self.kid, want_moment, *chunks[c], rows), len(chunks))
         if self.shape_estimate and self.correcting:
             self.shape_targets(sim)
 

@@ -3,7 +3,7 @@ import numpy as np
 
 from pasph.core.boundaries import Boundaries
 from pasph.core.particles import Particles
-from pasph.kernels.hydro import density_h
+from pasph.kernels.hydro import PairList, density_h, h_solve
 from pasph.kernels.neighbours import neighbour_pairs
 from pasph.kernels.sph_kernel import KAPPA, KERNEL_IDS
 
@@ -26,8 +26,8 @@ def test_mirror_ghosts_make_a_walled_lattice_uniform_up_to_the_corners():
     radius = np.full(p.n_total, KAPPA[kid] * p.h[0] * 1.2)
     per = np.zeros(3, dtype=np.bool_)
     offsets, neighbours = neighbour_pairs(p.pos[:p.n_total], n, radius, 2, np.zeros(2), np.ones(2), per[:2])
-    density_h(p.pos, p.mass, p.h, p.rho, n, offsets, neighbours, radius, 2, np.ones(3), per, kid,
-              2 * 1.3 / KAPPA[kid], 1e-12, 100, 0.0, np.inf, np.zeros(n, np.int8))
+    density_h(p.pos, p.mass, p.h, p.rho, n, PairList(offsets, neighbours), radius, 2, np.ones(3), per, kid,
+              h_solve(2 * 1.3 / KAPPA[kid], 1e-12, 100, 0.0, np.inf), np.zeros(n, np.int8))
     assert np.ptp(p.rho[:n]) <= 1e-10 * p.rho[0]
 
 

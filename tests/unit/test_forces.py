@@ -4,7 +4,7 @@ import pytest
 
 from pasph.core.particles import Particles
 from pasph.kernels.hydro import (UNHEATED_INVISCID, UNHEATED_LOST, UNHEATED_TO_CLOSER, PairList, aniso_density,
-                                 density_h, force_settings, hydro_forces)
+                                 density_h, force_settings, h_solve, hydro_forces)
 from pasph.kernels.neighbours import neighbour_pairs
 from pasph.kernels.sph_kernel import KAPPA, KERNEL_IDS, kernel_gradient_factor
 from pasph.physics.hydro import equation_of_state, force_sums, particle_group, smoothing_group
@@ -22,11 +22,11 @@ def evaluate(p, n_local, kid, eta_k, symmetric=False, alpha_u=0.0, gamma=5.0 / 3
     radius = KAPPA[kid] * reach * 1.5
     offsets, neighbours = neighbour_pairs(p.pos[:n], n_local, radius, dim, np.zeros(dim), np.ones(dim), per[:dim])
     if aniso:
-        aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, n_local, offsets, neighbours,
+        aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, n_local, PairList(offsets, neighbours),
                       dim, np.ones(3), per, kid)
     else:
-        density_h(p.pos, p.mass, p.h, p.rho, n_local, offsets, neighbours, radius, dim, np.ones(3), per, kid,
-                  eta_k, 1e-12, 100, 0.0, np.inf, np.zeros(n_local, np.int8))
+        density_h(p.pos, p.mass, p.h, p.rho, n_local, PairList(offsets, neighbours), radius, dim, np.ones(3), per,
+                  kid, h_solve(eta_k, 1e-12, 100, 0.0, np.inf), np.zeros(n_local, np.int8))
     equation_of_state(gamma, p.rho[:n_local], p.u[:n_local], p.pressure[:n_local], p.cs[:n_local])
     settings = force_settings(dim, np.ones(3), per, kid, tensor_average, 2.0, 0.01, symmetric, alpha_u,
                               want_gradient, 0.0, unheated)
@@ -191,7 +191,8 @@ def test_corrected_velocity_gradient_is_exact_for_a_linear_flow():
     per = np.zeros(3, dtype=np.bool_)
     radius = KAPPA[kid] * np.linalg.eigvalsh(p.H[:n])[:, -1] * 1.2
     offsets, neighbours = neighbour_pairs(p.pos[:n], n, radius, 2, np.zeros(2), np.ones(2), per[:2])
-    aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, n, offsets, neighbours, 2, np.ones(3), per, kid)
+    aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, n, PairList(offsets, neighbours), 2, np.ones(3), per,
+                  kid)
     equation_of_state(5.0 / 3.0, p.rho[:n], p.u[:n], p.pressure[:n], p.cs[:n])
     settings = force_settings(2, np.ones(3), per, kid, False, 2.0, 0.01, False, 0.0, 2, 0.0, 0)
     hydro_forces(smoothing_group(p, True), particle_group(p), force_sums(p), settings, PairList(offsets, neighbours), n)

@@ -11,8 +11,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..core.config import ConfigError  # noqa: E402
+from ..core.fields import dataset  # noqa: E402
 from ..io.hygiene import not_a_regular_file  # noqa: E402
 from ..io.snapshot import read_snapshot  # noqa: E402
+
+H_DATASET = dataset("H")      # the smoothing tensor's dataset
 
 
 def snapshots(run_dir):
@@ -193,7 +196,7 @@ def plot_rotational_flow(scene, cfg, paths, snap, output):
         pos = gas["Coordinates"] - gas["Coordinates"][o]
         ax.plot(pos[~neighbours, 0], pos[~neighbours, 1], ".", color="0.7", ms=2)
         ax.plot(pos[neighbours, 0], pos[neighbours, 1], ".", color="k", ms=4)
-        lam, vec = np.linalg.eigh(gas["HTensor"][o])
+        lam, vec = np.linalg.eigh(gas[H_DATASET][o])
         angle = np.degrees(np.arctan2(vec[1, 1], vec[0, 1]))
         ax.add_patch(Ellipse((0, 0), 2 * 3.0 * lam[1], 2 * 3.0 * lam[0], angle=angle, fill=False, color="C0",
                              lw=1.5, label="ASPH"))
@@ -328,7 +331,7 @@ def plot_hdm(scene, cfg, paths, snap, output, others=()):
             ax.plot(local[:, 0], local[:, 1], ".", ms=1.5, color="k")
             ax.set_title("dark matter")
         else:
-            H = gas["HTensor"][inside] * box
+            H = gas[H_DATASET][inside] * box
             w, v = np.linalg.eigh(0.5 * (H + np.swapaxes(H, 1, 2)))
             support = 0.15
             angles = np.degrees(np.arctan2(v[:, 1, 1], v[:, 0, 1]))
@@ -374,7 +377,7 @@ def plot_map(scene, cfg, snap, output):
     xy = pos[keep, :2]
     heat = gas["Temperatures"] if "Temperatures" in gas else gas["InternalEnergies"]
     heat_label = "temperature [K]" if "Temperatures" in gas else "internal energy u"
-    asph = "HTensor" in gas and cfg.smoothing.method == "asph"
+    asph = H_DATASET in gas and cfg.smoothing.method == "asph"
     panels = 3 if asph else 2
     fig, axes = plt.subplots(1, panels, figsize=(5.6 * panels, 5.0))
     for ax, values, label in ((axes[0], gas["Densities"][keep], "density"), (axes[1], heat[keep], heat_label)):
@@ -384,7 +387,7 @@ def plot_map(scene, cfg, snap, output):
                          linewidths=0)
         fig.colorbar(art, ax=ax, label=("log10 " if logscale else "") + label)
     if asph:
-        H = gas["HTensor"][keep][:, :2, :2]
+        H = gas[H_DATASET][keep][:, :2, :2]
         w, v = np.linalg.eigh(0.5 * (H + np.swapaxes(H, 1, 2)))
         angles = np.degrees(np.arctan2(v[:, 1, 1], v[:, 0, 1]))
         axes[2].add_collection(EllipseCollection(0.6 * w[:, 1], 0.6 * w[:, 0], angles, units="xy", offsets=xy,

@@ -20,6 +20,7 @@ import numpy as np
 from .. import __version__
 from ..io.log import get_logger
 from ..io.snapshot import register_field, write_snapshot
+from .fields import dataset
 from ..kernels.hydro import PairList, aniso_density, density_h, force_settings, h_solve, hydro_forces
 from ..kernels.sph_kernel import KAPPA, kernel_id
 from ..physics.hydro import force_sums, particle_group, smoothing_group
@@ -171,7 +172,7 @@ class KinematicRun:
             "Coordinates": p.pos[:n], "Velocities": p.vel[:n], "Masses": p.mass[:n],
             "InternalEnergies": state["P"][0] / ((gamma - 1.0) * rho_exact), "Densities": chosen[0],
             "Pressures": state["P"][0], "SmoothingLengths": p.h[:n], "ParticleIDs": p.ids[:n],
-            "HTensor": p.H[:n], "SmoothingLengthsSPH": p.h[:n],
+            dataset("H"): p.H[:n], "SmoothingLengthsSPH": p.h[:n],
             "DensitySPH": res["sph"][0], "DensityASPH": res["asph"][0], "DensityExact": rho_exact,
             "PressureForceSPH": res["sph"][1], "PressureForceASPH": res["asph"][1],
             "PressureForceExact": exact_force, "InitialPositions": self.pos0,

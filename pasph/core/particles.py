@@ -13,81 +13,32 @@ import ctypes.util
 
 import numpy as np
 
-# name -> (trailing shape as a function of D, dtype)
-GAS_FIELDS = {
-    "pos": (lambda D: (D,), np.float64),
-    "vel": (lambda D: (D,), np.float64),
-    "acc": (lambda D: (D,), np.float64),
-    "mass": (lambda D: (), np.float64),
-    "u": (lambda D: (), np.float64),
-    "dudt": (lambda D: (), np.float64),
-    "rho": (lambda D: (), np.float64),
-    "pressure": (lambda D: (), np.float64),
-    "cs": (lambda D: (), np.float64),
-    "h": (lambda D: (), np.float64),
-    "divv": (lambda D: (), np.float64),
-    "divv_old": (lambda D: (), np.float64),
-    "curlv": (lambda D: (), np.float64),
-    "vsig": (lambda D: (), np.float64),
-    "alpha": (lambda D: (), np.float64),
-    "balsara": (lambda D: (), np.float64),
-    "heat": (lambda D: (), np.float64),
-    # the caustic switch: 1/tau of the fastest-collapsing H axis (0 when none collapses), and the
-    # viscous heating rate per unit mass its gate drops (pairs with no heated member)
-    "inversion": (lambda D: (), np.float64),
-    "dudt_lost": (lambda D: (), np.float64),
-    "ids": (lambda D: (), np.int64),
-    # ASPH: the smoothing tensor H (length), G = H^-1 and det G; velocity gradient and its
-    # linear-correction matrix; the kernel-weighted second moment of the neighbours; the caustic flag.
-    "H": (lambda D: (D, D), np.float64),
-    "G": (lambda D: (D, D), np.float64),
-    "det_g": (lambda D: (), np.float64),
-    "h_lo": (lambda D: (), np.float64),      # smallest and largest axis of H (ASPH)
-    "h_hi": (lambda D: (), np.float64),
-    "vgrad": (lambda D: (D, D), np.float64),
-    "vcorr": (lambda D: (D, D), np.float64),
-    "moment": (lambda D: (D, D), np.float64),
-    "caustic": (lambda D: (), np.int8),
-    # shock tracking (physics/shock_heating.py): initial density and energy, the flag, the scale factor of shocking
-    "rho0": (lambda D: (), np.float64),
-    "u0": (lambda D: (), np.float64),
-    "shocked": (lambda D: (), np.int8),
-    "shock_a": (lambda D: (), np.float64),
-    # step state that must travel with a particle if it migrates mid-step: the half-step
-    # velocity and energy of the kick, and the ASPH metric and velocity gradient at the step's start
-    "vel_half": (lambda D: (D,), np.float64),
-    "u_half": (lambda D: (), np.float64),
-    "M0": (lambda D: (D, D), np.float64),
-    "L0": (lambda D: (D, D), np.float64),
-    # block steps (core/block_steps.py): the particle's step [tick_begin, tick_end) on the top step's ticks
-    "tick_begin": (lambda D: (), np.int64),
-    "tick_end": (lambda D: (), np.int64),
-    "uncorrected": (lambda D: (), np.int64),     # ASPH on block steps: steps since the last ideal-H correction
-    "acc_long": (lambda D: (D,), np.float64),    # block steps: the modules' (gravity's) share of acc, top step
-}
+from .fields import STORE_FIELDS, ghost_fields, optional_fields, owned_by
 
-# Fields a run carries only when it reads them (`gas_fields`): ASPH's tensors and axes, the velocity
-# gradient (ASPH and the switches that read it), its correction matrix, and the physics modules' fields.
-# Plain SPH in 3D carries 31 numbers per particle instead of 94.
-ASPH_FIELDS = ("H", "G", "det_g", "h_lo", "h_hi", "moment", "M0", "L0")
+# name -> (trailing shape as a function of D, dtype), of every declared field (core/fields.py; a physics
+# module's fields join when it is imported)
+GAS_FIELDS = STORE_FIELDS
+# ASPH's tensors and axes and the block steps' ticks: carried only by the runs that read them (`gas_fields`;
+# plain SPH in 3D carries 31 numbers per particle instead of 94)
+ASPH_FIELDS = owned_by("asph")
 BLOCK_FIELDS = ("tick_begin", "tick_end")
-OPTIONAL_GAS_FIELDS = frozenset(ASPH_FIELDS + BLOCK_FIELDS + ("uncorrected", "acc_long") + ("vgrad", "vcorr", "rho0", "u0", "shocked", "shock_a"))
 
 
 def gas_fields(wanted=()):
-    """GAS_FIELDS without the optional fields that are not `wanted`."""
-    return {name: spec for name, spec in GAS_FIELDS.items() if name not in OPTIONAL_GAS_FIELDS or name in wanted}
+    """The declared fields without the optional ones that are not `wanted`."""
+    optional = optional_fields()
+    return {name: spec for name, spec in GAS_FIELDS.items() if name not in optional or name in wanted}
 
 
 # Collisionless (dark-matter) particles: gravity only, no hydro arrays.
 COLLISIONLESS_FIELDS = {name: GAS_FIELDS[name] for name in ("pos", "vel", "acc", "mass", "ids", "vel_half")}
 
-# Fields a ghost copies from its source (vectors are mapped by the ghost's sign).
-GHOST_SCALARS = ("mass", "u", "rho", "pressure", "cs", "h", "alpha", "balsara", "heat", "inversion", "ids",
-                 "det_g", "h_lo", "h_hi")
-GHOST_VECTORS = ("vel",)
-GHOST_TENSORS = ("H", "G")      # mapped as S T S with S = diag(sign)
-GHOST_FIELDS = ("pos",) + GHOST_SCALARS + GHOST_VECTORS + GHOST_TENSORS    # all a ghost holds (kernels read no other)
+# Fields a ghost copies from its source (vectors are mapped by the ghost's sign, tensors as S T S with
+# S = diag(sign)); a ghost holds these and its position, and the kernels read no other.
+GHOST_SCALARS = ghost_fields("scalar")
+GHOST_VECTORS = ghost_fields("vector")
+GHOST_TENSORS = ghost_fields("tensor")
+GHOST_FIELDS = ("pos",) + GHOST_SCALARS + GHOST_VECTORS + GHOST_TENSORS
 
 
 def _malloc_trim():
@@ -177,7 +128,7 @@ class Particles:
 
     def carried(self, names):
         """The fields of `names` this store holds (an optional field it does not carry is left out)."""
-        missing = [name for name in names if name not in self.arrays and name not in OPTIONAL_GAS_FIELDS]
+        missing = [name for name in names if name not in self.arrays and name not in optional_fields()]
         if missing:
             raise KeyError(f"no particle field {missing[0]!r}")
         return [name for name in names if name in self.arrays]

@@ -7,6 +7,7 @@ import numpy as np
 
 from ..io.snapshot import SnapshotError
 from .config import ConfigError
+from .fields import restart_checks
 
 
 def check_restart_geometry(path, snap, scene, cfg):
@@ -37,7 +38,8 @@ def check_restart(path, snap, scene, cfg):
     loss = meta.get("viscous_loss", 0.0)
     if not (isinstance(loss, (int, float)) and math.isfinite(loss)):
         raise ConfigError("restart", f"{path}: its metadata's viscous_loss is not a finite number")
-    for species, checks in (("PartType0", RESTART_CHECKS), ("PartType1", RESTART_CHECKS)):
+    checks = restart_checks()        # each declared field's (core/fields.py): finite, or finite and > 0
+    for species in ("PartType0", "PartType1"):
         fields = snap.species.get(species)
         if fields is None:
             continue
@@ -71,12 +73,6 @@ def check_inside_box(path, species, pos, scene, cfg):
             raise ConfigError("restart", f"{path}: {species}/Coordinates along axis {d} span [{x.min():.6g}, "
                               f"{x.max():.6g}], outside {scene.name}'s box [{lo[d]:g}, {hi[d]:g}] (a snapshot "
                               "written before boxes started at 0?)")
-
-
-# restart datasets checked before the first step: finite, or finite and > 0
-RESTART_CHECKS = {"Coordinates": "finite", "Velocities": "finite", "Masses": "positive",
-                  "InternalEnergies": "positive", "Densities": "positive", "SmoothingLengths": "positive",
-                  "Pressures": "positive", "Accelerations": "finite", "HTensor": "finite"}
 
 
 # The pre-flight memory estimate: a run's peak per particle by scheme (`make bench-memory` measures 1.6 kB

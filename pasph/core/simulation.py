@@ -23,7 +23,7 @@ from .. import __version__
 from ..analysis.norms import l1_errors, relative_change, totals
 from ..io.hygiene import remove_stale_temporaries
 from ..io.log import RunLog, get_logger, progress_bar
-from ..io.snapshot import read_snapshot, register_field, write_snapshot
+from ..io.snapshot import read_snapshot, write_snapshot
 from ..kernels.sph_kernel import KAPPA, kernel_id
 from ..kernels.steps import count_broken, step_limits
 from ..physics.cosmology import make_cosmology
@@ -37,44 +37,9 @@ from .boundaries import Boundaries
 from .config import ConfigError
 from .neighbour_list import NeighbourList
 from .ownership import make_decomposition, owned
+from .fields import field_of, optional_on_restart, owned_by, snapshot_datasets
 from .particles import ASPH_FIELDS, BLOCK_FIELDS, GHOST_SCALARS, GHOST_TENSORS, Particles, gas_fields
 from .preflight import OwnRows, agreed, check_distinct_ids, check_initial_parts, check_memory, check_restart, check_restart_geometry
-
-# Snapshot dataset <- particle field.  Everything a restart needs to continue bit for bit.
-SNAPSHOT_FIELDS = {
-    "Coordinates": "pos", "Velocities": "vel", "Masses": "mass", "InternalEnergies": "u",
-    "Densities": "rho", "Pressures": "pressure", "SmoothingLengths": "h", "ParticleIDs": "ids",
-    "Accelerations": "acc", "InternalEnergyRates": "dudt", "SoundSpeeds": "cs",
-    "VelocityDivergences": "divv", "VelocityCurls": "curlv", "SignalVelocities": "vsig",
-    "ViscosityAlpha": "alpha", "BalsaraFactors": "balsara", "ViscousHeating": "heat",
-    "HTensor": "H", "InverseHTensor": "G", "InverseHDeterminants": "det_g",
-    "CausticFlag": "caustic", "VelocityGradients": "vgrad",
-    "PreviousVelocityDivergences": "divv_old", "ViscousHeatLossRates": "dudt_lost",
-    "SmallestHAxes": "h_lo", "LargestHAxes": "h_hi", "VelocityGradientCorrections": "vcorr",
-}
-# Restart fields a snapshot may lack (earlier versions; SPH runs that did not compute the gradient, restarted
-# with a switch or ASPH that reads it): zeros, or (the H axes) computed from H.
-OPTIONAL_RESTART_FIELDS = {"ViscousHeatLossRates", "SmallestHAxes", "LargestHAxes", "VelocityGradients",
-                           "VelocityGradientCorrections"}
-
-register_field("VelocityDivergences", time=-1, a_scale=-1, description="SPH estimate of div v (comoving gradient)")
-register_field("VelocityCurls", time=-1, a_scale=-1, description="SPH estimate of |curl v| (comoving gradient)")
-register_field("SignalVelocities", length=1, time=-1, description="Largest pairwise signal speed (Courant limit)")
-register_field("BalsaraFactors", description="Balsara (1995) shear limiter of the viscosity (1 when off)")
-register_field("ViscousHeating", description="1 where viscous heating enters the energy equation, else 0")
-register_field("InverseHTensor", length=-1, a_scale=-1, shape="tensor", description="G = H^-1 (restart state)")
-register_field("InverseHDeterminants", length_per_dim=-1, description="det G (restart state)")
-register_field("VelocityGradients", time=-1, a_scale=-1, shape="tensor",
-               description="SPH velocity gradient dv_a/dx_b (comoving x)")
-register_field("VelocityGradientCorrections", shape="tensor",
-               description="C of the linearly corrected velocity gradient L C^-1 "
-                           "(smoothing.velocity_gradient = corrected; restart state)")
-register_field("PreviousVelocityDivergences", time=-1, a_scale=-1,
-               description="div v of the step before (Cullen-Dehnen; comoving gradient)")
-register_field("ViscousHeatLossRates", length=2, time=-3,
-               description="Viscous heating per unit mass and time that the caustic switch's gate drops")
-register_field("SmallestHAxes", length=1, a_scale=1, description="Smallest axis of H (ASPH; restart state)")
-register_field("LargestHAxes", length=1, a_scale=1, description="Largest axis of H (ASPH; restart state)")
 
 # Modules whose accelerations block steps take on the top step (`acc_long`)
 LONG_RANGE_PHYSICS = {"gravity", "external_gravity"}
@@ -233,7 +198,7 @@ class Simulation:
         for dataset, name in fields.items():
             if dataset in gas:
                 p.arrays[name][: p.n_local] = gas[dataset][mine]
-            elif dataset not in OPTIONAL_RESTART_FIELDS:
+            elif dataset not in optional_on_restart():
                 raise ConfigError("restart", f"{path}: dataset PartType0/{dataset} is missing")
         agreed(comm, check_restart, path, snap, scene, cfg)
         if rows.own("PartType0"):
@@ -740,7 +705,7 @@ class Simulation:
         for name, values in fields.items():
             everyone.arrays[name][: everyone.n_local] = values
         for dataset, values in self.smoothing.tensor_datasets(everyone, everyone.n_local).items():
-            everyone.arrays[SNAPSHOT_FIELDS[dataset]][:] = values
+            everyone.arrays[field_of(dataset)][:] = values
         try:
             result = self.scene.diagnostics(self.cfg, self.t, everyone, **extra)
         except (Exception, SystemExit) as exc:      # the scene's code: the summary is written without them
@@ -816,13 +781,10 @@ def global_extent(comm, x):
 
 
 def snapshot_fields(scene, carried):
-    """Dataset <- particle field of a run's snapshots: the driver's and its physics modules', of the fields
-    the run carries (`carried`; SPH adds H from h as it writes, `SPHSmoothing.tensor_datasets`)."""
-    fields = dict(SNAPSHOT_FIELDS)
-    for name in scene.physics:
-        if name in PHYSICS_MODULES:
-            fields.update(PHYSICS_MODULES[name].snapshot_fields)
-    return {dataset: name for dataset, name in fields.items() if name in carried}
+    """Dataset <- particle field of a run's snapshots, everything a restart needs to continue bit for bit:
+    the declared fields (core/fields.py) the run carries (`carried`; SPH adds H from h as it writes,
+    `SPHSmoothing.tensor_datasets`)."""
+    return snapshot_datasets(carried)
 
 
 def gradient_level(cfg, viscosity):
@@ -845,7 +807,7 @@ def run_gas_fields(scene, cfg):
         wanted |= {"acc_long"} if set(scene.physics) & LONG_RANGE_PHYSICS else set()
     for name in scene.physics:
         if name in PHYSICS_MODULES:
-            wanted |= set(PHYSICS_MODULES[name].snapshot_fields.values())
+            wanted |= set(owned_by(name))
     return gas_fields(wanted)
 
 

@@ -24,7 +24,7 @@ The full format is described in ``docs/snapshot-format.md``; the main points:
   components, as SWIFT does; :func:`read_snapshot` trims them back to (N, D).
   ``BoxSize`` is always a 3-vector; unused components are padded with the
   largest used box length (what SWIFT does when a 1D run gives one box length).
-  Tensors (``HTensor``) are (N, D, D) and written as they are.
+  Tensors (the smoothing tensor H) are (N, D, D) and written as they are.
 * ``Cells`` holds a single top-level cell spanning the box, so that
   ``swiftsimio.mask`` works (it selects whole cells, hence all particles).
 
@@ -236,38 +236,9 @@ def register_field(
     FIELDS[name] = spec
 
 
-def _register_builtin_fields() -> None:
-    reg = register_field
-    reg("Coordinates", length=1, a_scale=1, shape="vector",
-        description="Co-moving positions of the particles (zero in unused dimensions)")
-    reg("Velocities", length=1, time=-1, shape="vector",
-        description="Peculiar velocities a dx/dt of the particles (physical; zero in unused dimensions)")
-    reg("Accelerations", length=1, time=-2, a_scale=-1, shape="vector",
-        description="Accelerations of the particles (zero in unused dimensions); comoving runs store "
-                    "d(a v)/dt, a^-1 of which is the physical force per unit mass")
-    reg("Masses", mass=1, description="Masses of the particles")
-    reg("InternalEnergies", length=2, time=-2,
-        description="Thermal energies per unit mass of the particles (physical)")
-    reg("InternalEnergyRates", length=2, time=-3,
-        description="Time derivatives of the thermal energies per unit mass (du/dt, physical)")
-    reg("Densities", mass=1, length_per_dim=-1, a_scale_per_dim=-1,
-        description="Co-moving mass densities of the particles (mass per D-volume)")
-    reg("Pressures", mass=1, length=2, time=-2, length_per_dim=-1, a_scale_per_dim=-1,
-        description="Co-moving pressures of the particles (energy per D-volume: (gamma - 1) rho u)")
-    reg("SmoothingLengths", length=1, a_scale=1,
-        description="Co-moving kernel smoothing lengths h of the particles (support = kappa h)")
-    reg("SoundSpeeds", length=1, time=-1,
-        description="Sound speeds of the particles (physical)")
-    reg("ParticleIDs", kind="int", description="Unique IDs of the particles")
-    reg("HTensor", length=1, a_scale=1, shape="tensor",
-        description="Co-moving ASPH smoothing tensors H (N x D x D) of the particles")
-    reg("CausticFlag", kind="int8",
-        description="1 where the particle is flagged as being in a caustic, else 0")
-    reg("ViscosityAlpha", description="Artificial viscosity coefficients alpha of the particles")
-    reg("Temperatures", temperature=1, description="Temperatures of the particles")
-
-
-_register_builtin_fields()
+# The particle fields' datasets are declared with the fields (pasph/core/fields.py, imported at the end of
+# this module); temperatures are derived from u by the scene as a snapshot is written.
+register_field("Temperatures", temperature=1, description="Temperatures of the particles")
 
 
 # --------------------------------------------------------------------------- snapshot
@@ -1031,3 +1002,6 @@ def _read_open(f: h5py.File, p: str, ctx: _Context, rows=None) -> Snapshot:
         format_version=format_version,
         extra=extra,
     )
+
+
+from pasph.core import fields as _particle_fields  # noqa: E402,F401  (declares the particle fields' datasets)

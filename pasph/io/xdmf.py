@@ -5,7 +5,7 @@ One file per particle type (DIR/run.xdmf the gas, DIR/run_dark_matter.xdmf the d
 collection; each snapshot is a grid of N points
 (Polyvertex topology; the point indices live in DIR/xdmf_points.h5), geometry from `Coordinates` (N x 3,
 comoving), and every scalar (N) and vector (N x 3) dataset of the snapshot as a point attribute.
-Tensors (`HTensor`, N x D x D) are left out: XDMF has no 2 x 2 tensor.  The datasets are referenced in
+Tensors (N x D x D: the smoothing tensor H) are left out: XDMF has no 2 x 2 tensor.  The datasets are referenced in
 the snapshot files, not copied (virtual datasets of multi-rank runs resolve through HDF5).
 """
 import os

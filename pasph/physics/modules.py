@@ -25,12 +25,11 @@ def physics_module(name, schema=None):
 
 class PhysicsModule:
     """The hooks, each optional.  They see the Simulation (its particles `sim.p`, `sim.cfg`, `sim.comm`,
-    its clock `sim.t` and `sim.cosmology`) and act only on local particles.  `snapshot_fields` ({dataset:
-    particle field}) are written to every snapshot and read back by restarts (fields the module adds to
-    core/particles.py); `summary_key` names its entry in summary.json.  A module may hold particles of its
+    its clock `sim.t` and `sim.cosmology`) and act only on local particles.  The fields it adds to the gas
+    it declares (`core/fields.py`, owner = its name): a run with the module carries them, writes them to
+    every snapshot and reads them back on a restart.  `summary_key` names its entry in summary.json.  A module may hold particles of its
     own (`collisionless`, e.g. dark matter): it then also sets them up, migrates, kicks and drifts them,
     writes them as their own particle type and adds them to the totals, through the hooks below."""
-    snapshot_fields = {}
     summary_key = ""
     collisionless = None          # this rank's Particles of a gravity-only species the module owns, or None
 

@@ -11,24 +11,29 @@ rho_i a_i^-D, which snapshots store as physical values).
 import numpy as np
 
 from ..core.config import Param
-from ..io.snapshot import register_field
+from ..core.fields import Field, declare
 from .modules import PhysicsModule, physics_module
 
 SCHEMA = {"threshold": Param(float, 10.0, "a gas particle is shocked once T > threshold x T_ad (paper eq. 10)",
                              check=lambda v: v > 1, requirement="> 1")}
 
-register_field("ShockedFlags", kind="int8", description="1 once T > threshold x T_ad (paper eq. 10), else 0")
-register_field("ShockScaleFactors", description="Scale factor at which the particle was first shocked (0: never)")
-register_field("InitialDensities", mass=1, length_per_dim=-1, physical=True,
-               description="Physical density (per D-volume) at the start (shock tracking's rho_i; restart state)")
-register_field("InitialInternalEnergies", length=2, time=-2, physical=True,
-               description="Thermal energy per unit mass at the start (shock tracking's T_i; restart state)")
+# the start's physical density and energy (T_ad's reference), the flag and the scale factor of shocking
+declare(
+    Field("rho0", "InitialDensities", units={"mass": 1, "length_per_dim": -1}, physical=True, optional=True,
+          owner="shock_tracking",
+          description="Physical density (per D-volume) at the start (shock tracking's rho_i; restart state)"),
+    Field("u0", "InitialInternalEnergies", units={"length": 2, "time": -2}, physical=True, optional=True,
+          owner="shock_tracking",
+          description="Thermal energy per unit mass at the start (shock tracking's T_i; restart state)"),
+    Field("shocked", "ShockedFlags", dtype=np.int8, optional=True, owner="shock_tracking",
+          description="1 once T > threshold x T_ad (paper eq. 10), else 0"),
+    Field("shock_a", "ShockScaleFactors", optional=True, owner="shock_tracking",
+          description="Scale factor at which the particle was first shocked (0: never)"),
+)
 
 
 @physics_module("shock_tracking", SCHEMA)
 class ShockTracker(PhysicsModule):
-    snapshot_fields = {"ShockedFlags": "shocked", "ShockScaleFactors": "shock_a", "InitialDensities": "rho0",
-                       "InitialInternalEnergies": "u0"}
     summary_key = "shock_heating"
 
     def __init__(self, cfg, dimension):

@@ -12,6 +12,7 @@ the axes (the limiter).
 """
 import numpy as np
 
+from ..core.fields import dataset
 from ..core.config import ConfigError
 from ..kernels.hydro import PairList, aniso_density, density_h, h_solve, metric_squares
 from ..kernels.rows import row_chunks, run_chunks
@@ -55,11 +56,11 @@ class SPHSmoothing:
         """h is set by the first density pass."""
 
     def tensor_datasets(self, p, n):
-        """HTensor = h I, InverseHTensor = I / h and InverseHDeterminants = h^-D of slots [0, n), for
-        snapshots and diagnostics (SPH carries only h)."""
+        """The datasets of H = h I, G = I / h and det G = h^-D of slots [0, n), for snapshots and diagnostics
+        (SPH carries only h)."""
         eye = np.eye(self.dim)
-        return {"HTensor": p.h[:n, None, None] * eye, "InverseHTensor": eye / p.h[:n, None, None],
-                "InverseHDeterminants": p.h[:n] ** -self.dim}
+        return {dataset("H"): p.h[:n, None, None] * eye, dataset("G"): eye / p.h[:n, None, None],
+                dataset("det_g"): p.h[:n] ** -self.dim}
 
     def support(self, p, n):
         """Search radius of slots [0, n): kappa h."""

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any, Callable
 
+from ..physics.viscosity import SWITCHES
+
 
 class ConfigError(Exception):
     """Bad input; `field` names the scene-file entry at fault."""
@@ -104,7 +106,7 @@ def pos_int(default, doc=""):
 
 
 KERNELS = ("gaussian", "cubic_spline", "wendland_c2", "wendland_c4")
-VISCOSITY_SWITCHES = ("monaghan", "balsara", "morris_monaghan", "cullen_dehnen", "caustic")
+VISCOSITY_SWITCHES = tuple(SWITCHES)          # physics/viscosity.py registers them
 SMOOTHING_METHODS = ("sph", "asph")
 
 BASE_SCHEMA = {

@@ -438,7 +438,7 @@ class Simulation:
         """The heat a half kick would have added had the caustic gate let every pair heat (block steps:
         the kicks of slots `rows`, `half` their half steps)."""
         n = self.p.n_local
-        if self.viscosity.switch != "caustic" or not n:
+        if not self.viscosity.switch.gates_heating or not n:
             return
         if rows is None:
             self.viscous_loss += half * float(np.dot(self.p.mass[:n], self.p.dudt_lost[:n]))
@@ -629,7 +629,6 @@ class Simulation:
 
     def run(self, out_dir):
         """Advance to t_end writing snapshots; return the summary (also written to summary.json)."""
-        tc = self.cfg.time
         n_global = self.comm.sum(self.p.n_local)
         if self.comm.is_root:
             remove_stale_temporaries(out_dir)       # a killed run's unfinished writes (the lock is ours)
@@ -750,7 +749,7 @@ class Simulation:
                           "mean": float(np.mean([row[5] for row in self.step_log])) if self.step_log else 1.0,
                           "rebalances": self.decomposition.rebalances if self.decomposition else 0,
                           "empty_rank_builds": self.decomposition.empty_builds if self.decomposition else 0},
-            "viscosity_switch": self.viscosity.switch,
+            "viscosity_switch": self.viscosity.switch.name,
             **{m.summary_key: m.summary(self) for m in self.modules if m.summary_key},
             "diagnostics": dict(self.final_diagnostics(), **self.step_max),
             "snapshots": [os.path.basename(s) for s in self.snapshots_written],

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..io.snapshot import register_field
+from ..io.datasets import register_field
 
 SHAPES = {"scalar": lambda D: (), "vector": lambda D: (D,), "tensor": lambda D: (D, D)}
 KINDS = {np.float64: "float", np.int64: "int", np.int8: "int8"}

@@ -23,7 +23,8 @@ from .. import __version__
 from ..analysis.norms import l1_errors, relative_change, totals
 from ..io.hygiene import remove_stale_temporaries
 from ..io.log import RunLog, get_logger, progress_bar
-from ..io.snapshot import read_snapshot, write_snapshot
+from ..io.snapshot import read_snapshot
+from ..io.snapshot_layouts import rank_file, snapshot_layout
 from ..kernels.sph_kernel import KAPPA, kernel_id
 from ..kernels.steps import count_broken, step_limits
 from ..physics.cosmology import make_cosmology
@@ -118,7 +119,7 @@ class Simulation:
         self.units = scene.unit_system(cfg)
         self.initial_totals = initial_totals
         self.snapshots_written = []
-        self.collective_hdf5 = comm.size > 1 and use_collective_hdf5(cfg.output.parallel_hdf5)
+        self.snapshot_layout = snapshot_layout(comm, comm.size > 1 and use_collective_hdf5(cfg.output.parallel_hdf5))
         self.last_dt = 0.0
         self.step_log = []        # (step, t, dt, caustic flags, list rebuilds, imbalance) per step
         self.run_log = None       # run.log while run() goes
@@ -573,10 +574,9 @@ class Simulation:
                 self.boundaries.wrap_x(q.pos[: q.n_local])
 
     def write_state(self, path, next_output):
-        """One file on one rank; on N ranks every rank writes its own file (NAME.rankRRRR.h5) and rank 0
-        then writes NAME.h5, whose datasets are virtual datasets over the rank files: readers see one
-        snapshot either way.  Every file is written atomically, the master last, so a snapshot that looks
-        complete is complete.  A restart from it continues with output `next_output`."""
+        """The run's state as a snapshot at `path`, in this run's layout (`io/snapshot_layouts.py`: one
+        file, rank files and a virtual master, or one file through MPI-IO).  A restart from it continues
+        with output `next_output`."""
         p = self.p
         n = p.n_local
         self.wrap_x()
@@ -607,24 +607,7 @@ class Simulation:
                                     "Scheme": f"pasph {self.cfg.smoothing.method}",
                                     "Kernel function": self.cfg.kernel.name,
                                     "Viscosity switch": self.cfg.viscosity.switch})
-        if self.comm.size == 1:
-            write_snapshot(path, species=species, **common)
-        elif self.collective_hdf5:
-            layout = {name: (sum(c), sum(c[: self.comm.rank])) for name, c in counts.items()}
-            write_snapshot(path, species=species, **common, collective=(self.comm.mpi_communicator(), layout))
-        else:
-            rank_path = f"{path[:-3]}.rank{self.comm.rank:04d}.h5"
-            rank_meta = dict(meta, part_of=os.path.basename(path))
-            write_snapshot(rank_path, species=species, **dict(common, metadata=rank_meta))
-            self.comm.barrier()
-            if self.comm.is_root:
-                shapes, sources = {}, {}
-                for name, fields in species.items():
-                    total = sum(counts[name])
-                    shapes[name] = {ds: np.zeros((total,) + a.shape[1:], dtype=a.dtype) for ds, a in fields.items()}
-                    sources[name] = [(os.path.basename(f"{path[:-3]}.rank{r:04d}.h5"), c)
-                                     for r, c in enumerate(counts[name])]
-                write_snapshot(path, species=shapes, virtual_sources=sources, **common)
+        self.snapshot_layout.write(path, species, counts, common)
         self.nlist.forget()   # a restart from this file starts with no list: the same build, the same slabs
 
     def run(self, out_dir):
@@ -824,7 +807,7 @@ def failure_text(exc):
 def remove_state_files(path, ranks):
     """A snapshot or checkpoint written by write_state: the master first (so none points at missing rank
     files), then the rank files."""
-    for name in [path] + [f"{path[:-3]}.rank{r:04d}.h5" for r in range(ranks if ranks > 1 else 0)]:
+    for name in [path] + [rank_file(path, r) for r in range(ranks if ranks > 1 else 0)]:
         try:
             os.remove(name)
         except FileNotFoundError:

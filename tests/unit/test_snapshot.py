@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from pasph.core.units import CM_PER_MPC, G_PER_MSUN, UnitSystem
-from pasph.io import snapshot as snap
+from pasph.io import snapshot_writer
 from pasph.io.snapshot import (
     FIELDS,
     SnapshotError,
@@ -425,7 +425,7 @@ def test_atomic_write_no_file_on_failure(tmp_path, monkeypatch):
     def disk_full(*args, **kwargs):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(snap, "_write_dataset", disk_full)
+    monkeypatch.setattr(snapshot_writer, "_write_dataset", disk_full)
     with pytest.raises(OSError, match="No space left"):
         write(final, 1, gas)
     monkeypatch.undo()
@@ -453,7 +453,7 @@ def test_atomic_write_replaces_existing(tmp_path, monkeypatch):
         assert read_snapshot(src).metadata == {"step": 2}  # complete before rename
         return real_replace(src, dst)
 
-    monkeypatch.setattr(snap.os, "replace", spy)
+    monkeypatch.setattr(snapshot_writer.os, "replace", spy)
     write(final, 2, make_gas(2, 4, rng), metadata={"step": 2})
     assert renames == [(f".s.hdf5.tmp-{os.getpid()}", "s.hdf5")]
     assert read_snapshot(final).metadata == {"step": 2}

@@ -241,7 +241,13 @@ BASE_SCHEMA = {
 # (physics/modules.py: physics/gravity.py owns [gravity]).
 PHYSICS_SCHEMA = {
     "cosmology": {
-        "H0": pos_float(1.0, "Hubble constant in code units (Einstein-de Sitter, Omega_m = 1)"),
+        "H0": pos_float(1.0, "Hubble constant in code units"),
+        "Omega_m": Param(float, 1.0, "matter density today in units of the critical density (1 with Omega_Lambda "
+                         "= 0: Einstein-de Sitter, the paper's tests)", check=lambda v: 0 < v <= 1,
+                         requirement="in (0, 1]"),
+        "Omega_Lambda": Param(float, 0.0, "cosmological constant today in units of the critical density; the "
+                              "universe is flat: Omega_m + Omega_Lambda = 1 (radiation neglected)",
+                              check=lambda v: 0 <= v < 1, requirement="in [0, 1)"),
         "a_start": pos_float(1.0 / 28.0, "scale factor at the start"),
         "a_end": pos_float(6.0 / 28.0, "scale factor at the end (snapshots are evenly spaced in a)"),
         "max_dlna": pos_float(0.01, "timestep limit on the expansion: d ln a per step"),
@@ -279,6 +285,9 @@ def check_cross_fields(cfg):
         raise ConfigError("viscosity.beta", "must be 0 when viscosity.alpha is 0 (beta scales with alpha)")
     if "cosmology" in cfg.values and cfg.cosmology.a_end <= cfg.cosmology.a_start:
         raise ConfigError("cosmology.a_end", f"must be > cosmology.a_start = {cfg.cosmology.a_start}")
+    if "cosmology" in cfg.values and abs(cfg.cosmology.Omega_m + cfg.cosmology.Omega_Lambda - 1.0) > 1e-9:
+        raise ConfigError("cosmology.Omega_Lambda", f"{cfg.cosmology.Omega_Lambda:g} with cosmology.Omega_m = "
+                          f"{cfg.cosmology.Omega_m:g} is not flat: Omega_m + Omega_Lambda must be 1")
 
 
 def build_schema(scene):

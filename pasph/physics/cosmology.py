@@ -1,12 +1,15 @@
-"""The [cosmology] section: the expansion of an Einstein-de Sitter universe, and a static one.
+"""The [cosmology] section: the expansion of an Einstein-de Sitter or a flat Lambda-CDM universe, and a
+static one.
 
 Comoving runs integrate in cosmic time t (code units, H0 given in them), with
-a(t) = (3 H0 t / 2)^(2/3), H = H0 a^-3/2.  The state is comoving x, peculiar
+a(t) = (3 H0 t / 2)^(2/3), H = H0 a^-3/2 (Einstein-de Sitter), or, flat with Omega_m + Omega_Lambda = 1 and
+radiation neglected, a(t) = (Omega_m / Omega_Lambda)^(1/3) sinh(3/2 sqrt(Omega_Lambda) H0 t)^(2/3).  The state is comoving x, peculiar
 v = a dx/dt and physical u.  With the canonical momentum p = a v,
   dp/dt = f_hydro + g / a,   dx/dt = p / a^2,
 f_hydro the SPH acceleration from comoving density and pressure and g = -grad
 phi~ with lap phi~ = 4 pi G (rho_c - mean), so a kick adds F dt to p and a
-drift moves x by p * int dt / a^2 (exact for EdS).  Rates of comoving shape
+drift moves x by p * int dt / a^2 (in closed form for EdS; by 8-point Gauss-Legendre quadrature over the
+step for Lambda-CDM, exact to round-off for steps with d ln a <= max_dlna).  Rates of comoving shape
 change (the velocity gradient over a) enter the smoothing and the switches
 through int dt / a.  The energy equation gains -3 H (gamma - 1) u, the
 expansion of all three physical dimensions.  `Static` is the same interface
@@ -17,6 +20,9 @@ times, what the progress bar counts), the change to and from the canonical momen
 of the energy equation, and the physical length of a comoving one.
 """
 import math
+
+import numpy as np
+from scipy.integrate import quad
 
 
 class Static:
@@ -148,10 +154,77 @@ class EinsteinDeSitter:
         """The expansion limit: d ln a <= max_dlna per step."""
         return self.max_dlna / self.hubble(t)
 
+    def growth(self, a):
+        """The linear growing mode D(a), D -> a as a -> 0: a itself."""
+        return a
+
+    def growth_rate(self, a):
+        """f = d ln D / d ln a: 1."""
+        return 1.0
+
+
+# 8-point Gauss-Legendre nodes and weights on [0, 1]
+_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(8)
+GAUSS_X, GAUSS_W = 0.5 * (_NODES + 1.0), 0.5 * _WEIGHTS
+
+
+class FlatLambdaCDM(EinsteinDeSitter):
+    """Flat, Omega_m + Omega_Lambda = 1, radiation neglected: a(t) = (Omega_m / Omega_Lambda)^(1/3)
+    sinh(3/2 sqrt(Omega_Lambda) H0 t)^(2/3), H = H0 sqrt(Omega_Lambda) coth(3/2 sqrt(Omega_Lambda) H0 t);
+    the drift and rate integrals by quadrature over the step, the growing mode from the growth equation's
+    integral solution D = 5/2 Omega_m E(a) int_0^a da' / (a' E(a'))^3 (Heath 1977), E = H / H0."""
+
+    def __init__(self, H0, a_start, a_end, max_dlna, viscous_hubble_flow, omega_m, omega_lambda):
+        super().__init__(H0, a_start, a_end, max_dlna, viscous_hubble_flow)
+        if not (0 < omega_m and 0 < omega_lambda and abs(omega_m + omega_lambda - 1.0) < 1e-9):
+            raise ValueError("need Omega_m > 0, Omega_Lambda > 0 and Omega_m + Omega_Lambda = 1 (flat)")
+        self.omega_m = float(omega_m)
+        self.omega_lambda = float(omega_lambda)
+        self.rate = 1.5 * math.sqrt(self.omega_lambda) * self.H0
+        self.scale = (self.omega_m / self.omega_lambda) ** (1.0 / 3.0)
+
+    def t_of_a(self, a):
+        return math.asinh((a / self.scale) ** 1.5) / self.rate
+
+    def a(self, t):
+        return self.scale * math.sinh(self.rate * t) ** (2.0 / 3.0)
+
+    def hubble(self, t):
+        return self.H0 * math.sqrt(self.omega_lambda) / math.tanh(self.rate * t)
+
+    def integral(self, t, dt, power):
+        """int_t^{t+dt} a^-power dt'."""
+        return dt * sum(w * self.a(t + x * dt) ** -power for x, w in zip(GAUSS_X, GAUSS_W))
+
+    def drift(self, t, dt):
+        """int_t^{t+dt} dt' / a^2."""
+        return self.integral(t, dt, 2)
+
+    def rate_dt(self, t, dt):
+        """int_t^{t+dt} dt' / a."""
+        return self.integral(t, dt, 1)
+
+    def e2(self, a):
+        """(H / H0)^2 at scale factor a."""
+        return self.omega_m * a ** -3 + self.omega_lambda
+
+    def growth(self, a):
+        integral, _ = quad(lambda x: (x * math.sqrt(self.e2(x))) ** -3 if x > 0 else 0.0, 0.0, a,
+                           epsabs=0.0, epsrel=1e-12, limit=200)
+        return 2.5 * self.omega_m * math.sqrt(self.e2(a)) * integral
+
+    def growth_rate(self, a):
+        """f = d ln E / d ln a + 5 Omega_m / (2 a^2 E^2 D)."""
+        e2 = self.e2(a)
+        return -1.5 * self.omega_m * a ** -3 / e2 + 2.5 * self.omega_m / (a * a * e2 * self.growth(a))
+
 
 def make_cosmology(cfg, scene):
-    """EdS when the scene declares cosmology, else Static."""
+    """Einstein-de Sitter (Omega_m = 1, the paper's tests) or flat Lambda-CDM when the scene declares
+    cosmology, else Static."""
     if "cosmology" not in scene.physics:
         return Static(cfg.time.t_end)
     c = cfg.cosmology
-    return EinsteinDeSitter(c.H0, c.a_start, c.a_end, c.max_dlna, c.viscous_hubble_flow)
+    if c.Omega_Lambda == 0.0 and c.Omega_m == 1.0:
+        return EinsteinDeSitter(c.H0, c.a_start, c.a_end, c.max_dlna, c.viscous_hubble_flow)
+    return FlatLambdaCDM(c.H0, c.a_start, c.a_end, c.max_dlna, c.viscous_hubble_flow, c.Omega_m, c.Omega_Lambda)

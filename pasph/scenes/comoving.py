@@ -26,6 +26,8 @@ class ComovingScene:
     def validate_units(self, cfg):
         require(cfg.cosmology.H0 == 1.0, "cosmology.H0", "this scene's code units have H0 = 1 (time unit 1/H0); "
                 "set the physical H0 with initial.hubble_h")
+        require(cfg.cosmology.Omega_m == 1.0, "cosmology.Omega_m", "this scene's initial conditions, units and "
+                "gravity are Einstein-de Sitter's (Omega_m = 1, the paper's)")
 
     def unit_system(self, cfg):
         h0_cgs = 100.0 * cfg.initial.hubble_h * CM_PER_KM / CM_PER_MPC         # 1/s

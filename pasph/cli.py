@@ -91,6 +91,9 @@ def load_scene(spec, sets):
 
 def cmd_run(args, comm):
     if args.scene.endswith((".h5", ".hdf5")) and is_initial_conditions(args.scene):
+        if any(entry.split("=", 1)[0].strip() == "initial.file" for entry in args.set):
+            raise ConfigError("initial.file", f"pasph run {args.scene} runs that file; --set initial.file names "
+                              "one too: give the file once")
         args.set = [f"initial.file={os.path.abspath(args.scene)!r}"] + list(args.set)
         args.scene = "from_file"
     if args.scene.endswith((".h5", ".hdf5")):

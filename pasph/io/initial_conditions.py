@@ -1,11 +1,20 @@
 """Initial conditions from a SWIFT/GADGET-style HDF5 file (as `swiftsimio.Writer` writes them).
 
-Read: `Header` attributes `BoxSize` (scalar or per dimension) and `Dimension` (default 3); `PartType0`
-datasets `Coordinates` (N x 3, or N x D), `Velocities`, `Masses`, `InternalEnergy` or `InternalEnergies`,
-optionally `SmoothingLength(s)` (the first guess of h) and `ParticleIDs` (default 0..N-1), soft links
-followed; `Units` (the cgs value of the file's code units) when present.  No `Time` is needed.  Every
-problem raises ConfigError naming the file and the dataset: a missing field, a wrong shape, a
-non-finite or non-positive value, duplicate ids, a particle outside [0, BoxSize).
+Read: `Header` attributes `BoxSize` (scalar or per dimension) and `Dimension` (required when the
+coordinates are N x 3; N x 1 and N x 2 say it); `PartType0` datasets `Coordinates` (N x 3, or N x D),
+`Velocities`, `Masses` (or, when it is absent, the `MassTable` entry of a GADGET file; swiftsimio
+writes the first mass there beside the dataset), `InternalEnergy` or
+`InternalEnergies`, optionally `SmoothingLength(s)` (the first guess of h) and `ParticleIDs` (default
+0..N-1), soft links followed; `Units` (the cgs value of the file's code units) when present.  No `Time`
+is needed.  Every problem raises ConfigError naming the file and the dataset: a missing field, a wrong
+shape, a non-finite or non-positive value, duplicate ids, a particle outside [0, BoxSize).
+
+Nothing in the file is ignored (`audit`): the header's counts must match the rows, a 1D or 2D file's
+extra columns must be zero padding, and whatever this reader does not use is refused with one line
+naming it: another particle type, another PartType0 dataset, a header attribute it does not know, a
+cosmological header (a scale factor other than 1, Omega0, ...) or `Cosmology` group, entropies in place
+of energies, a multi-file set.  The groups SWIFT and GADGET write as provenance (`PROVENANCE_GROUPS`)
+are accepted and not used.
 """
 import os
 from dataclasses import dataclass
@@ -85,11 +94,87 @@ def _open(path):
         raise ConfigError("initial.file", f"{path}: not a readable HDF5 file") from None
 
 
+# What the reader uses, and what it accepts without using (a producing code's description of itself)
+GAS_DATASETS = {"Coordinates", "Velocities", "Masses", "InternalEnergy", "InternalEnergies", "SmoothingLength",
+                "SmoothingLengths", "ParticleIDs"}
+HEADER_USED = {"BoxSize", "Dimension", "MassTable", "NumPart_ThisFile", "NumPart_Total", "NumPart_Total_HighWord",
+               "NumFilesPerSnapshot", "Flag_Entropy_ICs", "Scale-factor", "Time", "Redshift"}
+COSMOLOGY_HEADER = ("Omega0", "OmegaLambda", "OmegaBaryon", "HubbleParam", "Omega_m", "Omega_lambda", "h")
+PROVENANCE_GROUPS = {"Code", "Parameters", "RuntimePars", "UnusedParameters", "Policy", "HydroScheme",
+                     "GravityScheme", "SubgridScheme", "Cells", "ICs_parameters"}
+
+
+def _count(header, name, index):
+    """Entry `index` of a per-type header count (NumPart_Total with its high word), or None."""
+    if name not in header.attrs:
+        return None
+    values = np.ravel(header.attrs[name])
+    value = int(values[index]) if len(values) > index else 0
+    if name == "NumPart_Total" and "NumPart_Total_HighWord" in header.attrs:
+        high = np.ravel(header.attrs["NumPart_Total_HighWord"])
+        value += (int(high[index]) << 32) if len(high) > index else 0
+    return value
+
+
+def audit(fh, path):
+    """Refuse, in one line, whatever in the file this reader would not use (the module docstring)."""
+    header = fh["Header"]
+    refuse = lambda what: ConfigError("initial.file", f"{path}: {what}")       # noqa: E731
+    for name in sorted(fh.keys()):
+        if name in ("Header", "PartType0", "Units") or name in PROVENANCE_GROUPS:
+            continue
+        if name.startswith("PartType"):
+            rows = len(fh[name]["Coordinates"]) if isinstance(fh[name], h5py.Group) and "Coordinates" in fh[name] else 0
+            raise refuse(f"{name} holds {rows} particles; from_file reads gas (PartType0) only, so they would be "
+                         "lost: remove the group")
+        if name == "Cosmology":
+            raise refuse("has a Cosmology group; from_file runs without cosmology (static), so it would be lost")
+        raise refuse(f"group {name} is not read by pasph (remove it)")
+    for name in sorted(header.attrs.keys()):
+        if name in COSMOLOGY_HEADER:
+            raise refuse(f"Header/{name} describes a cosmology; from_file runs without one (static), so it "
+                         "would be lost")
+        if name not in HEADER_USED:
+            raise refuse(f"Header/{name} is not read by pasph (remove it)")
+    for name, static in (("Scale-factor", 1.0), ("Time", 0.0), ("Redshift", 0.0)):
+        if name in header.attrs:
+            value = float(np.ravel(header.attrs[name])[0])
+            if value != static:
+                raise refuse(f"Header/{name} = {value:g}: a later or cosmological start; from_file starts at "
+                             "t = 0 with a = 1, so it would be lost")
+    if int(np.ravel(header.attrs.get("Flag_Entropy_ICs", [0]))[0]) != 0:
+        raise refuse("Header/Flag_Entropy_ICs = 1: the file holds entropies, and from_file reads specific "
+                     "internal energies")
+    if int(np.ravel(header.attrs.get("NumFilesPerSnapshot", [1]))[0]) != 1:
+        raise refuse("Header/NumFilesPerSnapshot is not 1: from_file reads a single-file set")
+    for name in ("NumPart_ThisFile", "NumPart_Total"):
+        if name in header.attrs and any(_count(header, name, k) for k in range(1, len(np.ravel(header.attrs[name])))):
+            raise refuse(f"Header/{name} counts particles of types other than gas, which from_file would lose")
+    gas = fh.get("PartType0")
+    if isinstance(gas, h5py.Group):
+        for name in sorted(gas.keys()):
+            if name not in GAS_DATASETS:
+                raise refuse(f"PartType0/{name} is not read by from_file (it computes or does not use it): "
+                             "remove it")
+        rows = gas["Coordinates"].shape[0] if "Coordinates" in gas and gas["Coordinates"].ndim else None
+        for name in ("NumPart_ThisFile", "NumPart_Total"):
+            count = _count(header, name, 0)
+            if rows is not None and count is not None and count != rows:
+                raise refuse(f"Header/{name}[0] = {count}, but PartType0/Coordinates has {rows} rows")
+
+
 def _header(fh, path):
     header = fh.get("Header")
     if header is None or "BoxSize" not in header.attrs:
         raise ConfigError("initial.file", f"{path}: Header/BoxSize is missing")
-    dim = np.ravel(header.attrs.get("Dimension", 3))
+    audit(fh, path)
+    gas = fh.get("PartType0")
+    width = gas["Coordinates"].shape[1] if (isinstance(gas, h5py.Group) and "Coordinates" in gas
+                                            and gas["Coordinates"].ndim == 2) else 3
+    if "Dimension" not in header.attrs and width == 3:
+        raise ConfigError("initial.file", f"{path}: Header/Dimension is missing, and N x 3 coordinates do not say "
+                          "it: add Dimension = 1, 2 or 3")
+    dim = np.ravel(header.attrs.get("Dimension", width))
     if dim.size != 1 or not np.issubdtype(dim.dtype, np.integer) or int(dim[0]) not in (1, 2, 3):
         raise ConfigError("initial.file", f"{path}: Header/Dimension must be the integer 1, 2 or 3 "
                           f"(got {dim.tolist()})")
@@ -181,8 +266,13 @@ def _read(path, part, parts):
         pos = np.asarray(coordinates[start:stop], dtype=float)
         n = len(pos)
         fields = {}
+        table = np.ravel(fh["Header"].attrs.get("MassTable", [0.0]))
+        if "Masses" not in gas and len(table) and np.isfinite(table[0]) and table[0] > 0:
+            fields["mass"] = np.full(n, float(table[0]))         # GADGET: one mass per type, no Masses block
         for key, names, width in (("vel", ("Velocities",), coordinates.shape[1]), ("mass", ("Masses",), None),
                                   ("u", ("InternalEnergy", "InternalEnergies"), None)):
+            if key in fields:
+                continue
             name, values = _dataset(gas, path, names)
             expected = (n_all, width) if width else (n_all,)
             if values.shape != expected:
@@ -198,7 +288,11 @@ def _read(path, part, parts):
     for name, key in (("Masses", "mass"), ("InternalEnergy", "u")):
         if not np.all(np.isfinite(fields[key]) & (fields[key] > np.finfo(float).tiny)):
             raise ConfigError("initial.file", f"{path}: PartType0/{name} must be finite and > 0 (and normal)")
-    pos, vel = pos[:, :dim].copy(), fields["vel"][:, :dim].copy()      # a 1D/2D file's extra columns: unused
+    for name, values in (("Coordinates", pos), ("Velocities", fields["vel"])):
+        if np.any(values[:, dim:] != 0.0):
+            raise ConfigError("initial.file", f"{path}: PartType0/{name} has non-zero components beyond "
+                              f"Header/Dimension = {dim}, which a {dim}D run would lose")
+    pos, vel = pos[:, :dim].copy(), fields["vel"][:, :dim].copy()      # a 1D/2D file's zero padding
     outside = np.any((pos < 0) | (pos >= box), axis=1)
     if outside.any():
         first = int(np.nonzero(outside)[0][0])

@@ -95,8 +95,11 @@ def spoil(src, dst, how):
     shutil.copy(src, dst)
     with h5py.File(dst, "r+") as fh:
         gas = fh["PartType0"]
-        if how == "no masses":
+        if how == "no masses":                  # neither the dataset nor a GADGET MassTable entry
             del gas["Masses"]
+            table = fh["Header"].attrs["MassTable"]
+            table[0] = 0.0
+            fh["Header"].attrs["MassTable"] = table
         elif how == "wrong shape":
             del gas["Velocities"]
             gas["Velocities"] = np.zeros((3, 3))

@@ -73,6 +73,38 @@ def check_virtual_sources(dataset, path: str, name: str) -> None:
                 raise SnapshotError(f"{path}: {name}: {file} is not a readable HDF5 file") from None
 
 
+RANK_FILE_IDENTITY = ("time", "step", "next_output", "initial_totals", "config")
+
+
+def check_rank_files(f: h5py.File, path: str, metadata: dict) -> None:
+    """A master's rank files must be parts of the same snapshot of the same run: their metadata's time,
+    step, next output, initial totals and configuration equal the master's (a rank file swapped for one of
+    a later snapshot, or of another run, is named instead of read)."""
+    here = os.path.dirname(os.path.abspath(path))
+    seen = set()
+    for sname in f:
+        group = f[sname]
+        if not (sname.startswith("PartType") and isinstance(group, h5py.Group) and "Coordinates" in group
+                and group["Coordinates"].is_virtual):
+            continue
+        for source in group["Coordinates"].virtual_sources():
+            file = source.file_name
+            full = file if os.path.isabs(file) else os.path.join(here, file)
+            if file == "." or file in seen or not os.path.isfile(full):
+                continue                  # missing files are check_virtual_sources' to name
+            seen.add(file)
+            try:
+                with h5py.File(full, "r") as fh:
+                    raw = fh["pasph/metadata_json"][()]
+                theirs = json.loads(raw.decode("utf-8") if isinstance(raw, bytes) else str(raw))
+            except (OSError, KeyError, ValueError):
+                raise SnapshotError(f"{path}: its rank file {file} has no readable pasph metadata") from None
+            for key in RANK_FILE_IDENTITY:
+                if theirs.get(key) != metadata.get(key):
+                    raise SnapshotError(f"{path}: its rank file {file} is not part of it ({key} differs: a rank "
+                                        "file of another snapshot or run)")
+
+
 def read_snapshot(path: str | os.PathLike, rows=None) -> Snapshot:
     """Read a snapshot written by :func:`write_snapshot` (or a single-file SWIFT snapshot).
 
@@ -168,6 +200,8 @@ def _read_open(f: h5py.File, p: str, ctx: _Context, rows=None) -> Snapshot:
             if stored.size == dimension:
                 box = stored
 
+    if metadata:
+        check_rank_files(f, p, metadata)
     species: dict[str, dict[str, np.ndarray]] = {}
     for index in range(max(len(num_part), 1)):
         sname = f"PartType{index}"

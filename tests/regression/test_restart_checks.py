@@ -139,3 +139,17 @@ def test_duplicate_ids_across_rank_files_are_refused(runs, tmp_path):
     with h5py.File(run / "snapshot_0001.rank0000.h5", "r+") as fh:
         fh["PartType0/ParticleIDs"][0] = other
     refused(pasph("run", str(run / "snapshot_0001.h5"), "--out", str(tmp_path / "x"), ranks=2), "duplicate ids")
+
+
+@pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
+@pytest.mark.parametrize("ranks", RANKS)
+def test_a_rank_file_of_a_later_snapshot_is_named_not_run(runs, tmp_path, ranks):
+    """One rank file of a per-rank snapshot swapped for the same rank's file of a later snapshot (it used to
+    run, with exit 0 and a momentum drift of 0.13): the restart, the plot and the export name it."""
+    run = copy_run(runs, "sod2d", tmp_path)
+    shutil.copy(run / "snapshot_0002.rank0001.h5", run / "snapshot_0001.rank0001.h5")
+    words = ("snapshot_0001.rank0001.h5", "is not part of it", "time differs")
+    refused(pasph("run", str(run / "snapshot_0001.h5"), "--out", str(tmp_path / "re"), ranks=ranks), *words)
+    assert not (tmp_path / "re").exists()
+    if ranks == 1:
+        refused(pasph("export", "xdmf", str(run)), *words)

@@ -6,6 +6,7 @@ import inspect
 import os
 
 from .base import Scene
+from .contract import enforce
 from .from_file import FromFile
 from .gresho2d import Gresho2D
 from .hdm2d import Hdm2D, Hdm2DSmall
@@ -63,12 +64,15 @@ def snapshot_scene(meta, path, field, user_scene=None):
 
 def register_scene(cls):
     """Make a Scene subclass runnable by name (`pasph run`, `plot` and restarts find it); returns it, so it
-    also works as a class decorator."""
+    also works as a class decorator.  A user's class is held to the scene contract (`contract.py`): its
+    attributes now, what its hooks return at each call."""
     if not (inspect.isclass(cls) and issubclass(cls, Scene)) or not isinstance(cls.name, str) or not cls.name:
         raise TypeError(f"{cls!r} is not a Scene subclass with a name")
     known = SCENES.get(cls.name)
     if known is not None and known is not cls and known.__module__.startswith(__name__):
         raise ValueError(f"scene name {cls.name!r} is a built-in scene's")
+    if not cls.__module__.startswith(__name__):
+        enforce(cls)
     SCENES[cls.name] = cls
     return cls
 
@@ -97,6 +101,8 @@ def load_scene_file(path):
     if len(found) != 1:
         raise ConfigError("scene", f"{path}: must define exactly one Scene subclass with a name "
                           f"(found {len(found)}: {[c.__name__ for c in found]})")
-    cls = register_scene(found[0])
-    cls.source_file = path
-    return cls
+    found[0].source_file = path
+    try:
+        return register_scene(found[0])
+    except ValueError as exc:                  # a built-in's name
+        raise ConfigError("scene", f"{path}: {found[0].__name__}.name: {exc}") from None

@@ -44,8 +44,8 @@ test-mpiio: setup-parallel-hdf5
 # on $(RANKS) MPI ranks, with ASPH and its caustic switch, then with standard SPH (always-on
 # viscosity), and the paper's Fig. 3 against the 1D reference solution.
 run: setup
-	$(BIN)/mpiexec -n $(RANKS) $(BIN)/pasph run pancake2d_tilted --out $(OUT)/asph
-	$(BIN)/mpiexec -n $(RANKS) $(BIN)/pasph run pancake2d_tilted --out $(OUT)/sph \
+	$(BIN)/mpiexec -n $(RANKS) $(BIN)/pasph run pancake2d_tilted --force --out $(OUT)/asph
+	$(BIN)/mpiexec -n $(RANKS) $(BIN)/pasph run pancake2d_tilted --force --out $(OUT)/sph \
 		--set smoothing.method=sph --set viscosity.switch=monaghan
 	$(BIN)/pasph plot $(OUT)/asph --compare $(OUT)/sph --output $(OUT)/fig3.png
 

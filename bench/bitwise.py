@@ -101,14 +101,14 @@ def run_all(names):
         for name in names:
             ranks, scene, sets = CONFIGS[name]
             out = os.path.join(tmp, name)
-            args = ["run", scene, "--out", out, "--quiet"]
+            args = ["run", scene, "--out", out, "--quiet", "--force"]
             for s in sets:
                 args += ["--set", s]
             pasph(ranks, *args)
             results[name] = fingerprints(out)
             if name == "sedov2d-asph-block":                 # a restart from the middle snapshot, on 1 rank
                 again = os.path.join(tmp, name + "-restart")
-                pasph(0, "run", os.path.join(out, "snapshot_0001.h5"), "--out", again, "--quiet")
+                pasph(0, "run", os.path.join(out, "snapshot_0001.h5"), "--out", again, "--quiet", "--force")
                 results[name + "-restart"] = fingerprints(again)
             print(f"bitwise: {name}: {len(results[name])} datasets", flush=True)
     return results

@@ -72,7 +72,7 @@ def kill_loop(kills=KILLS, seed=12):
     from pasph.io.snapshot import SnapshotError, read_snapshot
 
     def command(out, *extra):
-        cmd = [sys.executable, "-m", "pasph", "run", *extra, "--out", out, "--quiet"]
+        cmd = [sys.executable, "-m", "pasph", "run", *extra, "--out", out, "--quiet", "--force"]
         for entry in KILL_SETS:
             cmd += ["--set", entry]
         return cmd
@@ -118,7 +118,7 @@ def kill_loop(kills=KILLS, seed=12):
                     result = final(start)
                 else:
                     again = os.path.join(tmp, f"resumed{k}")
-                    subprocess.run([sys.executable, "-m", "pasph", "run", start, "--out", again, "--quiet"],
+                    subprocess.run([sys.executable, "-m", "pasph", "run", start, "--out", again, "--quiet", "--force"],
                                    check=True, capture_output=True, timeout=600)
                     result = final(os.path.join(again, "snapshot_0003.h5"))
                 row["equal"] = all((result[n] == expected[n]).all() for n in FINAL_FIELDS)

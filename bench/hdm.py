@@ -25,7 +25,7 @@ RUNS = {
 def run(name, sets):
     mpiexec = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or "mpiexec"
     cmd = [mpiexec, "-n", str(RANKS), sys.executable, "-m", "pasph", "run", "hdm2d", "--out",
-           os.path.join(OUT, name), "--quiet"]
+           os.path.join(OUT, name), "--quiet", "--force"]
     for s in sets:
         cmd += ["--set", s]
     subprocess.run(cmd, check=True)

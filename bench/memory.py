@@ -44,7 +44,7 @@ def write_lattice_ic(path, side, seed=1):
 
 def run(ic, side, out, method, ranks=1):
     """A run of ~4 steps (t_end = dx / 4 at sound speed ~1); its summary."""
-    cmd = [os.path.join(BIN, "pasph"), "run", ic, "--out", out, "--set", f"smoothing.method={method}",
+    cmd = [os.path.join(BIN, "pasph"), "run", ic, "--out", out, "--force", "--set", f"smoothing.method={method}",
            "--set", f"time.t_end={0.25 / side}", "--set", "output.snapshots=2", "--set", "output.progress=false"]
     if ranks > 1:
         cmd = [os.path.join(BIN, "mpiexec"), "-n", str(ranks)] + cmd

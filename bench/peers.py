@@ -112,7 +112,7 @@ def run_pysph(case, t, out):
 def run_pasph(case, t, method, out):
     """pasph's scene to time t with `method` (sph, asph), its own process like PySPH's."""
     scene, sets, origin = case["pasph"]
-    cmd = [sys.executable, "-m", "pasph", "run", scene, "--out", out, "--quiet"]
+    cmd = [sys.executable, "-m", "pasph", "run", scene, "--out", out, "--quiet", "--force"]
     for entry in sets + [f"time.t_end={t}", f"smoothing.method={method}", "output.snapshots=2"]:
         cmd += ["--set", entry]
     call(cmd)

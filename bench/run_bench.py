@@ -81,7 +81,7 @@ def strong_scaling(ranks=(1, 2), n_side=128, repeats=5):
         for n in ranks:
             with tempfile.TemporaryDirectory() as out:
                 cmd = [mpiexec, "-n", str(n), sys.executable, "-m", "pasph", "run", "sedov2d", "--out", out,
-                       "--quiet", "--set", f"initial.n_side={n_side}", "--set", "time.t_end=0.02",
+                       "--quiet", "--force", "--set", f"initial.n_side={n_side}", "--set", "time.t_end=0.02",
                        "--set", "output.snapshots=2"]
                 subprocess.run(cmd, check=True, capture_output=True, timeout=1200)
                 with open(os.path.join(out, "summary.json")) as fh:
@@ -107,7 +107,7 @@ def mpi_run(ranks, scene, sets, timeout=1200):
     mpiexec = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
     with tempfile.TemporaryDirectory() as out:
         cmd = [mpiexec, "-n", str(ranks), sys.executable, "-m", "pasph", "run", scene, "--out", out, "--quiet",
-               "--set", "output.snapshots=2"]
+               "--force", "--set", "output.snapshots=2"]
         for x in sets:
             cmd += ["--set", x]
         subprocess.run(cmd, check=True, capture_output=True, timeout=timeout)
@@ -170,7 +170,7 @@ def pancake_trade(ranks=(1, 2)):
         for n in ranks:
             with tempfile.TemporaryDirectory() as out:
                 cmd = [mpiexec, "-n", str(n), sys.executable, "-m", "pasph", "run", "pancake2d_tilted", "--out", out,
-                       "--quiet", "--set", "output.snapshots=2"]
+                       "--quiet", "--force", "--set", "output.snapshots=2"]
                 for x in sets:
                     cmd += ["--set", x]
                 subprocess.run(cmd, check=True, capture_output=True, timeout=1200)

@@ -15,6 +15,7 @@ in one line and exits 1.
 import argparse
 import contextlib
 import os
+import re
 import socket
 import sys
 
@@ -115,14 +116,23 @@ def cmd_run(args, comm):
             run = KinematicRun(scene, cfg, comm)
             make_output_dir(out, comm)
             with output_lock(out, comm):
+                clear_other_run(out, comm, args.force)
                 run.run(out)
             return 0
         sim = Simulation.from_scene(scene, cfg, comm)
     sim.preflight()         # an impossible first timestep or end time fails before any file exists
     make_output_dir(out, comm)
     with output_lock(out, comm):
+        if not own_run_directory(args.scene, out):      # a restart there overwrites its later outputs
+            clear_other_run(out, comm, args.force)
         sim.run(out)
     return 0
+
+
+def own_run_directory(scene, out):
+    """Whether `out` is the directory of the snapshot `scene` names (a restart into its own run)."""
+    return (scene.endswith((".h5", ".hdf5")) and os.path.isdir(out)
+            and os.path.samefile(out, os.path.dirname(os.path.abspath(scene))))
 
 
 def user_scene_code(args):
@@ -152,6 +162,32 @@ def check_no_clobber(snapshot, out, force):
         raise ConfigError("--out", f"{out} holds the run {os.path.basename(snapshot)} belongs to: restarting into "
                           "it overwrites its later snapshots and summary.json (pass --force to do so, or "
                           "another --out)")
+
+
+# What a run writes into its directory (a restart's own directory, restart_from_NNNN, is a new one)
+RUN_FILES = re.compile(r"(snapshot_\d{4}|checkpoint_\d{8}|failed_step_\d{8})(\.rank\d{4})?\.h5|summary\.json|run\.log"
+                       r"|failure(\.rank\d{4})?\.txt|run(_dark_matter)?\.xdmf|xdmf_points\.h5")
+
+
+def clear_other_run(out, comm, force):
+    """A run into a directory that holds another run's files would leave them mixed with its own (a shorter
+    run beside the old run's later snapshots): refused, or with --force those files removed first."""
+    problem = None
+    if comm.is_root:
+        found = sorted(name for name in os.listdir(out) if RUN_FILES.fullmatch(name))
+        if found and not force:
+            shown = ", ".join(found[:3]) + (f" and {len(found) - 3} more" if len(found) > 3 else "")
+            problem = (f"{out} holds another run's files ({shown}): pass --force to remove them first, or choose "
+                       "another --out")
+        for name in found if force else ():
+            try:
+                os.remove(os.path.join(out, name))
+            except OSError as exc:
+                problem = f"cannot remove {os.path.join(out, name)}: {exc.strerror or exc}"
+                break
+    problem = comm.bcast(problem)
+    if problem is not None:
+        raise ConfigError("--out", problem)
 
 
 @contextlib.contextmanager
@@ -356,7 +392,9 @@ def build_parser():
                      "pasph import code; docs/running.md)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.add_argument("--force", action="store_true",
-                     help="a restart may write into the snapshot's own run directory (over its later outputs)")
+                     help="remove another run's files from --out first (snapshots, checkpoints, summary.json, "
+                     "run.log), or let a restart write into its snapshot's own run directory (over its later "
+                     "outputs)")
     run.set_defaults(func=cmd_run)
     scenes = sub.add_parser("scenes", help="list the built-in scenes, or one scene's parameters")
     scenes.add_argument("name", nargs="?", help="print this scene's parameters with their defaults")

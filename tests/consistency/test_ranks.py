@@ -30,10 +30,10 @@ def run(out, scene, sets, ranks):
     return {k: v[order] for k, v in snap.gas.items()}, snap
 
 
-# every scene with both methods; the fast default leaves out the cases whose paths sod2d and sedov2d
-# already take on N ranks (1D SPH on 2 ranks also runs in test_checkpoints; ASPH runs on sod1d, sod2d
-# and sedov2d, 2D SPH on sod2d)
-SLOW_CASES = {("noh2d", "sph"), ("sod1d", "sph"), ("noh2d", "asph"), ("sedov2d", "sph")}
+# every scene with both methods; the fast default leaves out the cases whose paths sod1d and sod2d
+# already take on N ranks (1D SPH on 2 ranks also runs in test_checkpoints; ASPH runs on sod1d and sod2d,
+# and on sedov2d's block steps below; 2D SPH on sod2d)
+SLOW_CASES = {("noh2d", "sph"), ("sod1d", "sph"), ("noh2d", "asph"), ("sedov2d", "sph"), ("sedov2d", "asph")}
 RANK_CASES = [pytest.param(scene, method, id=f"{scene}-{method}",
                            marks=[pytest.mark.slow] if (scene, method) in SLOW_CASES else [])
               for scene in sorted(CASES) for method in ("sph", "asph")]

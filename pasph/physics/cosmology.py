@@ -22,7 +22,6 @@ of the energy equation, and the physical length of a comoving one.
 import math
 
 import numpy as np
-from scipy.integrate import quad
 
 
 class Static:
@@ -209,6 +208,8 @@ class FlatLambdaCDM(EinsteinDeSitter):
         return self.omega_m * a ** -3 + self.omega_lambda
 
     def growth(self, a):
+        from scipy.integrate import quad        # here: scipy.integrate adds 0.5 s to every run's start-up
+
         integral, _ = quad(lambda x: (x * math.sqrt(self.e2(x))) ** -3 if x > 0 else 0.0, 0.0, a,
                            epsabs=0.0, epsrel=1e-12, limit=200)
         return 2.5 * self.omega_m * math.sqrt(self.e2(a)) * integral

@@ -37,8 +37,8 @@ def write_ic(path, dimension=1, extra=None):
             extra(fh)
 
 
-def run_file(path, tmp_path, capsys, *sets):
-    args = ["run", str(path), "--out", str(tmp_path / "out"), "--quiet", "--set", "time.t_end=0.001"]
+def run_file(path, tmp_path, capsys, *sets, out="out"):
+    args = ["run", str(path), "--out", str(tmp_path / out), "--quiet", "--set", "time.t_end=0.001"]
     for s in sets:
         args += ["--set", s]
     code = main(args)
@@ -135,9 +135,9 @@ def test_the_complete_file_runs_and_a_gadget_mass_table_is_read(tmp_path, capsys
     assert run_file(path, tmp_path, capsys)[0] == 0
     gadget = tmp_path / "gadget.hdf5"
     write_ic(gadget, extra=lambda fh: fh["PartType0"].pop("Masses"))
-    code, lines = run_file(gadget, tmp_path, capsys, "output.snapshots=2")
+    code, lines = run_file(gadget, tmp_path, capsys, "output.snapshots=2", out="gadget")
     assert code == 0, lines
-    with h5py.File(tmp_path / "out" / "snapshot_0000.h5") as fh:
+    with h5py.File(tmp_path / "gadget" / "snapshot_0000.h5") as fh:
         assert np.all(fh["PartType0/Masses"][:] == 1.0 / N)
 
 

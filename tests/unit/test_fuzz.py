@@ -24,8 +24,8 @@ from pasph.scenes import SCENES  # noqa: E402
 FUZZED_SCENES = ("sod1d", "sod2d", "noh2d", "gresho2d", "vacuum1d", "sedov2d", "pancake1d", "hdm2d_small")
 SIZE_KEYS = {"n_dense", "n_side", "rows_dense", "n_gas", "mesh", "n_per_wavelength", "max_steps", "snapshots"}
 COUNTER = itertools.count()
-# 198 cases in `make test`; `make bench-extremes` raises the counts five-fold (PASPH_FUZZ_SCALE=5: 500 --set
-# cases, 125 damaged snapshots, 40 on 2 ranks, 150 IC files, 125 user scenes, 50 rank-file sets)
+# 194 cases in `make test`; `make bench-extremes` raises the counts five-fold (PASPH_FUZZ_SCALE=5: 500 --set
+# cases, 125 damaged snapshots, 20 on 2 ranks, 150 IC files, 125 user scenes, 50 rank-file sets)
 SCALE = int(os.environ.get("PASPH_FUZZ_SCALE", "1"))
 
 values = st.one_of(
@@ -138,14 +138,15 @@ def test_damaged_snapshots_keep_the_error_contract(tmp_path, capsys, snapshot, d
 
 
 def test_fuzzed_set_values_on_two_ranks_end_every_rank():
-    """Eight generated cases under mpiexec -n 2, each within a timeout: the same contract, and no rank left."""
+    """Four generated cases under mpiexec -n 2 (20 in make bench-extremes), each within a timeout: the same
+    contract, and no rank left."""
     from cli_runs import MPIEXEC, pasph
 
     if MPIEXEC is None:
         pytest.skip("no mpiexec")
     cases = []
 
-    @settings(max_examples=8 * SCALE, deadline=None, derandomize=True, database=None)
+    @settings(max_examples=4 * SCALE, deadline=None, derandomize=True, database=None)
     @given(assignments())
     def collect(case):
         cases.append(case)

@@ -85,6 +85,7 @@ def _preshock_cell(res):
     return res["x_faces"][i + 1] - res["x_faces"][i]
 
 
+@pytest.mark.slow          # 16 s of references at three resolutions; the pancake tests use the reference
 def test_shock_position_converges(converged):
     # Measured: mid 0.019663 (1024) vs 0.019595 (4096): 0.13 of the coarse preshock cell (5.3e-4);
     # foot 0.020596 vs 0.019831: 1.45 cells, since the foot sits ~1.8 preshock cells ahead of the jump.

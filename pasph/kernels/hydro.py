@@ -544,7 +544,7 @@ def is_scalar(smoothing):
     return smoothing.instance_class is ScalarSmoothing
 
 
-@overload(smoothing_slot_terms, inline="always")
+@overload(smoothing_slot_terms)
 def _slot_terms(smoothing, particles, dim, norm, out):
     if is_scalar(smoothing):
         def scalar(smoothing, particles, dim, norm, out):
@@ -559,7 +559,7 @@ def _slot_terms(smoothing, particles, dim, norm, out):
     return tensor
 
 
-@overload(smoothing_row_terms, inline="always")
+@overload(smoothing_row_terms)
 def _row_terms(smoothing, slot, i, dim, kappa):
     if is_scalar(smoothing):
         def scalar(smoothing, slot, i, dim, kappa):
@@ -572,7 +572,7 @@ def _row_terms(smoothing, slot, i, dim, kappa):
     return tensor
 
 
-@overload(pair_gradients, inline="always")
+@overload(pair_gradients)
 def _pair_gradients(smoothing, row, slot, scratch, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average):
     if is_scalar(smoothing):
         def scalar(smoothing, row, slot, scratch, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average):
@@ -630,7 +630,7 @@ def _pair_gradients(smoothing, row, slot, scratch, i, j, dx0, dx1, dx2, r2, dim,
     return tensor
 
 
-@overload(pair_mu, inline="always")
+@overload(pair_mu)
 def _pair_mu(smoothing, row, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, visc_length, eps2, dim):
     if is_scalar(smoothing):
         def scalar(smoothing, row, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, visc_length, eps2, dim):
@@ -666,14 +666,14 @@ def _pair_mu(smoothing, row, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, 
     return tensor
 
 
-@overload(approach_speed, inline="always")
+@overload(approach_speed)
 def _approach_speed(smoothing, vr_h, r, inv_r):
     if is_scalar(smoothing):
         return lambda smoothing, vr_h, r, inv_r: 3.0 * vr_h * inv_r
     return lambda smoothing, vr_h, r, inv_r: 3.0 * vr_h / r
 
 
-@overload(correction_products, inline="always")
+@overload(correction_products)
 def _correction_products(smoothing, w, dx0, dx1, dx2, g0, g1, g2):
     if is_scalar(smoothing):
         def scalar(smoothing, w, dx0, dx1, dx2, g0, g1, g2):
@@ -691,7 +691,7 @@ def pair_scratch(smoothing):
     """Scratch arrays of the tensor-averaged ASPH kernel (none for SPH)."""
 
 
-@overload(pair_scratch, inline="always")
+@overload(pair_scratch)
 def _pair_scratch(smoothing):
     if is_scalar(smoothing):
         return lambda smoothing: ()

@@ -43,6 +43,8 @@ class Field:
 FIELDS = {}
 # name -> (trailing shape as a function of D, dtype): what the particle store allocates
 STORE_FIELDS = {}
+# the names of the fields a run carries only when it reads them
+OPTIONAL_FIELDS = set()
 
 
 def declare(*fields):
@@ -54,6 +56,8 @@ def declare(*fields):
             raise ValueError(f"field {f.name!r} is declared already, as {FIELDS[f.name]}")
         FIELDS[f.name] = f
         STORE_FIELDS[f.name] = (SHAPES[f.shape], f.dtype)
+        if f.optional:
+            OPTIONAL_FIELDS.add(f.name)
         if f.dataset:
             register_field(f.dataset, kind=KINDS[f.dtype], shape=f.shape, description=f.description,
                            physical=f.physical, **f.units)
@@ -75,7 +79,8 @@ def owned_by(owner):
 
 
 def optional_fields():
-    return frozenset(name for name, f in FIELDS.items() if f.optional)
+    """The fields carried only by runs that read them (kept by `declare`: the ghost refresh asks every pass)."""
+    return OPTIONAL_FIELDS
 
 
 def ghost_fields(shape):

@@ -76,6 +76,15 @@ def check_virtual_sources(dataset, path: str, name: str) -> None:
 RANK_FILE_IDENTITY = ("time", "step", "next_output", "initial_totals", "config")
 
 
+def stored_metadata(fh: h5py.File, path: str) -> dict:
+    """The run's metadata a pasph file stores (/pasph/metadata_json), parsed."""
+    raw = fh["pasph/metadata_json"][()]
+    try:
+        return json.loads(raw.decode("utf-8") if isinstance(raw, bytes) else str(raw))
+    except ValueError as exc:
+        raise SnapshotError(f"{path}: /pasph/metadata_json is not valid JSON: {exc}") from None
+
+
 def check_rank_files(f: h5py.File, path: str, metadata: dict) -> None:
     """A master's rank files must be parts of the same snapshot of the same run: their metadata's time,
     step, next output, initial totals and configuration equal the master's (a rank file swapped for one of
@@ -95,9 +104,8 @@ def check_rank_files(f: h5py.File, path: str, metadata: dict) -> None:
             seen.add(file)
             try:
                 with h5py.File(full, "r") as fh:
-                    raw = fh["pasph/metadata_json"][()]
-                theirs = json.loads(raw.decode("utf-8") if isinstance(raw, bytes) else str(raw))
-            except (OSError, KeyError, ValueError):
+                    theirs = stored_metadata(fh, full)
+            except (OSError, KeyError, SnapshotError):
                 raise SnapshotError(f"{path}: its rank file {file} has no readable pasph metadata") from None
             for key in RANK_FILE_IDENTITY:
                 if theirs.get(key) != metadata.get(key):
@@ -188,12 +196,7 @@ def _read_open(f: h5py.File, p: str, ctx: _Context, rows=None) -> Snapshot:
         ctx.item = "dataset /pasph/metadata_json"
         if "metadata_json" not in pg:
             raise SnapshotError(f"{p}: missing dataset /pasph/metadata_json")
-        raw = pg["metadata_json"][()]
-        text = raw.decode("utf-8") if isinstance(raw, bytes) else str(raw)
-        try:
-            metadata = json.loads(text)
-        except ValueError as exc:
-            raise SnapshotError(f"{p}: /pasph/metadata_json is not valid JSON: {exc}") from None
+        metadata = stored_metadata(f, p)
         if "box_size" in pg:
             ctx.item = "dataset /pasph/box_size"
             stored = np.asarray(pg["box_size"][()], dtype=np.float64).reshape(-1)

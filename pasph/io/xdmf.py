@@ -8,7 +8,6 @@ comoving), and every scalar (N) and vector (N x 3) dataset of the snapshot as a 
 Tensors (N x D x D: the smoothing tensor H) are left out: XDMF has no 2 x 2 tensor.  The datasets are referenced in
 the snapshot files, not copied (virtual datasets of multi-rank runs resolve through HDF5).
 """
-import json
 import os
 from xml.sax.saxutils import escape
 
@@ -16,8 +15,8 @@ import h5py
 import numpy as np
 
 from ..core.config import ConfigError
-from .snapshot import SnapshotError, check_virtual_sources
-from .snapshot_reader import check_rank_files
+from .snapshot import check_virtual_sources
+from .snapshot_reader import check_rank_files, stored_metadata
 
 SPECIES = {"PartType0": "gas", "PartType1": "dark_matter"}
 NUMBER_TYPES = {"f": "Float", "i": "Int", "u": "UInt"}
@@ -71,12 +70,7 @@ def _snapshot_grids(path, rel, counts):
     with h5py.File(path, "r") as fh:
         time = float(np.ravel(fh["Header"].attrs["Time"])[0])
         if "pasph/metadata_json" in fh:       # a rank file of another snapshot would be drawn as this one's
-            raw = fh["pasph/metadata_json"][()]
-            try:
-                metadata = json.loads(raw.decode("utf-8") if isinstance(raw, bytes) else str(raw))
-            except ValueError:
-                raise SnapshotError(f"{path}: /pasph/metadata_json is not valid JSON") from None
-            check_rank_files(fh, path, metadata)
+            check_rank_files(fh, path, stored_metadata(fh, path))
         for group, label in SPECIES.items():
             if group not in fh or "Coordinates" not in fh[group]:
                 continue

@@ -14,7 +14,8 @@ def errors_and_updates(run_scene, scene, sets, stepping):
 
 # ASPH's ideal-H correction relaxes H per step of the particle's own, so cold gas on long steps relaxes
 # less per unit time than on the global step: its L1 is up to ~8% higher
-@pytest.mark.parametrize("method, tolerance", [("sph", 1.05), ("asph", 1.12)])
+# ASPH's run is slow (17 s): its block-step path stays in the fast default with the Sod tube and the pancake
+@pytest.mark.parametrize("method, tolerance", [("sph", 1.05), pytest.param("asph", 1.12, marks=pytest.mark.slow)])
 def test_sedov_blast_on_block_steps_matches_the_global_step_at_a_third_of_the_updates(run_scene, method,
                                                                                        tolerance):
     sets = ["initial.n_side=48", f"smoothing.method={method}"]

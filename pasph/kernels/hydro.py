@@ -10,7 +10,7 @@ import math
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 from numba.extending import overload
 
 from .neighbours import min_image
@@ -304,8 +304,8 @@ def sph_pair_factors(kid, dim, norm, r, inv_r, r2, hi, hj, inv_hi, inv_hj, gfac_
 
 @njit(cache=True)
 def sph_slot_terms(h, pressure, rho, dim, norm, out):
-    """Per slot, once per force pass instead of once per pair: 1/h, C_D / h^(D+1) and P / rho^2 (0 in
-    the store's unused slots, where h and rho are 0)."""
+    """Per slot, once per force pass instead of once per pair: 1/h, C_D / h^(D+1), P / rho^2 (0 in
+    the store's unused slots, where h and rho are 0) and h."""
     for s in range(out.shape[0]):
         if h[s] > 0.0 and rho[s] > 0.0:
             inv_h = 1.0 / h[s]
@@ -314,6 +314,7 @@ def sph_slot_terms(h, pressure, rho, dim, norm, out):
             out[s, 2] = pressure[s] / (rho[s] * rho[s])
         else:
             out[s, 0] = out[s, 1] = out[s, 2] = 0.0
+        out[s, 3] = h[s]
 
 
 @njit(cache=True, inline="always")
@@ -512,72 +513,133 @@ def range_member(j, j_lo, j_hi, active):
 
 
 # The pair geometry, the one thing SPH and ASPH do differently in the force pass: a stub per piece and
-# its two implementations, chosen at compile time by the smoothing group's type (inlined: no call).
-def smoothing_slot_terms(smoothing, particles, dim, norm, out):
-    """Per slot, once per force pass: P / rho^2 in column 2, and SPH's 1/h and C_D / h^(D+1)."""
+# its two implementations, chosen at compile time by the type of the smoothing group (per pass and row)
+# or of the row's terms (per pair).  A pair piece reads its partner from one array, the pass's `slot`
+# table, and is inlined by Numba: a piece that took the group's arrays paid a reference count per array
+# and pair, and one left to LLVM a call per pair (each 2-5x on ASPH's loop).
+SLOT_P = 2          # P / rho^2, both schemes
+SLOT_H = 3          # SPH: h
+SLOT_DET = 3        # ASPH: det G, then M = G G, H and G, each D x D row-major (`slot_offsets`)
+SLOT_M = 4
+
+
+@njit(cache=True, inline="always")
+def slot_offsets(dim):
+    """ASPH's columns of M, H and G in the slot table: D^2 each, packed (a partner's row in few cache lines)."""
+    return SLOT_M, SLOT_M + dim * dim, SLOT_M + 2 * dim * dim
+
+
+def smoothing_slot_terms(smoothing, particles, dim, norm, tensor_average):
+    """The pass's per-slot table (once per pass instead of once per pair): P / rho^2 and SPH's 1/h,
+    C_D / h^(D+1) and h, or ASPH's det G, M, H and (`tensor_average`) G."""
 
 
 def smoothing_row_terms(smoothing, slot, i, dim, kappa):
-    """Row i's smoothing as scalars: SPH h_i, (kappa h_i)^2, 1/h_i, C_D / h_i^(D+1); ASPH M_i and H_i."""
+    """Row i's smoothing as scalars: SPH h_i, (kappa h_i)^2, 1/h_i, C_D / h_i^(D+1); ASPH M_i, H_i, det G_i."""
 
 
-def pair_gradients(smoothing, row, slot, scratch, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average):
+def pair_gradients(row, slot, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average):
     """(inside, r, 1/r, s, b, s_i, g_i, s_j, g_j): whether the pair is inside either support, and the
     pair's mean kernel gradient s b, i's own s_i g_i and j's own s_j g_j (j's at r_ji is minus it), each
-    a scale times a vector (SPH: f times r; ASPH: 1 times the gradient) so that SPH keeps its products."""
+    a scale times a vector (SPH: f times r; ASPH: 1 times the gradient) so that SPH keeps its products.
+    ASPH's `tensor_average` comes after, from `averaged_gradient`."""
 
 
-def pair_mu(smoothing, row, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, visc_length, eps2, dim):
+def averaged_gradient(row, slot, scratch, i, j, dx0, dx1, dx2, dim, kid, norm, sb, b0, b1, b2):
+    """`tensor_average`: the pair's mean gradient as that of one kernel of the mean smoothing (SPH has
+    it from its pair factors; ASPH: W(r, (G_i + G_j) / 2), in the scratch arrays)."""
+
+
+def pair_mu(row, slot, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, visc_length, eps2, dim):
     """mu_ij of an approaching pair: h_ij v.r / (r^2 + eps^2 h_ij^2) (SPH) or v . eta / (|eta|^2 + eps^2),
     eta = Hbar^-1 r (ASPH)."""
 
 
-def approach_speed(smoothing, vr_h, r, inv_r):
+def approach_speed(row, vr_h, r, inv_r):
     """3 v_ij . r_hat (negative when approaching), in each scheme's own product order."""
 
 
-def correction_products(smoothing, w, dx0, dx1, dx2, g0, g1, g2):
+def correction_products(row, w, dx0, dx1, dx2, g0, g1, g2):
     """The nine terms w r (x) g of the correction matrix C (SPH: g = r, the symmetric products once)."""
+
+
+def pair_scratch(smoothing):
+    """Scratch arrays of the tensor-averaged ASPH kernel (none for SPH)."""
 
 
 def is_scalar(smoothing):
     return smoothing.instance_class is ScalarSmoothing
 
 
+def is_scalar_row(row):
+    """SPH's row terms are four floats; ASPH's are two 9-tuples and det G."""
+    return isinstance(row, types.UniTuple) and isinstance(row.dtype, types.Float)
+
+
 @overload(smoothing_slot_terms)
-def _slot_terms(smoothing, particles, dim, norm, out):
+def _slot_terms(smoothing, particles, dim, norm, tensor_average):
     if is_scalar(smoothing):
-        def scalar(smoothing, particles, dim, norm, out):
+        def scalar(smoothing, particles, dim, norm, tensor_average):
+            out = np.empty((particles.rho.shape[0], 4))
             sph_slot_terms(smoothing.h, particles.pressure, particles.rho, dim, norm, out)
+            return out
         return scalar
 
-    def tensor(smoothing, particles, dim, norm, out):
+    def tensor(smoothing, particles, dim, norm, tensor_average):
         rho, pressure = particles.rho, particles.pressure
-        for s in range(out.shape[0]):
-            out[s, 0] = out[s, 1] = 0.0
-            out[s, 2] = pressure[s] / (rho[s] * rho[s]) if rho[s] > 0.0 else 0.0
+        out = np.empty((rho.shape[0], SLOT_M + 3 * dim * dim))
+        tensor_slot_terms(smoothing.mten, smoothing.hten, smoothing.gten, smoothing.det_g, pressure, rho, dim,
+                          tensor_average, out)
+        return out
     return tensor
+
+
+@njit(cache=True)
+def tensor_slot_terms(mten, hten, gten, det_g, pressure, rho, dim, with_g, out):
+    """ASPH's slot table (zeros beyond `dim`; G only `with_g`)."""
+    m_at, h_at, g_at = slot_offsets(dim)
+    for s in range(out.shape[0]):
+        out[s, 0] = out[s, 1] = 0.0
+        out[s, SLOT_P] = pressure[s] / (rho[s] * rho[s]) if rho[s] > 0.0 else 0.0
+        out[s, SLOT_DET] = det_g[s]
+        for a in range(dim):
+            for b in range(dim):
+                out[s, m_at + dim * a + b] = mten[s, a, b]
+                out[s, h_at + dim * a + b] = hten[s, a, b]
+                out[s, g_at + dim * a + b] = gten[s, a, b] if with_g else 0.0
 
 
 @overload(smoothing_row_terms)
 def _row_terms(smoothing, slot, i, dim, kappa):
     if is_scalar(smoothing):
         def scalar(smoothing, slot, i, dim, kappa):
-            hi = smoothing.h[i]
+            hi = slot[i, SLOT_H]
             return hi, (kappa * hi) ** 2, slot[i, 0], slot[i, 1]
         return scalar
 
     def tensor(smoothing, slot, i, dim, kappa):
-        return (tensor_components(smoothing.mten, i, dim), tensor_components(smoothing.hten, i, dim))
+        m_at, h_at, _ = slot_offsets(dim)
+        return (slot_tensor(slot, i, m_at, dim), slot_tensor(slot, i, h_at, dim), slot[i, SLOT_DET])
     return tensor
 
 
-@overload(pair_gradients)
-def _pair_gradients(smoothing, row, slot, scratch, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average):
-    if is_scalar(smoothing):
-        def scalar(smoothing, row, slot, scratch, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average):
+@njit(cache=True, inline="always")
+def slot_tensor(slot, i, start, dim):
+    """The D x D tensor stored from column `start` of row i, as nine components (zeros beyond D)."""
+    y_axis = dim > 1
+    z_axis = dim > 2
+    return (slot[i, start], slot[i, start + 1] if y_axis else 0.0, slot[i, start + 2] if z_axis else 0.0,
+            slot[i, start + dim] if y_axis else 0.0, slot[i, start + dim + 1] if y_axis else 0.0,
+            slot[i, start + 5] if z_axis else 0.0, slot[i, start + 6] if z_axis else 0.0,
+            slot[i, start + 7] if z_axis else 0.0, slot[i, start + 8] if z_axis else 0.0)
+
+
+@overload(pair_gradients, inline="always")
+def _pair_gradients(row, slot, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average):
+    if is_scalar_row(row):
+        def scalar(row, slot, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average):
             hi, si2, inv_hi, gfac_i = row
-            hj = smoothing.h[j]
+            hj = slot[j, SLOT_H]
             sj2 = (kappa * hj) ** 2
             if (r2 >= si2 and r2 >= sj2) or r2 == 0.0:
                 return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
@@ -588,71 +650,78 @@ def _pair_gradients(smoothing, row, slot, scratch, i, j, dx0, dx1, dx2, r2, dim,
             return True, r, inv_r, fbar, dx0, dx1, dx2, fi, dx0, dx1, dx2, fj, dx0, dx1, dx2
         return scalar
 
-    def tensor(smoothing, row, slot, scratch, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average):
+    def tensor(row, slot, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average):
         if r2 == 0.0:
             return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
         r = math.sqrt(r2)
         a00, a01, a02, a10, a11, a12, a20, a21, a22 = row[0]
-        mten, det_g = smoothing.mten, smoothing.det_g
-        # M r of each member, and |G r|^2 = r . M r
+        # M r of each member, and |G r|^2 = r . M r (the zeros beyond the dimension drop out)
         mi0, mi1, mi2 = tensor_times(a00, a01, a02, a10, a11, a12, a20, a21, a22, dx0, dx1, dx2)
         qi2 = mi0 * dx0 + mi1 * dx1 + mi2 * dx2
-        mj0 = mten[j, 0, 0] * dx0
+        mj0 = slot[j, SLOT_M] * dx0
         mj1 = 0.0
         mj2 = 0.0
         if dim > 1:
-            mj0 += mten[j, 0, 1] * dx1
-            mj1 = mten[j, 1, 0] * dx0 + mten[j, 1, 1] * dx1
+            mj0 += slot[j, SLOT_M + 1] * dx1
+            mj1 = slot[j, SLOT_M + dim] * dx0 + slot[j, SLOT_M + dim + 1] * dx1
         if dim > 2:
-            mj0 += mten[j, 0, 2] * dx2
-            mj1 += mten[j, 1, 2] * dx2
-            mj2 = mten[j, 2, 0] * dx0 + mten[j, 2, 1] * dx1 + mten[j, 2, 2] * dx2
+            mj0 += slot[j, SLOT_M + 2] * dx2
+            mj1 += slot[j, SLOT_M + 5] * dx2
+            mj2 = slot[j, SLOT_M + 6] * dx0 + slot[j, SLOT_M + 7] * dx1 + slot[j, SLOT_M + 8] * dx2
         qj2 = mj0 * dx0 + mj1 * dx1 + mj2 * dx2
         kappa2 = kappa * kappa
         if qi2 >= kappa2 and qj2 >= kappa2:
             return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-        fi = gradient_factor(kid, dim, norm, det_g[i], qi2, kappa2)
-        fj = gradient_factor(kid, dim, norm, det_g[j], qj2, kappa2)
+        fi = gradient_factor(kid, dim, norm, row[2], qi2, kappa2)
+        fj = gradient_factor(kid, dim, norm, slot[j, SLOT_DET], qj2, kappa2)
         gi0, gi1, gi2 = fi * mi0, fi * mi1, fi * mi2
         gj0, gj1, gj2 = fj * mj0, fj * mj1, fj * mj2
-        if tensor_average:
-            dx, gbar, hinv, gmean, eta = scratch
-            dx[0], dx[1], dx[2] = dx0, dx1, dx2
-            for a in range(dim):
-                for b in range(dim):
-                    gmean[a, b] = 0.5 * (smoothing.gten[i, a, b] + smoothing.gten[j, a, b])
-            det_mean = inverse_small(gmean, dim, hinv)
-            aniso_gradient(kid, dim, norm, gmean, det_mean, dx, gbar, eta)
-            gb0, gb1, gb2 = gbar[0], gbar[1], gbar[2]
-        else:
-            gb0, gb1, gb2 = 0.5 * (gi0 + gj0), 0.5 * (gi1 + gj1), 0.5 * (gi2 + gj2)
+        gb0, gb1, gb2 = 0.5 * (gi0 + gj0), 0.5 * (gi1 + gj1), 0.5 * (gi2 + gj2)
         return True, r, 0.0, 1.0, gb0, gb1, gb2, 1.0, gi0, gi1, gi2, 1.0, gj0, gj1, gj2
     return tensor
 
 
-@overload(pair_mu)
-def _pair_mu(smoothing, row, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, visc_length, eps2, dim):
-    if is_scalar(smoothing):
-        def scalar(smoothing, row, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, visc_length, eps2, dim):
-            return sph_mu(visc_length, row[0], smoothing.h[j], vr_h, r2, eps2)
+@overload(averaged_gradient)
+def _averaged_gradient(row, slot, scratch, i, j, dx0, dx1, dx2, dim, kid, norm, sb, b0, b1, b2):
+    if is_scalar_row(row):
+        return lambda row, slot, scratch, i, j, dx0, dx1, dx2, dim, kid, norm, sb, b0, b1, b2: (sb, b0, b1, b2)
+
+    def tensor(row, slot, scratch, i, j, dx0, dx1, dx2, dim, kid, norm, sb, b0, b1, b2):
+        dx, gbar, hinv, gmean, eta = scratch
+        g_at = slot_offsets(dim)[2]
+        dx[0], dx[1], dx[2] = dx0, dx1, dx2
+        for a in range(dim):
+            for b in range(dim):
+                gmean[a, b] = 0.5 * (slot[i, g_at + dim * a + b] + slot[j, g_at + dim * a + b])
+        det_mean = inverse_small(gmean, dim, hinv)
+        aniso_gradient(kid, dim, norm, gmean, det_mean, dx, gbar, eta)
+        return 1.0, gbar[0], gbar[1], gbar[2]
+    return tensor
+
+
+@overload(pair_mu, inline="always")
+def _pair_mu(row, slot, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, visc_length, eps2, dim):
+    if is_scalar_row(row):
+        def scalar(row, slot, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, visc_length, eps2, dim):
+            return sph_mu(visc_length, row[0], slot[j, SLOT_H], vr_h, r2, eps2)
         return scalar
 
-    def tensor(smoothing, row, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, visc_length, eps2, dim):
+    def tensor(row, slot, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, visc_length, eps2, dim):
         # eta_ij = Hbar^-1 r in support-2h units; mu = v . eta / (|eta|^2 + eps^2)
         h00, h01, h02, h10, h11, h12, h20, h21, h22 = row[1]
-        hten = smoothing.hten
-        b00 = 0.5 * (h00 + hten[j, 0, 0]) * visc_length
+        at = slot_offsets(dim)[1]
+        b00 = 0.5 * (h00 + slot[j, at]) * visc_length
         b01 = b02 = b10 = b11 = b12 = b20 = b21 = b22 = 0.0
         if dim > 1:
-            b01 = 0.5 * (h01 + hten[j, 0, 1]) * visc_length
-            b10 = 0.5 * (h10 + hten[j, 1, 0]) * visc_length
-            b11 = 0.5 * (h11 + hten[j, 1, 1]) * visc_length
+            b01 = 0.5 * (h01 + slot[j, at + 1]) * visc_length
+            b10 = 0.5 * (h10 + slot[j, at + dim]) * visc_length
+            b11 = 0.5 * (h11 + slot[j, at + dim + 1]) * visc_length
         if dim > 2:
-            b02 = 0.5 * (h02 + hten[j, 0, 2]) * visc_length
-            b12 = 0.5 * (h12 + hten[j, 1, 2]) * visc_length
-            b20 = 0.5 * (h20 + hten[j, 2, 0]) * visc_length
-            b21 = 0.5 * (h21 + hten[j, 2, 1]) * visc_length
-            b22 = 0.5 * (h22 + hten[j, 2, 2]) * visc_length
+            b02 = 0.5 * (h02 + slot[j, at + 2]) * visc_length
+            b12 = 0.5 * (h12 + slot[j, at + 5]) * visc_length
+            b20 = 0.5 * (h20 + slot[j, at + 6]) * visc_length
+            b21 = 0.5 * (h21 + slot[j, at + 7]) * visc_length
+            b22 = 0.5 * (h22 + slot[j, at + 8]) * visc_length
         e0, e1, e2 = inverse_times(b00, b01, b02, b10, b11, b12, b20, b21, b22, dim, dx0, dx1, dx2)
         ve = 0.0 + e0 * (dv0 + hubble * dx0)
         eta2 = 0.0 + e0 * e0
@@ -667,28 +736,24 @@ def _pair_mu(smoothing, row, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble, 
 
 
 @overload(approach_speed)
-def _approach_speed(smoothing, vr_h, r, inv_r):
-    if is_scalar(smoothing):
-        return lambda smoothing, vr_h, r, inv_r: 3.0 * vr_h * inv_r
-    return lambda smoothing, vr_h, r, inv_r: 3.0 * vr_h / r
+def _approach_speed(row, vr_h, r, inv_r):
+    if is_scalar_row(row):
+        return lambda row, vr_h, r, inv_r: 3.0 * vr_h * inv_r
+    return lambda row, vr_h, r, inv_r: 3.0 * vr_h / r
 
 
 @overload(correction_products)
-def _correction_products(smoothing, w, dx0, dx1, dx2, g0, g1, g2):
-    if is_scalar(smoothing):
-        def scalar(smoothing, w, dx0, dx1, dx2, g0, g1, g2):
+def _correction_products(row, w, dx0, dx1, dx2, g0, g1, g2):
+    if is_scalar_row(row):
+        def scalar(row, w, dx0, dx1, dx2, g0, g1, g2):
             p01, p02, p12 = w * dx0 * dx1, w * dx0 * dx2, w * dx1 * dx2
             return w * dx0 * dx0, p01, p02, p01, w * dx1 * dx1, p12, p02, p12, w * dx2 * dx2
         return scalar
 
-    def tensor(smoothing, w, dx0, dx1, dx2, g0, g1, g2):
+    def tensor(row, w, dx0, dx1, dx2, g0, g1, g2):
         return (w * dx0 * g0, w * dx0 * g1, w * dx0 * g2, w * dx1 * g0, w * dx1 * g1, w * dx1 * g2,
                 w * dx2 * g0, w * dx2 * g1, w * dx2 * g2)
     return tensor
-
-
-def pair_scratch(smoothing):
-    """Scratch arrays of the tensor-averaged ASPH kernel (none for SPH)."""
 
 
 @overload(pair_scratch)
@@ -730,8 +795,7 @@ def pair_forces(smoothing, particles, sums, settings, pairs, row_lo, row_hi, row
     norm = NORM[kid, dim - 1]
     y_axis = dim > 1
     z_axis = dim > 2
-    slot = np.empty((rho.shape[0], 3))
-    smoothing_slot_terms(smoothing, particles, dim, norm, slot)
+    slot = smoothing_slot_terms(smoothing, particles, dim, norm, tensor_average)
     scratch = pair_scratch(smoothing)
     if row_hi <= row_lo:
         return
@@ -740,7 +804,7 @@ def pair_forces(smoothing, particles, sums, settings, pairs, row_lo, row_hi, row
         i = ii if rows is None else rows[ii]
         mi = mass[i]
         row = smoothing_row_terms(smoothing, slot, i, dim, kappa)
-        pi_term = slot[i, 2]
+        pi_term = slot[i, SLOT_P]
         xi0, xi1, xi2 = pos[i, 0], (pos[i, 1] if y_axis else 0.0), (pos[i, 2] if z_axis else 0.0)
         vi0, vi1, vi2 = vel[i, 0], (vel[i, 1] if y_axis else 0.0), (vel[i, 2] if z_axis else 0.0)
         ax = 0.0
@@ -766,9 +830,12 @@ def pair_forces(smoothing, particles, sums, settings, pairs, row_lo, row_hi, row
             r2 = dx0 * dx0 + dx1 * dx1 + dx2 * dx2
             # the pair's mean gradient sb b, i's own si (gi0, gi1, gi2) and j's own sj (gj0, gj1, gj2)
             inside, r, inv_r, sb, b0, b1, b2, si, gi0, gi1, gi2, sj, gj0, gj1, gj2 = pair_gradients(
-                smoothing, row, slot, scratch, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average)
+                row, slot, i, j, dx0, dx1, dx2, r2, dim, kid, norm, kappa, tensor_average)
             if not inside:
                 continue
+            if tensor_average:
+                sb, b0, b1, b2 = averaged_gradient(row, slot, scratch, i, j, dx0, dx1, dx2, dim, kid, norm,
+                                                   sb, b0, b1, b2)
             dv0 = vi0 - vel[j, 0]
             dv1 = vi1 - vel[j, 1] if y_axis else 0.0
             dv2 = vi2 - vel[j, 2] if z_axis else 0.0
@@ -776,17 +843,17 @@ def pair_forces(smoothing, particles, sums, settings, pairs, row_lo, row_hi, row
             visc = 0.0
             vr_h = vr + hubble * r2        # physical approach speed x r
             if vr_h < 0.0:
-                mu = pair_mu(smoothing, row, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble,
+                mu = pair_mu(row, slot, j, dx0, dx1, dx2, dv0, dv1, dv2, r2, vr_h, hubble,
                              settings.visc_length, settings.eps2, dim)
                 visc = monaghan_pi(mu, alpha[i], alpha[j], balsara[i], balsara[j], cs[i], cs[j], rho[i], rho[j],
                                    settings.alpha_beta_ratio)
                 if unheated == UNHEATED_INVISCID and heat[i] + heat[j] == 0.0:
                     visc = 0.0
-                v_sig = cs[i] + cs[j] - approach_speed(smoothing, vr_h, r, inv_r)
+                v_sig = cs[i] + cs[j] - approach_speed(row, vr_h, r, inv_r)
             else:
                 v_sig = cs[i] + cs[j]
             mj = mass[j]
-            pj_term = slot[j, 2]
+            pj_term = slot[j, SLOT_P]
             q_press = pi_term + pj_term
             g = (q_press + visc) * sb
             gv = sb * (b0 * dv0 + b1 * dv1 + b2 * dv2)
@@ -818,7 +885,7 @@ def pair_forces(smoothing, particles, sums, settings, pairs, row_lo, row_hi, row
                 l21 -= wi * dv2 * gi1
                 l22 -= wi * dv2 * gi2
                 if want_gradient > 1:
-                    p00, p01, p02, p10, p11, p12, p20, p21, p22 = correction_products(smoothing, wi, dx0, dx1, dx2,
+                    p00, p01, p02, p10, p11, p12, p20, p21, p22 = correction_products(row, wi, dx0, dx1, dx2,
                                                                                       gi0, gi1, gi2)
                     c00 -= p00
                     c01 -= p01

@@ -13,7 +13,8 @@ come as one dict per section (the sections of `pasph scenes NAME`), or `sets=["s
 import inspect
 import os
 
-from .cli import check_no_clobber, make_output_dir, output_lock, overrides_from_sets
+from .cli import (check_no_clobber, clear_other_run, make_output_dir, output_lock, overrides_from_sets,
+                  own_run_directory)
 from .core.config import ConfigError
 from .core.config import build_schema, check_cross_fields, merge, resolve
 from .core.kinematic import KinematicRun
@@ -105,7 +106,8 @@ class Simulation:
 
     def run(self, out, force=False):
         """Run to the end, writing snapshots, summary.json and run.log into `out`; returns the summary.
-        A Simulation runs once; a restart does not write into its snapshot's own run without force=True."""
+        A Simulation runs once; a restart does not write into its snapshot's own run without force=True,
+        and a run into a folder holding another run's files is refused (force=True removes them first)."""
         if self._ran:
             raise ConfigError("run", "this Simulation has run: build a new one (or from_snapshot) to run again")
         if self._snapshot is not None:
@@ -116,6 +118,8 @@ class Simulation:
             self._driver.preflight()
         make_output_dir(out, self.comm)
         with output_lock(out, self.comm):
+            if self._snapshot is None or not own_run_directory(self._snapshot, out):
+                clear_other_run(out, self.comm, force)
             return self._driver.run(out)
 
     def _fields(self, particles):

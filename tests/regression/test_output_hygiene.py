@@ -48,3 +48,25 @@ def test_refused_on_two_ranks_in_one_line(tmp_path, capsys):
     assert run(out, capsys)[0] == 0
     done = pasph("run", "sod1d", "--out", out, "--quiet", ranks=2, sets=SETS)
     refused(done, "--out", "another run's files")
+
+
+def test_the_python_api_keeps_the_same_rule(tmp_path, capsys):
+    """Simulation.run(out): a folder holding another run's files is refused (ConfigError, the files kept);
+    force=True removes them first; a restart into its own run still overwrites its later outputs."""
+    import pytest
+
+    from pasph.api import Simulation
+    from pasph.core.config import ConfigError
+
+    out = tmp_path / "out"
+    assert run(out, capsys)[0] == 0
+    later = (out / "snapshot_0003.h5").read_bytes()
+    short = ["time.t_end=0.005", "initial.n_dense=50", "output.snapshots=2"]
+    with pytest.raises(ConfigError, match="another run's files"):
+        Simulation.from_scene("sod1d", sets=short).run(str(out))
+    assert (out / "snapshot_0003.h5").read_bytes() == later
+    Simulation.from_scene("sod1d", sets=short).run(str(out), force=True)
+    assert sorted(n for n in os.listdir(out) if n.startswith("snapshot_")) == ["snapshot_0000.h5", "snapshot_0001.h5"]
+    restart = Simulation.from_snapshot(str(out / "snapshot_0000.h5"))
+    restart.run(str(out), force=True)           # its own run: overwrites snapshot_0001 only
+    assert (out / "snapshot_0001.h5").exists()

@@ -11,7 +11,7 @@ END = "## Conventions"
 
 def tables():
     parts = ["", schema_table(BASE_SCHEMA),
-             "\nSections a scene has only when it declares that physics (`gravity`, `cosmology`, `shock_tracking`):\n",
+             "\nSections a scene has only when it declares that physics (`gravity`, `cosmology`, `shock_tracking`, `external_gravity`, `cooling`):\n",
              schema_table(PHYSICS_SCHEMA)]
     for name in sorted(SCENES):
         cls = SCENES[name]

@@ -131,7 +131,8 @@ def test_two_rank_snapshot_is_per_rank_files_joined_by_a_virtual_dataset(tmp_pat
 
 
 @needs_mpiexec
-@pytest.mark.parametrize("method", ["sph", "asph"])
+# SPH's empty ranks run in the slow set: the slabs and the migration into them are the scheme's alike
+@pytest.mark.parametrize("method", [pytest.param("sph", marks=pytest.mark.slow), "asph"])
 def test_ranks_with_no_particles_run_correctly(tmp_path, method):
     """Gas in half the periodic box, slabs held still: the ranks over the vacuum start with no particle
     and fill as the gas expands into them; the run equals the 1-rank one, which matches the exact solution."""

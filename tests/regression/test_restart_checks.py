@@ -98,7 +98,7 @@ def test_bad_fields_are_refused_before_the_first_step(runs, tmp_path, ranks, how
     refused(pasph("run", str(snap), "--out", str(tmp_path / "x"), ranks=ranks), words)
 
 
-@pytest.mark.parametrize("ranks", RANKS)
+@pytest.mark.parametrize("ranks", RANKS[-1:])       # the restart directory's rule is rank-blind: the largest
 def test_a_restart_does_not_clobber_its_run(runs, tmp_path, ranks):
     run = copy_run(runs, "sod1d", tmp_path)
     later = (run / "snapshot_0002.h5").read_bytes()

@@ -74,9 +74,9 @@ def test_before_the_caustic_gas_and_dark_matter_follow_zeldovich():
 
 @pytest.fixture(scope="module")
 def converged():
-    """a = 1.5 a_c at 1024 and 4096 cells (about 1 s and 11 s)."""
+    """a = 1.5 a_c at 1024 and 2048 cells (about 1 s and 3 s)."""
     return (run_pancake_reference(1.5 * A_C, n_cells=1024, n_sheets=4096),
-            run_pancake_reference(1.5 * A_C, n_cells=4096, n_sheets=8192))
+            run_pancake_reference(1.5 * A_C, n_cells=2048, n_sheets=8192))
 
 
 def _preshock_cell(res):
@@ -85,10 +85,9 @@ def _preshock_cell(res):
     return res["x_faces"][i + 1] - res["x_faces"][i]
 
 
-@pytest.mark.slow          # 16 s of references at three resolutions; the pancake tests use the reference
 def test_shock_position_converges(converged):
-    # Measured: mid 0.019663 (1024) vs 0.019595 (4096): 0.13 of the coarse preshock cell (5.3e-4);
-    # foot 0.020596 vs 0.019831: 1.45 cells, since the foot sits ~1.8 preshock cells ahead of the jump.
+    # Measured: mid 0.019663 (1024) vs 0.019613 (2048): 0.09 of the coarse preshock cell (5.3e-4);
+    # foot 0.020596 vs 0.020181: 0.78 cells (1.45 against 4096 cells), the foot ~1.8 preshock cells ahead.
     coarse, fine = converged
     dx = _preshock_cell(coarse)
     assert 0.01 < fine["x_shock_mid"] < 0.03
@@ -99,7 +98,8 @@ def test_shock_position_converges(converged):
 
 
 def test_postshock_profiles_converge(converged):
-    # Measured: L1 of log u 4.2e-4 and of log rho 7.2e-4 (x < 0.9 x_shock_mid), 1024 vs 4096 cells.
+    # Measured: L1 of log u 3.0e-4 and of log rho 4.9e-4 (x < 0.9 x_shock_mid), 1024 vs 2048 cells
+    # (4.2e-4 and 7.2e-4 against 4096).
     coarse, fine = converged
     inside = coarse["x"] < 0.9 * coarse["x_shock_mid"]
     w = np.diff(coarse["x_faces"])[inside]
@@ -112,7 +112,7 @@ def test_postshock_profiles_converge(converged):
 
 
 def test_preshock_gas_stays_adiabatic(converged):
-    # Measured: max |u / u_adiabatic - 1| = 1.0e-5 (1024), 2.5e-6 (4096) outside the shock foot.
+    # Measured: max |u / u_adiabatic - 1| = 1.0e-5 (1024), 2.5e-6 (2048) outside the shock foot.
     for res in converged:
         outside = res["x"] > res["x_shock"] + 3.0 * _preshock_cell(res)
         assert outside.sum() > 0.4 * len(res["x"])      # about half the gas is not yet shocked

@@ -5,7 +5,10 @@ import os
 
 import numpy as np
 
+from ..io.datasets import FIELDS as DATASETS
 from ..io.snapshot import SnapshotError
+from ..io.snapshot_writer import WRITTEN_GROUPS
+from ..physics.modules import PHYSICS_MODULES
 from .config import ConfigError
 from .fields import restart_checks
 
@@ -38,6 +41,7 @@ def check_restart(path, snap, scene, cfg):
     loss = meta.get("viscous_loss", 0.0)
     if not (isinstance(loss, (int, float)) and math.isfinite(loss)):
         raise ConfigError("restart", f"{path}: its metadata's viscous_loss is not a finite number")
+    check_restart_contents(path, snap, scene)
     checks = restart_checks()        # each declared field's (core/fields.py): finite, or finite and > 0
     for species in ("PartType0", "PartType1"):
         fields = snap.species.get(species)
@@ -56,6 +60,33 @@ def check_restart(path, snap, scene, cfg):
         if n and len(np.unique(fields["ParticleIDs"])) != n:
             raise ConfigError("restart", f"{path}: {species}/ParticleIDs has duplicate ids")
         check_inside_box(path, species, fields.get("Coordinates"), scene, cfg)
+
+
+def check_restart_contents(path, snap, scene):
+    """Every group and dataset of a restart's snapshot is one the run reads, or the restart is refused in
+    one line naming it (a restart must not drop data): the groups pasph writes, the gas and the particle
+    types of the scene's modules (dark matter: PartType1), and in each only datasets pasph declares
+    (gas: any particle field of any scheme or module, and the temperatures; a module's own particles: the
+    datasets it reads)."""
+    own = {"PartType0": set(DATASETS)}
+    for name in scene.physics:
+        module = PHYSICS_MODULES.get(name)
+        if module is not None:
+            own.update({species: set(datasets) for species, datasets in module.species.items()})
+    for group in snap.extra.get("groups", ()):
+        if group.startswith("PartType") and group not in own:
+            count = len(snap.species.get(group, {}).get("ParticleIDs", ()))
+            held = f"holds {count} particles, which" if count else "is a particle type"
+            raise ConfigError("restart", f"{path}: {group} {held} {scene.name} does not carry: a restart would lose "
+                              "them")
+        if not group.startswith("PartType") and group not in WRITTEN_GROUPS:
+            raise ConfigError("restart", f"{path}: group {group} is not one pasph writes or reads: a restart would "
+                              "lose it (remove it)")
+    for species, datasets in snap.species.items():
+        unknown = sorted(set(datasets) - own.get(species, set()))
+        if unknown:
+            raise ConfigError("restart", f"{path}: {species}/{unknown[0]} is not a field pasph reads: a restart "
+                              "would lose it (remove it)")
 
 
 def check_inside_box(path, species, pos, scene, cfg):

@@ -205,6 +205,7 @@ def _read_open(f: h5py.File, p: str, ctx: _Context, rows=None) -> Snapshot:
 
     if metadata:
         check_rank_files(f, p, metadata)
+    extra["groups"] = sorted(f.keys())
     species: dict[str, dict[str, np.ndarray]] = {}
     for index in range(max(len(num_part), 1)):
         sname = f"PartType{index}"
@@ -244,6 +245,9 @@ def _read_open(f: h5py.File, p: str, ctx: _Context, rows=None) -> Snapshot:
                         f"{p}: /{sname}/{name} has {data.shape[1]} components, "
                         f"fewer than the dimension {dimension}"
                     )
+                if np.any(data[:, dimension:] != 0):
+                    raise SnapshotError(f"{p}: /{sname}/{name} has non-zero components beyond the dimension "
+                                        f"{dimension}, which a {dimension}D run would lose")
                 data = np.ascontiguousarray(data[:, :dimension])
             fields[name] = data
         required = REQUIRED_FIELDS.get(sname, REQUIRED_FIELDS["default"])

@@ -18,6 +18,10 @@ from pasph.core.units import UnitSystem
 from pasph.io.datasets import (_PARAM_VALUE_MAX, FIELDS, FORMAT_VERSION, NUM_PART_TYPES, REQUIRED_FIELDS,
                                FieldSpec)
 
+# The top-level groups a snapshot holds besides its PartTypeN (a restart refuses any other: it would lose it).
+WRITTEN_GROUPS = ("Header", "Units", "InternalCodeUnits", "Code", "Cosmology", "HydroScheme", "Parameters",
+                  "Policy", "SubgridScheme", "pasph", "Cells")
+
 def _pasph_version() -> str:
     try:
         from importlib.metadata import PackageNotFoundError, version

@@ -442,8 +442,9 @@ def hydro_forces(smoothing, particles, sums, settings, pairs, n_local, threads=1
                        s.dudt_lost, rows)
     curl = np.zeros((n_local, 3))      # |curl v| needs its components summed first
     pair_sums = PairSums(s.acc, s.dudt, s.divv, curl, s.vsig, s.vgrad, s.vcorr, s.dudt_lost)
+    slot = slot_table(smoothing, p, settings)          # once per pass, shared by the threads' ranges
     chunks = row_chunks(pairs.offsets, n_local, threads, rows)
-    run_chunks(lambda c: pair_forces(smoothing, p, pair_sums, settings, pairs, *chunks[c], rows, active),
+    run_chunks(lambda c: pair_forces(smoothing, p, pair_sums, settings, pairs, slot, *chunks[c], rows, active),
                len(chunks))
     finish_velocity_derivatives(n_local, dim, p.rho, settings.want_gradient, s.divv, curl, s.curlv, s.vgrad,
                                 s.vcorr, rows)
@@ -773,10 +774,17 @@ def add_outer(t, i, dim, w, a0, a1, a2, b0, b1, b2):
             t[i, p, q] += w * a[p] * b[q]
 
 
+@njit(cache=True)
+def slot_table(smoothing, particles, settings):
+    """The force pass's per-slot table (`smoothing_slot_terms`), built once per pass."""
+    return smoothing_slot_terms(smoothing, particles, settings.dim, NORM[settings.kid, settings.dim - 1],
+                                settings.tensor_average)
+
+
 @njit(cache=True, nogil=True)
-def pair_forces(smoothing, particles, sums, settings, pairs, row_lo, row_hi, rows=None, active=None):
+def pair_forces(smoothing, particles, sums, settings, pairs, slot, row_lo, row_hi, rows=None, active=None):
     """`hydro_forces` over the rows [row_lo, row_hi), SPH or ASPH by the type of `smoothing`: the pair
-    geometry (`pair_gradients`, `pair_mu`) is the only difference.  Vectors and the sums are held as scalar
+    geometry (`pair_gradients`, `pair_mu`, reading the pass's `slot_table`) is the only difference.  Vectors and the sums are held as scalar
     components (registers, not memory: 1.3x on this loop).  Sums the velocity gradient (`want_gradient` >= 1;
     ASPH always) or div v and the curl's components, un-normalised; `finish_velocity_derivatives` divides.
     Block steps: `rows` (the active slots, ascending; [row_lo, row_hi) are positions in it) and `active` (1 on
@@ -795,10 +803,9 @@ def pair_forces(smoothing, particles, sums, settings, pairs, row_lo, row_hi, row
     norm = NORM[kid, dim - 1]
     y_axis = dim > 1
     z_axis = dim > 2
-    slot = smoothing_slot_terms(smoothing, particles, dim, norm, tensor_average)
-    scratch = pair_scratch(smoothing)
     if row_hi <= row_lo:
         return
+    scratch = pair_scratch(smoothing)
     j_lo, j_hi = range_slots(rows, row_lo, row_hi)
     for ii in range(row_lo, row_hi):
         i = ii if rows is None else rows[ii]

@@ -59,13 +59,12 @@ def equilibrium(T, y):
     gamma_hep = 5.68e-12 * sq * np.exp(-631515.0 / T) * damp
     h0 = alpha_hp / (alpha_hp + gamma_h0)
     hp = 1.0 - h0
-    # He0 : He+ : He++ = (alpha_He+ + alpha_d) / Gamma_He0 : 1 : Gamma_He+ / alpha_He++
-    # (written with the ratios that stay finite at low T)
+    # He0 : He+ : He++ = (alpha_He+ + alpha_d) / Gamma_He0 : 1 : Gamma_He+ / alpha_He++ (Gamma_He0 held
+    # above 1e-300, where exp(-285335 / T) underflows: the ratio stays finite, ~1e290, down to 10 K)
     r0 = (alpha_hep + alpha_d) / np.maximum(gamma_he0, 1e-300)
     r2 = gamma_hep / alpha_hepp
     hep = y / (1.0 + r0 + r2)
-    he0 = np.where(np.isfinite(r0), y * r0 / (1.0 + r0 + r2), y)
-    hep = np.where(np.isfinite(r0), hep, 0.0)
+    he0 = hep * r0
     hepp = hep * r2
     e = hp + hep + 2.0 * hepp
     return h0, hp, he0, hep, hepp, e

@@ -22,6 +22,8 @@ DARK_MATTER_FIELDS = {"Coordinates": "pos", "Velocities": "vel", "Masses": "mass
 
 @physics_module("dark_matter")
 class DarkMatter(PhysicsModule):
+    species = {"PartType1": tuple(DARK_MATTER_FIELDS)}
+
     def __init__(self, cfg, dimension):
         super().__init__(cfg, dimension)
         if "gravity" not in cfg.values:

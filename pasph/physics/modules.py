@@ -32,6 +32,7 @@ class PhysicsModule:
     writes them as their own particle type and adds them to the totals, through the hooks below."""
     summary_key = ""
     collisionless = None          # this rank's Particles of a gravity-only species the module owns, or None
+    species = {}                  # {"PartTypeN": the datasets a restart reads} of the module's own particles
 
     def __init__(self, cfg, dimension):
         self.cfg = cfg

@@ -125,7 +125,9 @@ def test_positions_outside_the_box_are_refused(runs, tmp_path, ranks):
     run = copy_run(runs, "sod1d", tmp_path)
     snap = run / "snapshot_0001.h5"
     with h5py.File(snap, "r+") as fh:
-        fh["PartType0/Coordinates"][...] = fh["PartType0/Coordinates"][()] - 1.0
+        pos = fh["PartType0/Coordinates"][()]
+        pos[:, 0] -= 1.0
+        fh["PartType0/Coordinates"][...] = pos
     refused(pasph("run", str(snap), "--out", str(tmp_path / "x"), ranks=ranks), "axis 0", "outside", "box [0, 2]")
 
 
@@ -153,3 +155,47 @@ def test_a_rank_file_of_a_later_snapshot_is_named_not_run(runs, tmp_path, ranks)
     assert not (tmp_path / "re").exists()
     if ranks == 1:
         refused(pasph("export", "xdmf", str(run)), *words)
+
+
+def add_particle_type(fh, name, n):
+    group = fh.create_group(name)
+    group["Coordinates"] = np.zeros((n, 3))
+    group["Coordinates"][:, 0] = 0.5
+    group["Velocities"] = np.zeros((n, 3))
+    group["Masses"] = np.ones(n)
+    group["ParticleIDs"] = np.arange(10 ** 6, 10 ** 6 + n)
+    header = fh["Header"].attrs
+    counts = np.zeros(max(len(header["NumPart_ThisFile"]), int(name[8:]) + 1), dtype=np.int64)
+    counts[: len(header["NumPart_ThisFile"])] = header["NumPart_ThisFile"]
+    counts[int(name[8:])] = n
+    header["NumPart_ThisFile"] = counts
+
+
+@pytest.mark.parametrize("change, words", [
+    ("star particles", ("PartType4 holds 5 particles", "does not carry", "lose")),
+    ("a gas dataset", ("PartType0/MetalMassFractions", "not a field pasph reads")),
+    ("a group", ("group FOF", "not one pasph writes")),
+    ("z beyond 2D", ("PartType0/Coordinates", "non-zero components beyond the dimension 2")),
+])
+def test_a_restart_reads_everything_or_refuses(runs, tmp_path, change, words):
+    """Issue 26, item 2, for snapshots: another particle type, a dataset no run reads, a foreign group,
+    or z components in a 2D snapshot are named in one line, not dropped (the untouched snapshot restarts:
+    the other tests here)."""
+    run = copy_run(runs, "sod1d" if change != "z beyond 2D" else "sod2d", tmp_path)
+    snap = run / "snapshot_0001.h5"
+    with h5py.File(snap, "r+") as fh:
+        if change == "star particles":
+            add_particle_type(fh, "PartType4", 5)
+        elif change == "a gas dataset":
+            fh["PartType0/MetalMassFractions"] = np.zeros(len(fh["PartType0/ParticleIDs"]))
+        elif change == "a group":
+            fh.create_group("FOF").attrs["NumGroups"] = 3
+        else:
+            target = fh["PartType0/Coordinates"]
+            if target.is_virtual:                      # the 2-rank run: edit the rank files' data
+                for source in sorted(run.glob("snapshot_0001.rank*.h5")):
+                    with h5py.File(source, "r+") as part:
+                        part["PartType0/Coordinates"][:, 2] = 0.25
+            else:
+                target[:, 2] = 0.25
+    refused(pasph("run", str(snap), "--out", str(tmp_path / "x")), *words)

@@ -1,6 +1,6 @@
 """Primordial cooling (physics/cooling.py): the equilibrium abundances and Lambda against their physical
-limits, the tables against the formulas, and the sub-cycled integration against SciPy's LSODA at three
-sub-step sizes (it must converge, at fourth order, to the ODE's solution)."""
+limits, the tables against the formulas, and the sub-cycled integration against SciPy's LSODA at four
+sub-step sizes (it must converge to the ODE's solution)."""
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp

@@ -588,7 +588,8 @@ def _slot_terms(smoothing, particles, dim, norm, tensor_average):
 
     def tensor(smoothing, particles, dim, norm, tensor_average):
         rho, pressure = particles.rho, particles.pressure
-        out = np.empty((rho.shape[0], SLOT_M + 3 * dim * dim))
+        # the slots that hold particles (M has a row per local and ghost slot; the store's arrays are longer)
+        out = np.empty((smoothing.mten.shape[0], SLOT_M + 3 * dim * dim))
         tensor_slot_terms(smoothing.mten, smoothing.hten, smoothing.gten, smoothing.det_g, pressure, rho, dim,
                           tensor_average, out)
         return out

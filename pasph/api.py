@@ -13,8 +13,7 @@ come as one dict per section (the sections of `pasph scenes NAME`), or `sets=["s
 import inspect
 import os
 
-from .cli import (check_no_clobber, clear_other_run, make_output_dir, output_lock, overrides_from_sets,
-                  own_run_directory)
+from .cli import check_no_clobber, overrides_from_sets, run_directory
 from .core.config import ConfigError
 from .core.config import build_schema, check_cross_fields, merge, resolve
 from .core.kinematic import KinematicRun
@@ -116,10 +115,7 @@ class Simulation:
         self._driver.cfg.values["output"]["progress"] = False
         if not isinstance(self._driver, KinematicRun):
             self._driver.preflight()
-        make_output_dir(out, self.comm)
-        with output_lock(out, self.comm):
-            if self._snapshot is None or not own_run_directory(self._snapshot, out):
-                clear_other_run(out, self.comm, force)
+        with run_directory(out, self.comm, force, self._snapshot):
             return self._driver.run(out)
 
     def _fields(self, particles):

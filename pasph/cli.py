@@ -114,19 +114,26 @@ def cmd_run(args, comm):
         out = args.out or os.path.join("out", scene.name)
         if scene.kinematic:
             run = KinematicRun(scene, cfg, comm)
-            make_output_dir(out, comm)
-            with output_lock(out, comm):
-                clear_other_run(out, comm, args.force)
+            with run_directory(out, comm, args.force):
                 run.run(out)
             return 0
         sim = Simulation.from_scene(scene, cfg, comm)
     sim.preflight()         # an impossible first timestep or end time fails before any file exists
-    make_output_dir(out, comm)
-    with output_lock(out, comm):
-        if not own_run_directory(args.scene, out):      # a restart there overwrites its later outputs
-            clear_other_run(out, comm, args.force)
+    with run_directory(out, comm, args.force, args.scene):
         sim.run(out)
     return 0
+
+
+@contextlib.contextmanager
+def run_directory(out, comm, force, source=None):
+    """A run's output directory, made, locked (`output_lock`) and cleared of another run's files
+    (`clear_other_run`), except that a restart into its snapshot's own run (`source`, the snapshot it
+    started from) keeps them: it overwrites its later outputs."""
+    make_output_dir(out, comm)
+    with output_lock(out, comm):
+        if source is None or not own_run_directory(source, out):
+            clear_other_run(out, comm, force)
+        yield
 
 
 def own_run_directory(scene, out):

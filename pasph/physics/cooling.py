@@ -16,6 +16,7 @@ energy radiated so far (field `radiated`, per unit mass, in every snapshot and r
 the conserved total.  A run of fewer than three dimensions reads its density per D-volume
 as per cubic code length (a slab or column one code length deep), as the comoving scenes do.
 """
+import functools
 import math
 
 import numpy as np
@@ -127,6 +128,13 @@ class CoolingTable:
                        -1.0 if z is None else z, self.log_u, self.log_t, self.lam, self.electrons).reshape(u.shape)
 
 
+@functools.lru_cache(maxsize=None)
+def cooling_table(hydrogen_fraction, gamma):
+    """The `CoolingTable` of X and gamma, built once per process (the module, and a scene's temperature at
+    every snapshot, read the same one; it is never written)."""
+    return CoolingTable(hydrogen_fraction, gamma)
+
+
 @njit(cache=True)
 def _interp(x, xs, ys):
     """Linear interpolation of ys(xs) at x, xs uniform and rising; clamped to the ends."""
@@ -213,7 +221,7 @@ class Cooling(PhysicsModule):
     def __init__(self, cfg, dimension):
         super().__init__(cfg, dimension)
         c = cfg.cooling
-        self.table = CoolingTable(c.hydrogen_fraction, cfg.hydro.gamma)
+        self.table = cooling_table(c.hydrogen_fraction, cfg.hydro.gamma)
         self.u_floor_cgs = float(self.table.u_of_t(c.T_floor))
         self.subcycle = c.subcycle
         self.step = 0.0             # the global step's length (from the opening kick); 0 before the first
@@ -248,7 +256,7 @@ class Cooling(PhysicsModule):
         t = self.table
         self.substeps += cool(u, rho, steps * self.t_cgs, t.X, z, self.u_floor_cgs, self.subcycle, t.log_u,
                               t.log_t, t.lam, t.electrons, cooled)
-        loss = np.where(u > self.u_floor_cgs, u - cooled, 0.0) / self.u_cgs
+        loss = (u - cooled) / self.u_cgs          # 0 for gas at or below the floor, which `cool` leaves alone
         p.u_half[rows] -= loss
         p.radiated[rows] += loss
 

@@ -40,7 +40,7 @@ class CoolingBox(Scene):
         return UNITS
 
     def table(self, cfg):
-        return cooling.CoolingTable(cfg.cooling.hydrogen_fraction, cfg.hydro.gamma)
+        return cooling.cooling_table(cfg.cooling.hydrogen_fraction, cfg.hydro.gamma)
 
     def density_cgs(self, cfg):
         return cfg.initial.n_H * cooling.M_PROTON / cfg.cooling.hydrogen_fraction

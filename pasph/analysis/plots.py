@@ -103,7 +103,7 @@ def plotted_scene(name, config, snap):
     from ..scenes.stored import stored_scene
 
     if name in SCENES:
-        return get_scene(name, config, snap.dimension, snap.box_size)
+        return get_scene(name, config, snapshot=snap)
     return stored_scene(name, config, snap)
 
 

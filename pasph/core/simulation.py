@@ -831,7 +831,7 @@ def restart_scene(path, name, config, meta, snap):
         raise ConfigError("--scene", f"{path} was written by the scene {name!r}{source}, which is not built in: "
                           "pasph imports scene code only from a file named by the user: pass --scene FILE "
                           "(Python: Simulation.from_snapshot(path, scene=...))")
-    return get_scene(name, config, snap.dimension, snap.box_size)
+    return get_scene(name, config, snapshot=snap)
 
 
 def scene_config_from_values(scene, values, overrides):

@@ -33,16 +33,16 @@ SCENES = {cls.name: cls for cls in (Sod1D, Sod2D, Sedov2D, Noh2D, Noh3D, Gresho2
                                     FromFile, RayleighTaylor2D, CoolingBox)}
 
 
-def get_scene(name, values=None, dimension=None, box=None):
+def get_scene(name, values=None, snapshot=None):
     """The scene registered under `name`, for the configuration `values` (a scene whose shape comes from its
-    input, from_file, reads it there; a restart passes the snapshot's dimension and box); KeyError lists
+    input, from_file, reads it there; a restart or a plot passes the snapshot it reads); KeyError lists
     the built-ins.  It never imports anything: a user's scene must be registered first."""
     try:
         cls = SCENES[name]
     except KeyError:
         raise KeyError(f"unknown scene {name!r}; built-in scenes: {', '.join(sorted(SCENES))}") from None
     if hasattr(cls, "for_values"):
-        return cls.for_values(values or {}, dimension, box)
+        return cls.for_values(values or {}, snapshot)
     return cls()
 
 

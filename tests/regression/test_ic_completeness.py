@@ -1,5 +1,5 @@
-"""An initial-conditions file is read completely or refused (issue 26, item 2): another particle type, a
-cosmological header, a dataset or attribute the reader does not use, counts that disagree with the rows,
+"""An initial-conditions file is read completely or refused (issue 26, item 2): another particle type,
+dark matter without its masses, an incomplete cosmology, a later start without one, a dataset or attribute the reader does not use, counts that disagree with the rows,
 non-zero components beyond the dimension, a missing Dimension that the coordinates do not give, entropies
 and multi-file sets each end with one line and exit 2 (on 1 rank in process, on 2 under mpiexec), and
 `--set initial.file` cannot swap the file `pasph run FILE` names.  A GADGET file with its masses in
@@ -49,6 +49,13 @@ def dark_matter(fh):
     dm = fh.create_group("PartType1")
     dm["Coordinates"] = np.zeros((8, 3))
     fh["Header"].attrs["NumPart_Total"] = np.array([N, 8, 0, 0, 0, 0, 0])
+    fh["Header"].attrs["NumPart_ThisFile"] = np.array([N, 8, 0, 0, 0, 0, 0])
+
+
+def dark_matter_potential(fh):
+    dark_matter(fh)
+    fh["PartType1/Velocities"] = np.zeros((8, 3))
+    fh["PartType1/Potential"] = np.zeros(8)
 
 
 def stars(fh):
@@ -102,11 +109,12 @@ def later_start(fh):
 
 
 CASES = {
-    "dark matter": (dark_matter, ["PartType1", "8 particles"]),
+    "dark matter without masses": (dark_matter, ["PartType1/Masses is missing"]),
+    "dark matter's unused dataset": (dark_matter_potential, ["PartType1/Potential"]),
     "stars": (stars, ["PartType4", "3 particles"]),
-    "gadget redshift": (gadget_cosmology, ["Header/Redshift = 49"]),
-    "gadget omega": (omega, ["Header/Omega0"]),
-    "cosmology group": (cosmology_group, ["Cosmology group"]),
+    "gadget redshift": (gadget_cosmology, ["Header/Redshift = 49", "states no cosmology"]),
+    "gadget omega": (omega, ["Header/OmegaLambda is missing", "incomplete"]),
+    "cosmology group": (cosmology_group, ["Cosmology/Omega_lambda is missing", "incomplete"]),
     "unused dataset": (unknown_dataset, ["PartType0/Densities"]),
     "unused attribute": (unknown_attribute, ["Header/Flag_Sfr"]),
     "counts": (miscount, ["NumPart_Total[0] = 65", "64 rows"]),
@@ -150,7 +158,7 @@ def test_set_cannot_swap_the_file_run_names(tmp_path, capsys):
 
 
 @needs_mpiexec
-@pytest.mark.parametrize("case", ["dark matter", "z beyond the dimension"])
+@pytest.mark.parametrize("case", ["dark matter without masses", "z beyond the dimension"])
 def test_refused_on_two_ranks_with_one_line(tmp_path, case):
     change, words = CASES[case]
     path = tmp_path / "ics.hdf5"

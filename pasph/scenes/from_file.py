@@ -65,10 +65,10 @@ class FromFile(Scene):
                       "SWIFT's Cosmology group)"),
         "boundaries": Param(str, "periodic", "boundary kind for every dimension (periodic, reflecting, open), "
                             "or one per dimension separated by commas"),
-        "cleanup_h_factors": AutoSwitch(object, "auto", "divide lengths, masses and smoothing lengths by h "
+        "cleanup_h_factors": AutoSwitch(bool, "auto", "divide lengths, masses and smoothing lengths by h "
                                         "(GADGET's kpc/h and 1e10 Msun/h); auto: for a GADGET-style cosmological "
                                         "header, not for a SWIFT Cosmology group or a static file"),
-        "cleanup_velocity_factors": AutoSwitch(object, "auto", "multiply velocities by sqrt(a) (GADGET stores "
+        "cleanup_velocity_factors": AutoSwitch(bool, "auto", "multiply velocities by sqrt(a) (GADGET stores "
                                                "v_peculiar / sqrt(a)); auto: as cleanup_h_factors"),
     }
 

@@ -207,8 +207,11 @@ def audit(fh, path):
             raise refuse(f"Header/{name} is not read by pasph (remove it)")
     if not cosmological:
         for name, static in (("Scale-factor", 1.0), ("Time", 0.0), ("Redshift", 0.0)):
-            if name in header.attrs and _scalar(header.attrs, name) != static:
-                raise refuse(f"Header/{name} = {_scalar(header.attrs, name):g}: a later or cosmological start, "
+            value = _scalar(header.attrs, name) if name in header.attrs else static
+            if value is None:
+                raise refuse(f"Header/{name} must be one finite number")
+            if value != static:
+                raise refuse(f"Header/{name} = {value:g}: a later or cosmological start, "
                              "and the file states no cosmology (Omega0, OmegaLambda, HubbleParam or a "
                              "Cosmology group); from_file starts such a file at t = 0 with a = 1, so it would "
                              "be lost")

@@ -30,10 +30,11 @@ def run(out, scene, sets, ranks):
     return {k: v[order] for k, v in snap.gas.items()}, snap
 
 
-# every scene with both methods; the fast default keeps ASPH on sod1d and sod2d (1D SPH on 2 ranks also
-# runs in test_checkpoints; 2D SPH on 1, 2 and 3 ranks in the block-step case of sod2d below)
-SLOW_CASES = {("noh2d", "sph"), ("sod1d", "sph"), ("noh2d", "asph"), ("sedov2d", "sph"), ("sedov2d", "asph"),
-              ("sod2d", "sph")}
+# every scene with both methods; the fast default keeps ASPH on sod2d (1D SPH on 2 ranks also runs in
+# test_checkpoints, 1D ASPH on 2 ranks in test_restart; SPH and ASPH gas with dark matter on 1, 2 and 3 ranks
+# in the pancake case below)
+SLOW_CASES = {("noh2d", "sph"), ("sod1d", "sph"), ("sod1d", "asph"), ("noh2d", "asph"), ("sedov2d", "sph"),
+              ("sedov2d", "asph"), ("sod2d", "sph")}
 RANK_CASES = [pytest.param(scene, method, id=f"{scene}-{method}",
                            marks=[pytest.mark.slow] if (scene, method) in SLOW_CASES else [])
               for scene in sorted(CASES) for method in ("sph", "asph")]
@@ -69,11 +70,10 @@ BLOCK_CASES = {
 
 
 @needs_mpiexec
-# the fast default keeps sod2d's block steps on 1, 2 and 3 ranks; ASPH with the caustic switch on block steps
-# on 2 ranks runs in test_block_steps (the pancake's restart, bit for bit)
-@pytest.mark.parametrize("case", [pytest.param(c, marks=[pytest.mark.slow] if c in ("sedov2d-sph", "pancake2d-asph",
-                                                                                 "sedov2d-asph-caustic")
-                                               else []) for c in sorted(BLOCK_CASES)])
+# all in the slow set: block steps on 2 ranks run in the fast default in test_block_steps (the pancake's
+# restart, bit for bit, ASPH with the caustic switch, gravity on the top step)
+@pytest.mark.slow
+@pytest.mark.parametrize("case", sorted(BLOCK_CASES))
 def test_block_steps_agree_on_one_two_three_ranks(tmp_path, case):
     """Block steps on N ranks: the same bins, wake-ups and updates (the limiter reads ghosts' steps), and
     the same particles to round-off (ASPH with the caustic switch: H and the flags on a row subset)."""

@@ -92,12 +92,11 @@ def test_swift_convention_gives_the_same_run(gadget_run, tmp_path, capsys):
 
 def test_restart_needs_only_the_snapshot(gadget_run, tmp_path, capsys):
     tmp, _ = gadget_run
-    moved = tmp_path / "ics.hdf5"
-    moved.write_bytes((tmp / "ics.hdf5").read_bytes())
-    code, lines = run(moved, tmp_path / "first", capsys)
-    assert code == 0, lines
-    moved.unlink()
-    code, lines = run(tmp_path / "first" / "snapshot_0003.h5", tmp_path / "again", capsys, "output.progress=false")
+    (tmp / "ics.hdf5").rename(tmp / "ics.moved")           # the run's IC file is gone
+    try:
+        code, lines = run(tmp / "out" / "snapshot_0003.h5", tmp_path / "again", capsys, "output.progress=false")
+    finally:
+        (tmp / "ics.moved").rename(tmp / "ics.hdf5")
     assert code == 0, lines
     _, restarted = snapshot(tmp_path / "again" / "snapshot_0004.h5")
     _, straight = snapshot(tmp / "out" / "snapshot_0004.h5")

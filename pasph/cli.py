@@ -302,6 +302,61 @@ def cmd_export(args, comm):
     return 0
 
 
+def cmd_ics(args, comm):
+    """Write a scene's initial conditions as an IC file in SWIFT's convention (io/ic_writer.py)."""
+    from .core.preflight import check_initial_state
+    from .core.units import CM_PER_KM, CM_PER_MPC
+    from .io.ic_writer import write_initial_conditions
+
+    scene, cfg = load_scene(args.scene, args.set)
+    if scene.kinematic:
+        raise ConfigError("scene.name", f"{scene.name} is kinematic (its particles follow a prescribed flow): "
+                          "it has no initial conditions to run")
+    if os.path.lexists(args.out) and not args.force:
+        raise ConfigError("--out", f"{args.out} exists (--force replaces it)")
+    if os.path.isdir(args.out):
+        raise ConfigError("--out", f"{args.out} is a directory: name the IC file")
+    if not comm.is_root:
+        return 0
+    state = scene.initial_conditions(cfg)
+    check_initial_state(state, scene.dimension)
+    units = scene.unit_system(cfg)
+    cosmology = None
+    if "cosmology" in scene.physics:
+        c = cfg.cosmology
+        gas = float(np.sum(state.mass))
+        total = gas + (float(np.sum(state.dark_matter.mass)) if state.dark_matter is not None else 0.0)
+        cosmology = {"a": c.a_start, "Omega_m": c.Omega_m, "Omega_lambda": c.Omega_Lambda,
+                     "Omega_b": c.Omega_m * gas / total,
+                     "h": c.H0 / units.time_cgs * CM_PER_MPC / CM_PER_KM / 100.0, "H0": c.H0}
+    lo, hi = scene.box(cfg)
+    if np.any(lo != 0):
+        raise ConfigError("scene.name", f"{scene.name}'s box starts at {np.asarray(lo).tolist()}: an IC file's "
+                          "box is [0, BoxSize)")
+    tmp = f"{args.out}.tmp-{os.getpid()}"
+    try:
+        write_initial_conditions(tmp, state, scene.dimension, np.asarray(hi, dtype=float), units, cosmology)
+        os.replace(tmp, args.out)
+    except OSError as exc:
+        raise ConfigError("--out", f"cannot write {args.out}: {exc.strerror or exc}") from None
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+    print(args.out)
+    return 0
+
+
+def cmd_power(args, comm):
+    from .analysis.power import power_run
+
+    if comm.is_root:
+        try:
+            print("\n".join(power_run(args.dir, args.output, args.snapshot, args.mesh)))
+        except (OSError, ValueError) as exc:
+            raise ConfigError("--output", f"cannot write the figure: {exc}") from None
+    return 0
+
+
 def cmd_advise(args, comm):
     from .analysis.fronts import FrontsError, advise_budget, advise_target, load_fronts, scene_fronts
 
@@ -424,6 +479,21 @@ def build_parser():
     export.add_argument("dir", help="run directory holding snapshot_NNNN.h5")
     export.add_argument("--output", help="descriptor path (default DIR/run.xdmf)")
     export.set_defaults(func=cmd_export)
+    ics = sub.add_parser("ics", help="write a scene's initial conditions as an HDF5 IC file in SWIFT's convention "
+                         "(for pasph run FILE, SWIFT or swiftsimio)")
+    ics.add_argument("scene", help="built-in scene name or a .toml scene file")
+    ics.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                     help="override one scene parameter (repeatable)")
+    ics.add_argument("--out", required=True, help="the IC file to write")
+    ics.add_argument("--force", action="store_true", help="replace --out if it exists")
+    ics.set_defaults(func=cmd_ics)
+    power = sub.add_parser("power", help="the matter power spectrum of a run's snapshot: gas, dark matter and "
+                           "total (CIC, window deconvolved), with linear theory where the scene has it")
+    power.add_argument("dir", help="run directory holding snapshot_NNNN.h5, or one snapshot file")
+    power.add_argument("--snapshot", type=int, metavar="N", help="the run's snapshot N instead of the last")
+    power.add_argument("--mesh", type=int, default=64, metavar="N", help="CIC mesh cells per side (default 64)")
+    power.add_argument("--output", help="PNG path (default DIR/power_snapshot_NNNN.png; the table beside it as .json)")
+    power.set_defaults(func=cmd_power)
     advise = sub.add_parser("advise", help="the cheapest measured setting that reaches an error, or the most "
                             "accurate within a wall-time budget (from make bench-trade's fronts)")
     advise.add_argument("scene", help="built-in scene name (one with measured fronts)")

@@ -8,7 +8,6 @@ import math
 import h5py
 import numpy as np
 
-from pasph.core.units import G_NEWTON_CGS
 from pasph.io.initial_conditions import GADGET_UNITS
 from pasph.physics.cosmology import FlatLambdaCDM
 
@@ -107,5 +106,3 @@ def mode_amplitude(pos, sites, box):
     basis = -np.sin(k * sites[:, 0]) / k
     return float(np.dot(d, basis) / np.dot(basis, basis))
 
-
-__all__ = ["write_lcdm_ic", "mode_amplitude", "background", "G_NEWTON_CGS"]

@@ -34,7 +34,7 @@ import h5py
 import numpy as np
 
 from ..core.config import ConfigError
-from ..core.units import CM_PER_KM, CM_PER_PC, G_PER_MSUN, UnitSystem
+from ..core.units import CM_PER_KM, CM_PER_MPC, CM_PER_PC, G_PER_MSUN, UnitSystem
 from .hygiene import not_a_regular_file
 
 SWIFT_ETA = 1.2348          # SWIFT's h = eta (m / rho)^(1/D): the IC's h over it is the spacing
@@ -135,7 +135,15 @@ def read_layout(path):
         for group in SPECIES:
             if group in fh:
                 rows[group], masses[group] = _total_mass(fh, path, group)
-        return FileLayout(dim, box, rows, masses, file_cosmology(fh, path), _units(fh))
+        cosmology, units = file_cosmology(fh, path), _units(fh)
+        group = fh.get("Cosmology")
+        if group is not None and "H0 [internal units]" in group.attrs:
+            stated = _scalar(group.attrs, "H0 [internal units]")
+            wanted = 100.0 * cosmology.h * CM_PER_KM / CM_PER_MPC * (units or GADGET_UNITS).time_cgs
+            if stated is None or abs(stated / wanted - 1.0) > AGREEMENT:
+                raise ConfigError("initial.file", f"{path}: Cosmology/H0 [internal units] = {stated}, but h = "
+                                  f"{cosmology.h:g} in the file's units gives {wanted:.7g}")
+        return FileLayout(dim, box, rows, masses, cosmology, units)
 
 
 def _open(path):

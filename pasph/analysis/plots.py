@@ -91,7 +91,8 @@ def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure", use
         hint = "" if getattr(scene, "code_loaded", True) else \
             " (without its scene code: pass --scene FILE.py for the scene's own figure)"
         raise ConfigError("--compare", f"the {scene.figure} figure of {scene.name} draws one run{hint}")
-    draw = {"profile": plot_profile, "plane_wave": plot_plane_wave, "rotational_flow": plot_rotational_flow}
+    draw = {"profile": plot_profile, "plane_wave": plot_plane_wave, "rotational_flow": plot_rotational_flow,
+            "cosmology": plot_cosmology}
     draw[scene.figure](scene, cfg, paths, snap, output)
     return output
 
@@ -404,6 +405,55 @@ def plot_map(scene, cfg, snap, output):
     fig.suptitle(f"{scene.name}: t = {snap.time:.4g}" + (f", a = {snap.scale_factor:.4g}" if snap.scale_factor != 1
                                                           else "") + (", mid-plane slab" if scene.dimension == 3
                                                                       else ""))
+    fig.tight_layout()
+    fig.savefig(output, dpi=110)
+    plt.close(fig)
+
+
+def plot_cosmology(scene, cfg, paths, snap, output):
+    """A cosmological box at one snapshot: the dark matter's and the gas's surface density projected along z
+    (mass per pixel over the mean; a 2D run: the plane itself), the gas's mass-weighted temperature along
+    the same lines of sight, and the gas's phase diagram (density over the mean against temperature,
+    mass-weighted).  Temperatures come from the snapshot's Temperatures (the scene's units), else u."""
+    from matplotlib.colors import LogNorm
+
+    gas = snap.gas
+    heat = gas["Temperatures"] if "Temperatures" in gas else gas["InternalEnergies"]
+    heat_label = "T [K]" if "Temperatures" in gas else "u (code units)"
+    lo, hi = scene.box(cfg)
+    def grid(part, weights):
+        """Mass-weighted 2D histogram on as many pixels per side as the species has particles (8 .. 256)."""
+        pixels = int(np.clip(round(len(part["Masses"]) ** (1.0 / scene.dimension)), 8, 256))
+        edges = [np.linspace(lo[d], hi[d], pixels + 1) for d in range(2)]
+        return np.histogram2d(part["Coordinates"][:, 0], part["Coordinates"][:, 1], bins=edges, weights=weights)[0]
+
+    maps = []
+    species = [("gas", gas)] + [("dark matter", snap.species["PartType1"])] * ("PartType1" in snap.species)
+    for label, part in species:
+        surface = grid(part, part["Masses"])
+        maps.append((f"{label}: projected density / mean", surface / surface.mean(), LogNorm()))
+    mass, weighted = grid(gas, gas["Masses"]), grid(gas, gas["Masses"] * heat)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        temperature = np.where(mass > 0, weighted / mass, np.nan)
+    maps.append((f"gas: mass-weighted {heat_label}", temperature, LogNorm() if np.nanmin(temperature) > 0 else None))
+    fig, axes = plt.subplots(1, len(maps) + 1, figsize=(4.8 * (len(maps) + 1), 4.4))
+    for ax, (title, values, norm) in zip(axes, maps):
+        shown = np.where(values > 0, values, np.nan) if norm is not None else values
+        art = ax.imshow(shown.T, origin="lower", extent=(lo[0], hi[0], lo[1], hi[1]), norm=norm, cmap="magma")
+        fig.colorbar(art, ax=ax, fraction=0.046)
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+    rho = gas["Densities"] / np.average(gas["Densities"], weights=gas["Masses"])
+    ax = axes[-1]
+    positive = (rho > 0) & (heat > 0)
+    ax.hist2d(np.log10(rho[positive]), np.log10(heat[positive]), bins=64, weights=gas["Masses"][positive],
+              norm=LogNorm(), cmap="viridis")
+    ax.set_xlabel("log10 density / mass-weighted mean")
+    ax.set_ylabel(f"log10 {heat_label}")
+    ax.set_title("gas phase diagram (mass-weighted)", fontsize=9)
+    fig.suptitle(f"{scene.name}: a = {snap.scale_factor:.4g} (z = {1.0 / snap.scale_factor - 1.0:.3g})"
+                 + (", projected along z" if scene.dimension == 3 else ""))
     fig.tight_layout()
     fig.savefig(output, dpi=110)
     plt.close(fig)

@@ -35,6 +35,7 @@ class Cosmo3D(Scene):
     summary = "3D Lambda-CDM box: Zel'dovich gas + dark matter from an Eisenstein-Hu P(k), z = 49 to 0"
     dimension = 3
     physics = ("hydro", "gravity", "cosmology", "dark_matter")
+    figure = "cosmology"
     defaults = COSMO_DEFAULTS
     initial = {
         "n_side": pos_int(32, "dark-matter particles per box side"),

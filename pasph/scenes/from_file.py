@@ -79,6 +79,8 @@ class FromFile(Scene):
         self.layout = layout          # a fresh run's FileLayout (None on a restart)
         self.units = units            # a restart's snapshot units
         self.defaults = self.file_defaults() if layout is not None else {}
+        if "cosmology" in self.physics and dimension > 1:
+            self.figure = "cosmology"       # projected maps and the phase diagram (analysis/plots.py)
 
     @classmethod
     def for_values(cls, values, snapshot=None):

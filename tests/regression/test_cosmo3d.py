@@ -137,3 +137,14 @@ def test_bad_requests_end_with_one_line(tmp_path):
     refused(pasph("ics", "cosmo3d", "--out", path), "--out", "exists")
     refused(pasph("ics", "plane_wave1d", "--out", tmp_path / "k.hdf5"), "kinematic")
     refused(pasph("power", tmp_path, "--mesh", "4"), "--mesh")
+
+
+def test_plot_draws_projected_maps_and_the_phase_diagram(twenty_steps, tmp_path):
+    from pasph.analysis.plots import plot_run
+
+    output = plot_run(str(twenty_steps), str(tmp_path / "cosmo.png"))
+    import matplotlib.image
+
+    image = matplotlib.image.imread(output)
+    assert image.shape[1] > 3 * image.shape[0]        # four panels side by side
+    assert image[..., :3].std() > 0.05                # not blank

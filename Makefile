@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-asph bench-shear bench-switches bench-hdm bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-blocks bench-bitwise clean
+.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-asph bench-shear bench-switches bench-hdm bench-hdm3d bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-blocks bench-bitwise clean
 
 setup: $(STAMP)
 
@@ -77,6 +77,10 @@ bench-switches: setup
 # The paper's 2D HDM universe on $(RANKS) ranks: ASPH and SPH, both viscosity forms, Fig. 4 and Fig. 5 (~4 min).
 bench-hdm: setup
 	RANKS=$(RANKS) $(BIN)/python bench/hdm.py
+
+# The 3D HDM universe: 64^3 dark matter and 32^3 gas, SPH and ASPH, both viscosity forms, 2 ranks (~30 min).
+bench-hdm3d: setup
+	SCENE=hdm3d RANKS=$(RANKS) $(BIN)/python bench/hdm.py
 
 # Memory per particle of 3D SPH and ASPH runs (marginal, two sizes) and per rank on 2 ranks (~1 min).
 bench-memory: setup

@@ -1,7 +1,10 @@
-"""The full hdm2d universe (paper sec. 6) on RANKS ranks: ASPH and standard SPH, each with the paper's
-viscosity (peculiar velocities, the scene default) and with the Hubble flow in the viscosity; then Fig. 5 and
-Fig. 4 of the default pair.  Wall time, peak memory per rank, the shocked fractions and the collapse
-alignment go to bench/hdm.{md,json}; the figures to docs/figures/hdm2d*.png.  `make bench-hdm` (~4 min).
+"""The HDM universe (paper sec. 6) on RANKS ranks: ASPH and standard SPH, each with the paper's viscosity
+(peculiar velocities, the scene default) and with the Hubble flow in the viscosity; then the figures of the
+default pair.  SCENE=hdm2d (`make bench-hdm`, ~4 min): wall time, peak memory per rank, the shocked
+fractions and the collapse alignment to bench/hdm.{md,json}, Figs. 5 and 4 to docs/figures/hdm2d*.png.
+SCENE=hdm3d (`make bench-hdm3d`, ~30 min at SIZE=64, its default: 64^3 dark matter and 32^3 gas): the same
+table to bench/hdm3d.{md,json} and the projected maps, phase diagram and shocked gas of each method to
+docs/figures/hdm3d_{asph,sph}.png.
 """
 import json
 import os
@@ -12,7 +15,10 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 RANKS = int(os.environ.get("RANKS", "2"))
-OUT = os.environ.get("OUT", os.path.join(ROOT, "out", "hdm2d"))
+SCENE = os.environ.get("SCENE", "hdm2d")
+OUT = os.environ.get("OUT", os.path.join(ROOT, "out", SCENE))
+SIZE = ([f"initial.n_side={int(os.environ.get('SIZE', '64'))}"] if SCENE == "hdm3d" else [])
+TABLE = "hdm" if SCENE == "hdm2d" else SCENE
 SPH = ["smoothing.method=sph", "viscosity.switch=monaghan", "viscosity.caustic_persist=false"]
 RUNS = {
     "asph": [],
@@ -24,9 +30,9 @@ RUNS = {
 
 def run(name, sets):
     mpiexec = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or "mpiexec"
-    cmd = [mpiexec, "-n", str(RANKS), sys.executable, "-m", "pasph", "run", "hdm2d", "--out",
+    cmd = [mpiexec, "-n", str(RANKS), sys.executable, "-m", "pasph", "run", SCENE, "--out",
            os.path.join(OUT, name), "--quiet", "--force"]
-    for s in sets:
+    for s in SIZE + sets:
         cmd += ["--set", s]
     subprocess.run(cmd, check=True)
     with open(os.path.join(OUT, name, "summary.json")) as fh:
@@ -38,7 +44,8 @@ def main():
     for name, sets in RUNS.items():
         s = run(name, sets)
         align = s["diagnostics"].get("alignment") or {}
-        rows[name] = {"settings": sets, "wall_s": s["wall_s"], "n_steps": s["n_steps"],
+        rows[name] = {"settings": SIZE + sets, "wall_s": s["wall_s"], "n_steps": s["n_steps"],
+                      "gas": s["shock_heating"]["gas"],
                       "peak_memory_mb_per_rank": s["peak_memory_mb_per_rank"],
                       "shocked_fraction": s["shock_heating"]["shocked_fraction"],
                       "median_shock_scale_factor": s["shock_heating"]["median_shock_scale_factor"],
@@ -61,13 +68,19 @@ def main():
                      f"{a / b:.3f}")
     text = "\n".join(lines)
     print(text)
-    with open(os.path.join(HERE, "hdm.json"), "w") as fh:
+    with open(os.path.join(HERE, f"{TABLE}.json"), "w") as fh:
         json.dump(rows, fh, indent=2)
-    with open(os.path.join(HERE, "hdm.md"), "w") as fh:
+    with open(os.path.join(HERE, f"{TABLE}.md"), "w") as fh:
         fh.write(text + "\n")
-    figure = os.path.join(ROOT, "docs", "figures", "hdm2d.png")
-    subprocess.run([sys.executable, "-m", "pasph", "plot", os.path.join(OUT, "asph"), "--compare",
-                    os.path.join(OUT, "sph"), "--output", figure], check=True)
+    if SCENE == "hdm2d":
+        figure = os.path.join(ROOT, "docs", "figures", "hdm2d.png")
+        subprocess.run([sys.executable, "-m", "pasph", "plot", os.path.join(OUT, "asph"), "--compare",
+                        os.path.join(OUT, "sph"), "--output", figure], check=True)
+        return
+    for name in ("asph", "sph"):
+        figure = os.path.join(ROOT, "docs", "figures", f"{SCENE}_{name}.png")
+        subprocess.run([sys.executable, "-m", "pasph", "plot", os.path.join(OUT, name), "--output", figure],
+                       check=True)
 
 
 if __name__ == "__main__":

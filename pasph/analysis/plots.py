@@ -413,7 +413,8 @@ def plot_map(scene, cfg, snap, output):
 def plot_cosmology(scene, cfg, paths, snap, output):
     """A cosmological box at one snapshot: the dark matter's and the gas's surface density projected along z
     (mass per pixel over the mean; a 2D run: the plane itself), the gas's mass-weighted temperature along
-    the same lines of sight, and the gas's phase diagram (density over the mean against temperature,
+    the same lines of sight, where the gas is tracked for shock heating the shocked particles (the paper's
+    Fig. 5, projected), and the gas's phase diagram (density over the mean against temperature,
     mass-weighted).  Temperatures come from the snapshot's Temperatures (the scene's units), else u."""
     from matplotlib.colors import LogNorm
 
@@ -436,7 +437,21 @@ def plot_cosmology(scene, cfg, paths, snap, output):
     with np.errstate(invalid="ignore", divide="ignore"):
         temperature = np.where(mass > 0, weighted / mass, np.nan)
     maps.append((f"gas: mass-weighted {heat_label}", temperature, LogNorm() if np.nanmin(temperature) > 0 else None))
-    fig, axes = plt.subplots(1, len(maps) + 1, figsize=(4.8 * (len(maps) + 1), 4.4))
+    shocked = gas.get("ShockedFlags")
+    panels = len(maps) + 1 + (shocked is not None)
+    fig, axes = plt.subplots(1, panels, figsize=(4.8 * panels, 4.4))
+    if shocked is not None:        # the paper's Fig. 5: where the shock-heated gas is (projected)
+        ax = axes[len(maps)]
+        hot = shocked.astype(bool)
+        pos = gas["Coordinates"]
+        ax.scatter(pos[~hot, 0], pos[~hot, 1], s=0.3, color="0.75", linewidths=0)
+        ax.scatter(pos[hot, 0], pos[hot, 1], s=0.6, color="C3", linewidths=0)
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_aspect("equal")
+        ax.set_title(f"shocked gas (red): {hot.mean():.3f} of the particles", fontsize=9)
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
     for ax, (title, values, norm) in zip(axes, maps):
         shown = np.where(values > 0, values, np.nan) if norm is not None else values
         art = ax.imshow(shown.T, origin="lower", extent=(lo[0], hi[0], lo[1], hi[1]), norm=norm, cmap="magma")

@@ -12,6 +12,7 @@ from .cosmo3d import Cosmo3D
 from .from_file import FromFile
 from .gresho2d import Gresho2D
 from .hdm2d import Hdm2D, Hdm2DSmall
+from .hdm3d import Hdm3D
 from .kelvin_helmholtz2d import KelvinHelmholtz2D
 from .noh2d import Noh2D, Noh3D
 from .pancake1d import Pancake1D
@@ -31,7 +32,7 @@ from .vacuum2d import Vacuum2D
 SCENES = {cls.name: cls for cls in (Sod1D, Sod2D, Sedov2D, Noh2D, Noh3D, Gresho2D, PlaneWave1D, PlaneWave2D,
                                     PlaneWave3D, RotationalFlow2D, Vacuum1D, Vacuum2D,
                                     Pancake1D, Pancake2DTilted, Pancake3D, KelvinHelmholtz2D, Hdm2D, Hdm2DSmall,
-                                    FromFile, RayleighTaylor2D, CoolingBox, Cosmo3D)}
+                                    FromFile, RayleighTaylor2D, CoolingBox, Cosmo3D, Hdm3D)}
 
 
 def get_scene(name, values=None, snapshot=None):

@@ -84,6 +84,7 @@ class Cosmo3D(Scene):
                 "(astro): H0 is given in them")
         require(10.0 <= c.H0 <= 200.0, "cosmology.H0", f"is 100 h in km/s/Mpc here, in [10, 200] (got {c.H0:g})")
         require(i.omega_b < c.Omega_m, "initial.omega_b", f"must be below cosmology.Omega_m = {c.Omega_m:g}")
+        self.check_cosmology(cfg)
         require(i.n_side % i.gas_stride == 0, "initial.gas_stride", f"must divide initial.n_side = {i.n_side}")
         require(i.n_side // i.gas_stride >= 4, "initial.n_side", "needs at least 4 gas particles per side")
         require(i.n_side <= 256, "initial.n_side", f"at most 256 per side (got {i.n_side}; every rank builds "
@@ -99,6 +100,9 @@ class Cosmo3D(Scene):
         """P(k) of the z = 0 linear field (Mpc^3, k in 1/Mpc)."""
         i = cfg.initial
         return _power(cfg.cosmology.Omega_m, i.omega_b, self.hubble_h(cfg), i.spectral_index, i.sigma8)
+
+    def check_cosmology(self, cfg):
+        """The background this scene's spectrum is for (any flat Lambda-CDM)."""
 
     def modes(self, cfg):
         i = cfg.initial
@@ -162,7 +166,7 @@ class Cosmo3D(Scene):
 
     def diagnostics(self, cfg, t, p, dark_matter=None):
         a = make_cosmology(cfg, self).a(t)
-        return {"scale_factor": a, "redshift": 1.0 / a - 1.0, "sigma8": cfg.initial.sigma8}
+        return {"scale_factor": a, "redshift": 1.0 / a - 1.0}
 
 
 @lru_cache(maxsize=4)

@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-asph bench-shear bench-switches bench-hdm bench-hdm3d bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-blocks bench-bitwise clean
+.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-asph bench-shear bench-switches bench-hdm bench-hdm3d bench-slabs bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-blocks bench-bitwise clean
 
 setup: $(STAMP)
 
@@ -81,6 +81,10 @@ bench-hdm: setup
 # The 3D HDM universe: 64^3 dark matter and 32^3 gas, SPH and ASPH, both viscosity forms, 2 ranks (~30 min).
 bench-hdm3d: setup
 	SCENE=hdm3d RANKS=$(RANKS) $(BIN)/python bench/hdm.py
+
+# How far slabs go: bench-hdm3d's snapshots decomposed offline into 2..256 slabs, with costs measured here (~1 min).
+bench-slabs: setup
+	$(BIN)/python bench/slab_limit.py
 
 # Memory per particle of 3D SPH and ASPH runs (marginal, two sizes) and per rank on 2 ranks (~1 min).
 bench-memory: setup

@@ -1,4 +1,4 @@
-"""The 3D Lambda-CDM box (issue 25, items 3 and 5): 1 and 2 ranks agree after 20 steps, the large-scale modes
+"""The 3D Lambda-CDM box (issue 25, items 3, 5 and 7): 1, 2 and 4 ranks agree after 20 steps, the large-scale modes
 of the dark matter grow as linear theory's D(a) / D(a_start), `pasph ics` writes the scene as an IC file in
 SWIFT's convention that swiftsimio reads with its physical values and that `pasph run` runs bit for bit as
 the scene, and `pasph power` recovers the field's own power at the start."""
@@ -48,12 +48,13 @@ def twenty_steps(tmp_path_factory):
 
 
 @needs_mpiexec
-def test_one_and_two_ranks_agree_after_twenty_steps(twenty_steps, tmp_path):
-    pasph_ok("run", "cosmo3d", "--out", tmp_path / "two", "--quiet", ranks=2, sets=TWENTY_STEPS, timeout=240)
-    one, two = positions(twenty_steps / "snapshot_0001.h5"), positions(tmp_path / "two" / "snapshot_0001.h5")
+@pytest.mark.parametrize("ranks", [2, 4])            # 4: oversubscribed on 2 cores (issue 25, item 7)
+def test_one_and_n_ranks_agree_after_twenty_steps(twenty_steps, tmp_path, ranks):
+    pasph_ok("run", "cosmo3d", "--out", tmp_path / "many", "--quiet", ranks=ranks, sets=TWENTY_STEPS, timeout=240)
+    one, many = positions(twenty_steps / "snapshot_0001.h5"), positions(tmp_path / "many" / "snapshot_0001.h5")
     for group in one:
-        assert np.abs(one[group][0] - two[group][0]).max() <= 1e-10 * BOX
-        assert np.abs(one[group][1] - two[group][1]).max() <= 1e-10 * np.abs(one[group][1]).max()
+        assert np.abs(one[group][0] - many[group][0]).max() <= 1e-10 * BOX
+        assert np.abs(one[group][1] - many[group][1]).max() <= 1e-10 * np.abs(one[group][1]).max()
 
 
 def displacement_modes(path, n_side):
@@ -148,3 +149,16 @@ def test_plot_draws_projected_maps_and_the_phase_diagram(twenty_steps, tmp_path)
     image = matplotlib.image.imread(output)
     assert image.shape[1] > 3 * image.shape[0]        # four panels side by side
     assert image[..., :3].std() > 0.05                # not blank
+
+
+def test_hdm3d_tracks_shocks_in_3d(tmp_path):
+    """The paper's HDM universe in 3D at 16^3 dark matter and 8^3 gas: the scene's field is the BBKS HDM one
+    (no power beyond its free-streaming cut), it runs with shock tracking, and its summary counts the gas."""
+    scene = get_scene("hdm3d")
+    cfg = resolve(build_schema(scene), {"initial": {"n_side": 16}})
+    power = scene.power(cfg)
+    assert power(0.01) > 0 and power(2.0) < 1e-6 * power(0.05)        # the neutrinos' cut-off
+    assert main(["run", "hdm3d", "--out", str(tmp_path), "--quiet", "--set", "initial.n_side=16",
+                 "--set", "gravity.mesh=32", "--set", "cosmology.a_end=0.05", "--set", "output.snapshots=2"]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["shock_heating"]["gas"] == 8 ** 3 and summary["shock_heating"]["shocked"] == 0   # linear still

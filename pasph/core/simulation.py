@@ -41,6 +41,7 @@ from .ownership import make_decomposition, owned
 from .fields import field_of, optional_on_restart, owned_by, snapshot_datasets
 from .particles import ASPH_FIELDS, BLOCK_FIELDS, GHOST_SCALARS, GHOST_TENSORS, Particles, gas_fields
 from .preflight import OwnRows, agreed, check_distinct_ids, check_initial_parts, check_memory, check_restart, check_restart_geometry
+from .units import CM_PER_KM, CM_PER_MPC
 
 # Modules whose accelerations block steps take on the top step (`acc_long`)
 LONG_RANGE_PHYSICS = {"gravity", "external_gravity"}
@@ -602,13 +603,26 @@ class Simulation:
                 "rank_counts": counts,
                 "slab_edges": self.decomposition.edges.tolist() if self.decomposition is not None else None}
         common = dict(dimension=self.dim, box_size=self.boundaries.box, time=self.t, units=self.units,
-                      metadata=meta, scale_factor=self.cosmology.a(self.t),
+                      metadata=meta, scale_factor=self.cosmology.a(self.t), cosmology=self.background(),
                       hydro_scheme={"Adiabatic index": self.cfg.hydro.gamma,
                                     "Scheme": f"pasph {self.cfg.smoothing.method}",
                                     "Kernel function": self.cfg.kernel.name,
                                     "Viscosity switch": self.cfg.viscosity.switch})
         self.snapshot_layout.write(path, species, counts, common)
         self.nlist.forget()   # a restart from this file starts with no list: the same build, the same slabs
+
+    def background(self):
+        """A comoving run's background for the snapshot's Cosmology block (collective), else None: Omega_b
+        is the gas's share of the matter, h from H0 in the code's units."""
+        if not self.cosmology.comoving:
+            return None
+        c = self.cfg.cosmology
+        n = self.p.n_local
+        gas = self.comm.sum(float(self.p.mass[:n].sum()))
+        dark = self.comm.sum(sum(float(m.collisionless.mass[: m.collisionless.n_local].sum())
+                                 for m in self.modules if m.collisionless is not None))
+        return {"Omega_m": c.Omega_m, "Omega_lambda": c.Omega_Lambda, "Omega_b": c.Omega_m * gas / (gas + dark),
+                "h": c.H0 / self.units.time_cgs * CM_PER_MPC / CM_PER_KM / 100.0, "H0": c.H0}
 
     def run(self, out_dir):
         """Advance to t_end writing snapshots; return the summary (also written to summary.json)."""

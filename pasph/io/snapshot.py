@@ -45,9 +45,9 @@ physical peculiar velocities a^0, physical internal energy and sound speed a^0
 (pasph evolves u physical, where SWIFT stores a comoving u with a^-2), comoving
 density and pressure (per D-volume) a^-D, comoving gradients of the velocity a^-1.
 A field registered ``physical`` (a value of another epoch, e.g. the density at
-the start) is marked stored-as-physical and not convertible.  ``Cosmology/Cosmological run`` is
-always 0: pasph has no SWIFT-style cosmology block yet, and swiftsimio would
-otherwise require the full set of cosmological parameters.
+the start) is marked stored-as-physical and not convertible.  A comoving run writes
+``Cosmology/Cosmological run`` = 1 with SWIFT's cosmological parameters (swiftsimio's
+astropy cosmology, yt's comoving code_length); other runs write 0.
 
 Metadata (scene configuration, step counter, time step, version, ...) is stored
 as a JSON string in the ``/pasph/metadata_json`` dataset.  Python's ``json``

@@ -206,6 +206,16 @@ def _write_dataset(
     attrs["pasph field kind"] = _bytes_attr(spec.shape)
 
 
+def _cosmology_attributes(cosmology):
+    """The Cosmology attributes swiftsimio's astropy conversion reads, for a comoving run (else none)."""
+    if cosmology is None:
+        return {}
+    return {"Omega_m": cosmology["Omega_m"], "Omega_lambda": cosmology["Omega_lambda"],
+            "Omega_b": cosmology["Omega_b"], "Omega_cdm": cosmology["Omega_m"] - cosmology["Omega_b"],
+            "Omega_r": 0.0, "Omega_k": 0.0, "w_0": -1.0, "w_a": 0.0, "h": cosmology["h"],
+            "H0 [internal units]": cosmology["H0"]}
+
+
 def _write_collective(tmp_path, final_path, mpi_comm, layout, kwargs) -> None:
     """The MPI-IO branch of write_snapshot: one file, every rank writing its slice."""
     error = None
@@ -260,6 +270,7 @@ def write_snapshot(
     hydro_scheme: Mapping[str, Any] | None = None,
     virtual_sources: Mapping[str, list] | None = None,
     collective=None,
+    cosmology: Mapping[str, float] | None = None,
 ) -> None:
     """Write a snapshot atomically.
 
@@ -297,6 +308,11 @@ def write_snapshot(
     hydro_scheme
         Optional extra attributes for the SWIFT ``HydroScheme`` group, e.g.
         ``{"Adiabatic index": 5/3}`` (swiftsimio reads that one as ``gas_gamma``).
+    cosmology
+        A comoving run's background: ``Omega_m``, ``Omega_lambda``, ``Omega_b``, ``h`` and ``H0`` (code
+        units).  The file then declares a cosmological run as SWIFT does (``Cosmology``, ``Policy`` and
+        ``Parameters`` ``Cosmology:*``), so that swiftsimio builds its astropy cosmology and yt takes
+        lengths as comoving.
 
     Raises
     ------
@@ -368,7 +384,7 @@ def write_snapshot(
         return _write_collective(tmp_path, final_path, mpi_comm, layout, dict(
             d=d, box=box, box3=box3, time=time, scale_factor=scale_factor, units=units,
             metadata=clean_metadata, metadata_json=metadata_json, run_name=run_name, prepared=prepared,
-            hydro_scheme=hydro_scheme, virtual_sources={}, slices=layout))
+            hydro_scheme=hydro_scheme, virtual_sources={}, slices=layout, cosmology=cosmology))
     try:
         with h5py.File(tmp_path, "w") as f:
             _write_file(
@@ -386,6 +402,7 @@ def write_snapshot(
                 hydro_scheme=hydro_scheme,
                 virtual_sources=virtual_sources or {},
                 slices={},
+                cosmology=cosmology,
             )
         _fsync_path(tmp_path)
         os.replace(tmp_path, final_path)
@@ -414,6 +431,7 @@ def _write_file(
     hydro_scheme: Mapping[str, Any] | None,
     virtual_sources: Mapping[str, list],
     slices: Mapping[str, tuple],
+    cosmology: Mapping[str, float] | None = None,
 ) -> None:
     version = _pasph_version()
     num_part = np.zeros(NUM_PART_TYPES, dtype=np.int64)
@@ -462,9 +480,11 @@ def _write_file(
 
     # Cosmology
     cosmo = f.create_group("Cosmology").attrs
-    cosmo["Cosmological run"] = np.array([0], dtype=np.int32)
+    cosmo["Cosmological run"] = np.array([int(cosmology is not None)], dtype=np.int32)
     cosmo["Scale-factor"] = np.array([scale_factor], dtype=np.float64)
     cosmo["Redshift"] = np.array([redshift], dtype=np.float64)
+    for key, value in _cosmology_attributes(cosmology).items():
+        cosmo[key] = np.array([value], dtype=np.float64)
 
     # Units (only the five base units: swiftsimio maps every attribute here)
     for group_name in ("Units", "InternalCodeUnits"):
@@ -490,8 +510,11 @@ def _write_file(
         p[key] = _bytes_attr(value)
     # what yt's SWIFT reader looks for (pasph.io.yt_frontend)
     p["InitialConditions:periodic"] = _bytes_attr(str(int(bool(metadata.get("periodic", 1)))))
+    for key in ("Omega_m", "Omega_lambda", "Omega_b", "h"):
+        if cosmology is not None:
+            p[f"Cosmology:{key}"] = _bytes_attr(repr(float(cosmology[key])))
     policy = f.create_group("Policy").attrs
-    policy["cosmological integration"] = np.array([0], dtype=np.int32)
+    policy["cosmological integration"] = np.array([int(cosmology is not None)], dtype=np.int32)
     policy["hydro"] = np.array([1], dtype=np.int32)
     f.create_group("SubgridScheme")
 

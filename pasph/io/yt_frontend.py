@@ -3,10 +3,14 @@
 pasph snapshots have SWIFT's layout with `Header/Code = "pasph"`: yt's SWIFT reader reads them (fields,
 units from `Units`), but picks files by `Code = "SWIFT"`, and its Gadget reader would claim them.  This
 module registers `PasphDataset`, the SWIFT reader for `Code = "pasph"`, and makes the Gadget reader
-decline pasph files, so that `yt.load("snapshot_0004.h5")` opens them.  The positions are comoving (yt
-is told the run is not cosmological: `Cosmology/Cosmological run` is 0).
+decline pasph files, so that `yt.load("snapshot_0004.h5")` opens them.  A comoving run's snapshot declares
+itself cosmological (`Policy/cosmological integration` = 1): yt's code_length is then comoving, and each
+field's unit carries code_length to its scale-factor exponent only, the rest of its length dimension in
+`pasph_length`, the same length physical, so that yt's physical values are right for every field
+(comoving positions and densities; peculiar velocities and u, which pasph stores physical).
 """
 import h5py
+from unyt import dimensions
 from yt.frontends.gadget.data_structures import GadgetHDF5Dataset
 from yt.frontends.swift.data_structures import SwiftDataset
 from yt.frontends.swift.fields import SwiftFieldInfo
@@ -16,10 +20,19 @@ from .snapshot import FIELDS
 UNIT_NAMES = (("M", "code_mass"), ("L", "code_length"), ("t", "code_time"), ("T", "code_temperature"))
 
 
-def yt_units(spec, dimension):
-    """A registered field's code units as yt writes them (from its unit exponents in D dimensions)."""
+def yt_units(spec, dimension, comoving=False):
+    """A registered field's code units as yt writes them (from its unit exponents in D dimensions); in a
+    cosmological dataset (`comoving`) only the field's scale-factor exponent of its length is comoving."""
     exponents = spec.exponents(dimension)
-    parts = [f"{name}**{exponents[key]:g}" for key, name in UNIT_NAMES if exponents[key]]
+    parts = []
+    for key, name in UNIT_NAMES:
+        exponent = exponents[key]
+        if key == "L" and comoving:
+            a_exponent = spec.a_exponent(dimension)
+            parts += [f"code_length**{a_exponent:g}"] if a_exponent else []
+            parts += [f"pasph_length**{exponent - a_exponent:g}"] if exponent != a_exponent else []
+        elif exponent:
+            parts.append(f"{name}**{exponent:g}")
     return "*".join(parts) or "dimensionless"
 
 
@@ -32,16 +45,17 @@ class PasphFieldInfo(SwiftFieldInfo):
 
     def __init__(self, ds, field_list, slice_info=None):
         dimension = ds.dimensionality
+        comoving = ds.cosmological_simulation == 1
         swift = []
         for name, (units, aliases, display) in self.known_particle_fields:
             if name in FIELDS:
-                units = yt_units(FIELDS[name], dimension)
-                if units != yt_units(FIELDS[name], 3):
+                units = yt_units(FIELDS[name], dimension, comoving)
+                if units != yt_units(FIELDS[name], 3, comoving):
                     aliases = []      # yt's ("gas", "density"), ("gas", "pressure") are per 3-volume by definition
             swift.append((name, (units, aliases, display)))
         swift = tuple(swift)
         names = {entry[0] for entry in swift}
-        self.known_particle_fields = swift + tuple((name, (yt_units(spec, dimension), [], None))
+        self.known_particle_fields = swift + tuple((name, (yt_units(spec, dimension, comoving), [], None))
                                                    for name, spec in FIELDS.items() if name not in names)
         super().__init__(ds, field_list, slice_info)
         # SWIFT's reader appends its own InternalEnergies, Densities and SmoothingLengths (per 3-volume, with
@@ -51,7 +65,7 @@ class PasphFieldInfo(SwiftFieldInfo):
         for name, (units, aliases, display) in self.known_particle_fields:
             if name not in merged:
                 merged[name] = (units, list(aliases), display)
-            elif name in FIELDS and yt_units(FIELDS[name], dimension) == yt_units(FIELDS[name], 3):
+            elif name in FIELDS and yt_units(FIELDS[name], dimension, comoving) == yt_units(FIELDS[name], 3, comoving):
                 merged[name][1].extend(a for a in aliases if a not in merged[name][1])
         self.known_particle_fields = tuple((name, entry) for name, entry in merged.items())
 
@@ -79,6 +93,13 @@ class PasphDataset(SwiftDataset):
         the 3-long box the file declares (a 1D or 2D run's unused axes are one box length thick)."""
         super()._parse_parameter_file()
         self._periodicity = tuple(self._periodicity) + (self._periodicity[0],) * (3 - len(self._periodicity))
+
+    def _set_code_unit_attributes(self):
+        """SWIFT's code units, and `pasph_length`: the code length as a physical length (yt_units)."""
+        super()._set_code_unit_attributes()
+        length = self.quan(float(self._get_info_attributes("Units")["Unit length in cgs (U_L)"]), "cm")
+        if "pasph_length" not in self.unit_registry:      # the registry's base values are SI
+            self.unit_registry.add("pasph_length", float(length.to("m").v), dimensions.length)
 
     def _get_info_attributes(self, dataset):
         """The attributes of a group, one-element arrays as scalars (SWIFT's and pasph's layout stores

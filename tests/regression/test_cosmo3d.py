@@ -162,3 +162,25 @@ def test_hdm3d_tracks_shocks_in_3d(tmp_path):
                  "--set", "gravity.mesh=32", "--set", "cosmology.a_end=0.05", "--set", "output.snapshots=2"]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["shock_heating"]["gas"] == 8 ** 3 and summary["shock_heating"]["shocked"] == 0   # linear still
+
+
+def test_swiftsimio_reads_the_snapshots_physical_values(twenty_steps):
+    """A comoving run's snapshot declares its cosmology as SWIFT does: swiftsimio's astropy cosmology and
+    to_physical() give the physical values of both species."""
+    swiftsimio = pytest.importorskip("swiftsimio")
+    path = twenty_steps / "snapshot_0001.h5"
+    data = swiftsimio.load(str(path))
+    cosmology = data.metadata.cosmology
+    assert math.isclose(cosmology.Om0, 0.3) and math.isclose(cosmology.Ob0, 0.05, rel_tol=1e-12)
+    assert math.isclose(cosmology.H0.value, 70.0, rel_tol=1e-5)
+    with h5py.File(path) as fh:
+        a = float(np.ravel(fh["Header"].attrs["Scale-factor"])[0])
+        stored = {g: {k: fh[f"{g}/{k}"][:] for k in ("Coordinates", "Velocities")} for g in ("PartType0", "PartType1")}
+        density = fh["PartType0/Densities"][:]
+    for species, group in ((data.gas, "PartType0"), (data.dark_matter, "PartType1")):
+        assert np.allclose(species.coordinates.to_physical().to("Mpc").value, a * stored[group]["Coordinates"],
+                           rtol=1e-5)
+        assert np.allclose(species.velocities.to_physical().to("km/s").value, stored[group]["Velocities"],
+                           rtol=1e-5, atol=1e-9)
+    physical = data.gas.densities.to_physical().to("Msun/Mpc**3").value
+    assert np.allclose(physical, 1e10 * density / a ** 3, rtol=1e-4)

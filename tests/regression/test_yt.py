@@ -1,6 +1,8 @@
 """yt.load opens a pasph snapshot (the pasph frontend, registered through the yt.frontends entry point) and
-gives the physical values with units: a 3D comoving run's density, velocity, positions and temperature
-against our own arrays converted by hand with the snapshot's units."""
+gives the physical values with units: a 3D comoving run's density, velocity, positions, smoothing lengths
+and temperature, and its dark matter's positions, velocities and masses, against our own arrays converted
+by hand with the snapshot's units and scale factor (positions and lengths x a, densities / a^3, peculiar
+velocities and energies as stored)."""
 import warnings
 
 import numpy as np
@@ -26,16 +28,29 @@ def test_yt_loads_a_3d_snapshot_with_units(tmp_path):
         ours = read_snapshot(path)
         mine = np.argsort(ours.gas["ParticleIDs"])
         units = ours.units
+        a = ours.scale_factor
+        assert ds.cosmological_simulation == 1 and abs(ds.current_redshift - (1.0 / a - 1.0)) < 1e-9
         rho = ad["gas", "density"].to("g/cm**3").v[order]
-        assert np.allclose(rho, ours.gas["Densities"][mine] * units.mass_cgs / units.length_cgs ** 3, rtol=1e-10)
+        assert np.allclose(rho, ours.gas["Densities"][mine] * units.mass_cgs / (a * units.length_cgs) ** 3,
+                           rtol=1e-10)
         vel = ad["PartType0", "Velocities"].to("cm/s").v[order]
         assert np.allclose(vel, ours.gas["Velocities"][mine] * units.length_cgs / units.time_cgs, rtol=1e-10)
         pos = ad["PartType0", "Coordinates"].to("cm").v[order]
-        assert np.allclose(pos, ours.gas["Coordinates"][mine] * units.length_cgs, rtol=1e-10)
+        assert np.allclose(pos, a * ours.gas["Coordinates"][mine] * units.length_cgs, rtol=1e-10)
+        assert np.allclose(ad["PartType0", "Coordinates"].to("cmcm").v[order],
+                           ours.gas["Coordinates"][mine] * units.length_cgs, rtol=1e-10)
+        h = ad["PartType0", "SmoothingLengths"].to("cm").v[order]
+        assert np.allclose(h, a * ours.gas["SmoothingLengths"][mine] * units.length_cgs, rtol=1e-10)
         temperature = ad["PartType0", "Temperatures"].to("K").v[order]
         assert np.allclose(temperature, ours.gas["Temperatures"][mine], rtol=1e-10)
+        dark, dm = ours.species["PartType1"], np.argsort(ad["PartType1", "ParticleIDs"].v)
+        dark_order = np.argsort(dark["ParticleIDs"])
+        assert np.allclose(ad["PartType1", "Coordinates"].to("cm").v[dm],
+                           a * dark["Coordinates"][dark_order] * units.length_cgs, rtol=1e-10)
+        assert np.allclose(ad["PartType1", "Velocities"].to("cm/s").v[dm],
+                           dark["Velocities"][dark_order] * units.length_cgs / units.time_cgs, rtol=1e-10)
         dm_mass = ad["PartType1", "Mass"].to("g").v
-        assert np.allclose(np.sort(dm_mass), np.sort(ours.species["PartType1"]["Masses"] * units.mass_cgs))
+        assert np.allclose(np.sort(dm_mass), np.sort(dark["Masses"] * units.mass_cgs))
 
 
 def test_yt_labels_a_2d_density_per_area(tmp_path):

@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-asph bench-shear bench-switches bench-hdm bench-hdm3d bench-slabs bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-blocks bench-bitwise clean
+.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-asph bench-shear bench-switches bench-hdm bench-hdm3d bench-slabs bench-independent bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-blocks bench-bitwise clean
 
 setup: $(STAMP)
 
@@ -111,6 +111,11 @@ bench-extremes: setup
 	$(BIN)/python bench/extremes.py
 
 # The HDM transfer-function fit against CAMB (bench-only: CAMB goes in its own .venv-camb).
+# cosmo3d's dark matter against JaxPM, an independent PM code (bench-only: it goes in its own .venv-jaxpm; ~5 min).
+bench-independent: setup
+	test -x .venv-jaxpm/bin/python || { $(PYTHON) -m venv .venv-jaxpm && .venv-jaxpm/bin/pip install -q jaxpm jax-cosmo "jax[cpu]" h5py packaging; }
+	$(BIN)/python bench/independent_check.py
+
 bench-hdm-transfer:
 	test -x .venv-camb/bin/python || { $(PYTHON) -m venv .venv-camb && .venv-camb/bin/pip install -q camb numpy; }
 	.venv-camb/bin/python bench/hdm_transfer.py

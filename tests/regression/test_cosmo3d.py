@@ -8,7 +8,7 @@ import math
 import h5py
 import numpy as np
 import pytest
-from cli_runs import needs_mpiexec, pasph, pasph_ok, refused
+from cli_runs import needs_mpiexec, pasph_ok
 
 from pasph.cli import main
 from pasph.core.config import build_schema, resolve
@@ -86,7 +86,7 @@ def test_large_scale_dark_matter_modes_grow_as_linear_theory(tmp_path):
 def test_ics_file_is_the_scene_in_swift_convention(twenty_steps, tmp_path):
     swiftsimio = pytest.importorskip("swiftsimio")
     path = tmp_path / "ics.hdf5"
-    pasph_ok("ics", "cosmo3d", "--out", path, sets=["initial.n_side=16"])
+    assert main(["ics", "cosmo3d", "--out", str(path), "--set", "initial.n_side=16"]) == 0
     scene, cfg = config(n_side=16)
     state = scene.initial_conditions(cfg)
     data = swiftsimio.load(str(path))
@@ -104,8 +104,8 @@ def test_ics_file_is_the_scene_in_swift_convention(twenty_steps, tmp_path):
     assert np.allclose(data.gas.internal_energies.to("km**2/s**2").value, state.u, rtol=1e-5)
     # the file runs as the scene, bit for bit
     out = tmp_path / "run"
-    pasph_ok("run", path, "--out", out, "--quiet", sets=[s for s in TWENTY_STEPS if "n_side" not in s]
-             + ["hydro.gamma=1.6666666666666667"])
+    assert main(["run", str(path), "--out", str(out), "--quiet"]
+                + sets([s for s in TWENTY_STEPS if "n_side" not in s] + ["hydro.gamma=1.6666666666666667"])) == 0
     theirs, ours = positions(out / "snapshot_0001.h5"), positions(twenty_steps / "snapshot_0001.h5")
     for group in ours:
         assert np.array_equal(theirs[group][0], ours[group][0])
@@ -115,8 +115,9 @@ def test_power_spectrum_recovers_the_field_at_the_start(tmp_path):
     out = tmp_path / "run"
     assert main(["run", "cosmo3d", "--out", str(out), "--quiet"] + sets(["initial.n_side=32", "cosmology.a_end=0.0202",
                                                                         "output.snapshots=2"])) == 0
-    done = pasph_ok("power", out, "--snapshot", "0", "--mesh", "64")
-    png, table = done.stdout.split()
+    from pasph.analysis.power import power_run
+
+    png, table = power_run(str(out), None, 0, 64)
     assert png.endswith(".png") and json.loads(open(table).read())["scale_factor"] == pytest.approx(0.02)
     spectrum = json.loads(open(table).read())["species"]["dark matter"]
     scene, cfg = config(n_side=32)
@@ -132,12 +133,16 @@ def test_power_spectrum_recovers_the_field_at_the_start(tmp_path):
     assert np.allclose(linear["power"], scene.power(cfg)(np.asarray(linear["k"])) * d2)
 
 
-def test_bad_requests_end_with_one_line(tmp_path):
-    path = tmp_path / "ics.hdf5"
-    path.write_bytes(b"")
-    refused(pasph("ics", "cosmo3d", "--out", path), "--out", "exists")
-    refused(pasph("ics", "plane_wave1d", "--out", tmp_path / "k.hdf5"), "kinematic")
-    refused(pasph("power", tmp_path, "--mesh", "4"), "--mesh")
+@pytest.mark.parametrize("args, words", [
+    (["ics", "cosmo3d", "--out", "{tmp}/ics.hdf5"], ["--out", "exists"]),
+    (["ics", "plane_wave1d", "--out", "{tmp}/k.hdf5"], ["kinematic"]),
+    (["power", "{tmp}", "--mesh", "4"], ["--mesh"]),
+])
+def test_bad_requests_end_with_one_line(tmp_path, capsys, args, words):
+    (tmp_path / "ics.hdf5").write_bytes(b"")
+    assert main([a.format(tmp=tmp_path) for a in args]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("pasph: error:") and all(w in lines[0] for w in words), lines
 
 
 def test_plot_draws_projected_maps_and_the_phase_diagram(twenty_steps, tmp_path):

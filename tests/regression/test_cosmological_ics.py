@@ -80,10 +80,12 @@ def test_each_species_mode_grows_as_linear_lambda_cdm(gadget_run):
 def test_swift_convention_gives_the_same_run(gadget_run, tmp_path, capsys):
     tmp, _ = gadget_run
     write_lcdm_ic(tmp_path / "swift.hdf5", n=N, style="swift")
-    code, lines = run(tmp_path / "swift.hdf5", tmp_path / "out", capsys, *SETS, "output.snapshots=2")
+    # to the first output after the start (a = 0.265): the same steps as the GADGET run's up to there
+    code, lines = run(tmp_path / "swift.hdf5", tmp_path / "out", capsys, *SETS, "cosmology.a_end=0.265",
+                      "output.snapshots=2")
     assert code == 0, lines
     _, theirs = snapshot(tmp_path / "out" / "snapshot_0001.h5")
-    _, ours = snapshot(tmp / "out" / "snapshot_0004.h5")
+    _, ours = snapshot(tmp / "out" / "snapshot_0001.h5")
     for group in ours:
         # the h and sqrt(a) conversions round differently: 1e-16 at the start, amplified by the gas's dynamics
         assert np.abs(theirs[group][0] - ours[group][0]).max() < 1e-6 * BOX_KPC

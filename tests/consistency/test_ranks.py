@@ -30,11 +30,10 @@ def run(out, scene, sets, ranks):
     return {k: v[order] for k, v in snap.gas.items()}, snap
 
 
-# every scene with both methods; the fast default keeps ASPH on sod2d (1D SPH on 2 ranks also runs in
-# test_checkpoints, 1D ASPH on 2 ranks in test_restart; SPH and ASPH gas with dark matter on 1, 2 and 3 ranks
-# in the pancake case below)
-SLOW_CASES = {("noh2d", "sph"), ("sod1d", "sph"), ("sod1d", "asph"), ("noh2d", "asph"), ("sedov2d", "sph"),
-              ("sedov2d", "asph"), ("sod2d", "sph")}
+# every scene with both methods, all in the slow set: the fast default runs ASPH (caustic switch) with gas
+# and dark matter on 1, 2 and 3 ranks in the pancake case below, 2D ASPH's empty ranks and 2-thread runs
+# below, 1D SPH on 2 ranks in test_checkpoints
+SLOW_CASES = {(scene, method) for scene in CASES for method in ("sph", "asph")}
 RANK_CASES = [pytest.param(scene, method, id=f"{scene}-{method}",
                            marks=[pytest.mark.slow] if (scene, method) in SLOW_CASES else [])
               for scene in sorted(CASES) for method in ("sph", "asph")]
@@ -116,7 +115,7 @@ def test_snapshot_written_on_two_ranks_restarts_on_one(tmp_path):
 @needs_mpiexec
 def test_two_rank_snapshot_is_per_rank_files_joined_by_a_virtual_dataset(tmp_path):
     swiftsimio = pytest.importorskip("swiftsimio")
-    sets = CASES["sedov2d"]
+    sets = ["initial.n_side=16", "time.t_end=0.006"]
     one, _ = run(tmp_path / "n1", "sedov2d", sets, 1)
     two, _ = run(tmp_path / "n2", "sedov2d", sets, 2)
     names = sorted(os.listdir(tmp_path / "n2"))

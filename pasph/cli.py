@@ -305,8 +305,8 @@ def cmd_export(args, comm):
 def cmd_ics(args, comm):
     """Write a scene's initial conditions as an IC file in SWIFT's convention (io/ic_writer.py)."""
     from .core.preflight import check_initial_state
-    from .core.units import CM_PER_KM, CM_PER_MPC
     from .io.ic_writer import write_initial_conditions
+    from .physics.cosmology import background
 
     scene, cfg = load_scene(args.scene, args.set)
     if scene.kinematic:
@@ -323,12 +323,9 @@ def cmd_ics(args, comm):
     units = scene.unit_system(cfg)
     cosmology = None
     if "cosmology" in scene.physics:
-        c = cfg.cosmology
         gas = float(np.sum(state.mass))
         total = gas + (float(np.sum(state.dark_matter.mass)) if state.dark_matter is not None else 0.0)
-        cosmology = {"a": c.a_start, "Omega_m": c.Omega_m, "Omega_lambda": c.Omega_Lambda,
-                     "Omega_b": c.Omega_m * gas / total,
-                     "h": c.H0 / units.time_cgs * CM_PER_MPC / CM_PER_KM / 100.0, "H0": c.H0}
+        cosmology = dict(background(cfg.cosmology, units, gas, total), a=cfg.cosmology.a_start)
     lo, hi = scene.box(cfg)
     if np.any(lo != 0):
         raise ConfigError("scene.name", f"{scene.name}'s box starts at {np.asarray(lo).tolist()}: an IC file's "

@@ -44,6 +44,21 @@ def readable(path):
         raise ConfigError("", f"{path}: {problem}")
 
 
+def run_snapshots(run_dir, snapshot=None):
+    """(the snapshots of a run directory up to its snapshot `snapshot` (default the last), or the one file
+    `run_dir` names; the run directory)."""
+    if os.path.lexists(run_dir) and not os.path.isdir(run_dir):
+        readable(run_dir)
+        paths, run_dir = [run_dir], os.path.dirname(os.path.abspath(run_dir))
+    else:
+        paths = snapshots(run_dir)
+    if snapshot is not None:
+        if not -len(paths) <= snapshot < len(paths):
+            raise ConfigError("--snapshot", f"{run_dir} has snapshots 0..{len(paths) - 1} (got {snapshot})")
+        paths = paths[: snapshot % len(paths) + 1]
+    return paths, run_dir
+
+
 def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure", user_scene=None):
     """Draw the scene's figure from a run directory or one snapshot file (`snapshot`: its index in the run;
     default the last), with the last snapshots of the `compare` runs of the same scene overlaid where the
@@ -51,19 +66,11 @@ def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure", use
     from ..core.simulation import scene_config_from_values
     from ..scenes import snapshot_scene
 
-    if os.path.lexists(run_dir) and not os.path.isdir(run_dir):
-        readable(run_dir)
-        paths, run_dir = [run_dir], os.path.dirname(os.path.abspath(run_dir))
-    else:
-        paths = snapshots(run_dir)
+    paths, run_dir = run_snapshots(run_dir, None if kind == "log" else snapshot)
     if kind == "log":
         output = output or os.path.join(run_dir, "run_log.png")
         plot_log(run_dir, output)
         return output
-    if snapshot is not None:
-        if not -len(paths) <= snapshot < len(paths):
-            raise ConfigError("--snapshot", f"{run_dir} has snapshots 0..{len(paths) - 1} (got {snapshot})")
-        paths = paths[: snapshot % len(paths) + 1]
     snap = read_snapshot(paths[-1])
     meta = snap.metadata
     name, config = snapshot_scene(meta, paths[-1], "plot", user_scene)

@@ -75,20 +75,12 @@ def power_run(run_dir, output=None, snapshot=None, mesh=64):
     from ..core.simulation import scene_config_from_values
     from ..physics.cosmology import make_cosmology
     from ..scenes import snapshot_scene
-    from .plots import plotted_scene, plt, readable, snapshots
+    from .plots import plotted_scene, plt, run_snapshots
     from ..io.snapshot import read_snapshot
 
     if isinstance(mesh, bool) or not isinstance(mesh, int) or not 8 <= mesh <= 1024:
         raise ConfigError("--mesh", f"must be an integer in 8 .. 1024 (got {mesh!r})")
-    if os.path.lexists(run_dir) and not os.path.isdir(run_dir):
-        readable(run_dir)
-        paths, run_dir = [run_dir], os.path.dirname(os.path.abspath(run_dir))
-    else:
-        paths = snapshots(run_dir)
-    if snapshot is not None:
-        if not -len(paths) <= snapshot < len(paths):
-            raise ConfigError("--snapshot", f"{run_dir} has snapshots 0..{len(paths) - 1} (got {snapshot})")
-        paths = [paths[snapshot]]
+    paths, run_dir = run_snapshots(run_dir, snapshot)
     path = paths[-1]
     snap = read_snapshot(path)
     name, config = snapshot_scene(snap.metadata, path, "power")

@@ -27,7 +27,7 @@ from ..io.snapshot import read_snapshot
 from ..io.snapshot_layouts import rank_file, snapshot_layout
 from ..kernels.sph_kernel import KAPPA, kernel_id
 from ..kernels.steps import count_broken, step_limits
-from ..physics.cosmology import make_cosmology
+from ..physics.cosmology import background, make_cosmology
 from ..physics.hydro import compute_forces, equation_of_state
 from ..physics.modules import PHYSICS_MODULES
 from ..physics.smoothing import SPHSmoothing, make_smoothing
@@ -41,7 +41,6 @@ from .ownership import make_decomposition, owned
 from .fields import field_of, optional_on_restart, owned_by, snapshot_datasets
 from .particles import ASPH_FIELDS, BLOCK_FIELDS, GHOST_SCALARS, GHOST_TENSORS, Particles, gas_fields
 from .preflight import OwnRows, agreed, check_distinct_ids, check_initial_parts, check_memory, check_restart, check_restart_geometry
-from .units import CM_PER_KM, CM_PER_MPC
 
 # Modules whose accelerations block steps take on the top step (`acc_long`)
 LONG_RANGE_PHYSICS = {"gravity", "external_gravity"}
@@ -616,13 +615,11 @@ class Simulation:
         is the gas's share of the matter, h from H0 in the code's units."""
         if not self.cosmology.comoving:
             return None
-        c = self.cfg.cosmology
         n = self.p.n_local
         gas = self.comm.sum(float(self.p.mass[:n].sum()))
         dark = self.comm.sum(sum(float(m.collisionless.mass[: m.collisionless.n_local].sum())
                                  for m in self.modules if m.collisionless is not None))
-        return {"Omega_m": c.Omega_m, "Omega_lambda": c.Omega_Lambda, "Omega_b": c.Omega_m * gas / (gas + dark),
-                "h": c.H0 / self.units.time_cgs * CM_PER_MPC / CM_PER_KM / 100.0, "H0": c.H0}
+        return background(self.cfg.cosmology, self.units, gas, gas + dark)
 
     def run(self, out_dir):
         """Advance to t_end writing snapshots; return the summary (also written to summary.json)."""

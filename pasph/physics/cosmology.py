@@ -220,6 +220,15 @@ class FlatLambdaCDM(EinsteinDeSitter):
         return -1.5 * self.omega_m * a ** -3 / e2 + 2.5 * self.omega_m / (a * a * e2 * self.growth(a))
 
 
+def background(c, units, gas_mass, matter_mass):
+    """A comoving run's background as SWIFT's Cosmology block states it (snapshots, IC files): the
+    [cosmology] section `c`, Omega_b as the gas's share of the matter, h from H0 in the code units `units`."""
+    from ..core.units import CM_PER_KM, CM_PER_MPC
+
+    return {"Omega_m": c.Omega_m, "Omega_lambda": c.Omega_Lambda, "Omega_b": c.Omega_m * gas_mass / matter_mass,
+            "h": c.H0 / units.time_cgs * CM_PER_MPC / CM_PER_KM / 100.0, "H0": c.H0}
+
+
 def make_cosmology(cfg, scene):
     """Einstein-de Sitter (Omega_m = 1, the paper's tests) or flat Lambda-CDM when the scene declares
     cosmology, else Static."""

@@ -16,6 +16,11 @@ K_BOLTZMANN = 1.380649e-16       # erg / K
 M_PROTON = 1.67262192e-24        # g
 
 
+def u_per_kelvin(gamma, mu, units):
+    """Specific internal energy of one kelvin, in the code units `units`, for an ideal gas of weight mu."""
+    return K_BOLTZMANN / ((gamma - 1.0) * mu * M_PROTON) / units.energy_per_mass_cgs
+
+
 class ComovingScene:
     """Mixin for Einstein-de Sitter scenes whose `initial` has hubble_h and mu."""
 
@@ -40,9 +45,7 @@ class ComovingScene:
 
     def u_per_kelvin(self, cfg):
         """Specific internal energy (code units) of one kelvin."""
-        units = self.unit_system(cfg)
-        v2 = (units.length_cgs / units.time_cgs) ** 2
-        return K_BOLTZMANN / ((cfg.hydro.gamma - 1.0) * cfg.initial.mu * M_PROTON) / v2
+        return u_per_kelvin(cfg.hydro.gamma, cfg.initial.mu, self.unit_system(cfg))
 
     def temperature(self, cfg, u):
         return np.asarray(u) / self.u_per_kelvin(cfg)

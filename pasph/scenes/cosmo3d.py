@@ -21,7 +21,7 @@ from ..core.units import UnitSystem
 from ..physics import dark_matter as _dark_matter, gravity as _gravity  # noqa: F401  (register the modules)
 from ..physics.cosmology import make_cosmology
 from .base import CollisionlessState, InitialState, Scene, lattice, require
-from .comoving import K_BOLTZMANN, M_PROTON
+from .comoving import u_per_kelvin
 from .cosmo_field import LinearPower, lattice_fields, mode_amplitudes
 
 COSMO_DEFAULTS = {"hydro": {"gamma": 5.0 / 3.0},
@@ -158,8 +158,7 @@ class Cosmo3D(Scene):
 
     # ---- physical values ------------------------------------------------------------------
     def u_per_kelvin(self, cfg):
-        v2 = self.unit_system(cfg).energy_per_mass_cgs
-        return K_BOLTZMANN / ((cfg.hydro.gamma - 1.0) * cfg.initial.mu * M_PROTON) / v2
+        return u_per_kelvin(cfg.hydro.gamma, cfg.initial.mu, self.unit_system(cfg))
 
     def temperature(self, cfg, u):
         return np.asarray(u) / self.u_per_kelvin(cfg)

@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
 
-.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-asph bench-shear bench-switches bench-hdm bench-hdm3d bench-slabs bench-independent bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-blocks bench-bitwise clean
+.PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-asph bench-shear bench-switches bench-hdm bench-hdm3d bench-slabs bench-independent bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-advise bench-blocks bench-bitwise clean
 
 setup: $(STAMP)
 
@@ -95,6 +95,10 @@ bench-memory: setup
 bench-trade: setup
 	$(BIN)/python bench/trade.py
 
+# advise's extrapolation beyond the measured fronts, rerun: promised (with its ranges) against measured.
+bench-advise: setup
+	$(BIN)/python bench/trade.py --advise-beyond
+
 # What block timesteps could save at most on the pancake and the HDM universe, from their global-step runs, then
 # the block scheme itself against the global step on Sedov, Noh, Sod, the pancake and hdm2d (~2 + ~8 min).
 bench-blocks: setup
@@ -106,7 +110,8 @@ bench-blocks: setup
 bench-bitwise: setup
 	$(BIN)/python bench/bitwise.py --json bench/bitwise.json $(if $(BEFORE),--compare $(BEFORE))
 
-# Toro's tests 1-5 and Sod tubes at pressure ratios 1e3-1e10, SPH and ASPH (tests/extremes runs them smaller).
+# Toro's tests 1-5 and Sod tubes at pressure ratios 1e3-1e10, SPH and ASPH (tests/extremes runs them smaller),
+# the fuzzing at five times make test's counts, every parameter at its extremes, and a SIGKILL loop.
 bench-extremes: setup
 	$(BIN)/python bench/extremes.py
 

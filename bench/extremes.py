@@ -4,10 +4,12 @@ For each: it must run to its end (no non-finite or non-positive state: the healt
 conserve energy within a stated bound, and its L1(rho) against the exact solution is reported.
 `make bench-extremes` runs them at 400 particles per unit length and writes bench/extremes.{md,json};
 tests/extremes runs them at 200 with the same bounds.  It then runs the fuzzing of tests/unit/test_fuzz.py
-at five times the suite's counts (500 generated --set cases, 125 damaged snapshots, 40 cases on 2 ranks:
-zero tracebacks, zero hangs, or the run fails) and a loop of SIGKILLs at random moments of a checkpointing
-run: no earlier snapshot or checkpoint corrupted, every run resumed from its newest complete file ending
-equal, bit for bit, to the uninterrupted run.
+at five times the suite's counts (500 generated --set cases, 125 damaged snapshots, 20 cases on 2 ranks, 150
+IC files, 125 user scenes, 50 rank-file sets, 127 lock files: zero tracebacks, zero hangs, or the run
+fails), every case of the every-parameter test (tests/every_param.py: every parameter of every scene and
+module at the extremes of its type), and a loop of SIGKILLs at random moments of a checkpointing run: no
+earlier snapshot or checkpoint corrupted, every run resumed from its newest complete file ending equal,
+bit for bit, to the uninterrupted run.
 """
 import glob
 import json
@@ -62,8 +64,22 @@ def fuzz():
                            os.path.join(here, "..", "tests", "unit", "test_fuzz.py")],
                           capture_output=True, text=True, env=env, timeout=3600)
     summary = done.stdout.strip().splitlines()[-1] if done.stdout.strip() else done.stderr[-500:]
-    return {"cases": {"set_values": 500, "damaged_snapshots": 125, "two_ranks": 40}, "passed": done.returncode == 0,
-            "pytest": summary}
+    return {"cases": {"set_values": 500, "damaged_snapshots": 125, "two_ranks": 20, "ic_files": 150,
+                      "user_scenes": 125, "rank_file_sets": 50, "lock_files": 127},
+            "passed": done.returncode == 0, "pytest": summary}
+
+
+def every_param():
+    """tests/unit/test_every_param.py with every case (PASPH_EVERY_PARAM=all); its pytest summary line."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    env = dict(os.environ, PASPH_EVERY_PARAM="all")
+    with tempfile.TemporaryDirectory() as base:
+        done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--timeout", "60",
+                               "--basetemp", base, os.path.join(here, "..", "tests", "unit", "test_every_param.py")],
+                              capture_output=True, text=True, env=env, timeout=7200)
+    summary = done.stdout.strip().splitlines()[-1] if done.stdout.strip() else done.stderr[-500:]
+    failed = [line for line in done.stdout.splitlines() if line.startswith("FAILED")]
+    return {"passed": done.returncode == 0, "pytest": summary, "failed": failed}
 
 
 def kill_loop(kills=KILLS, seed=12):
@@ -135,6 +151,9 @@ def main():
                      f"{r['rho_min']:.3g} | {r['u_min']:.3g} |")
     fuzzed = fuzz()
     lines += ["", f"Fuzzing ({fuzzed['cases']}): {'passed' if fuzzed['passed'] else 'FAILED'} ({fuzzed['pytest']})"]
+    every = every_param()
+    lines += ["", f"Every parameter at the extremes of its type: {'passed' if every['passed'] else 'FAILED'} "
+              f"({every['pytest']})"] + every["failed"]
     kills = kill_loop()
     good = sum(r["equal"] and not r["corrupt_snapshots"] for r in kills)
     lines += ["", f"SIGKILL loop: {good} of {len(kills)} kills left no corrupt snapshot and resumed to the "
@@ -145,7 +164,7 @@ def main():
     print(text)
     here = os.path.dirname(os.path.abspath(__file__))
     with open(os.path.join(here, "extremes.json"), "w") as fh:
-        json.dump({"cases": rows, "fuzz": fuzzed, "sigkill": kills}, fh, indent=2)
+        json.dump({"cases": rows, "fuzz": fuzzed, "every_param": every, "sigkill": kills}, fh, indent=2)
     with open(os.path.join(here, "extremes.md"), "w") as fh:
         fh.write(text + "\n")
 

@@ -24,6 +24,9 @@ fronts `pasph advise` reads, pasph/analysis/data/fronts.json.  Then, per scene, 
 target error and reruns the advised setting: predicted against measured wall time.  PASPH_TRADE_QUICK=1 is
 a few-minute smoke run (small resolutions, the scene's kernel, one variation of each kind) that writes only
 bench/trade_quick.json, bench/trade_quick.md, bench/trade_quick_fronts.json and bench/trade_quick_*.png.
+Last, per scene, advise is asked for half the front's smallest error, beyond every measured point, and the
+setting it extrapolates to is rerun: promised against measured, with advise's ranges
+(bench/advise_beyond.{json,md}; `--advise-beyond [SCENE ...]` runs only that, against the shipped fronts).
 Arguments: scene names to run only those (their points replace theirs in bench/trade.json; the fronts
 file keeps the other scenes' entries), or --report to rebuild the tables, figures, comparisons and fronts
 from bench/trade.json without running anything.
@@ -54,6 +57,7 @@ from pasph.analysis.hdm import shock_misclassification  # noqa: E402
 from pasph.analysis.pancake import postshock_misfit  # noqa: E402
 from pasph.core.config import ConfigError  # noqa: E402
 from pasph.core.simulation import SimulationError  # noqa: E402
+from pasph.scenes import SCENES  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -375,6 +379,65 @@ def advise_check(scene, entry):
                 measured_cpu_s=cpu, cpu_ratio=cpu / p["cpu_s"])
 
 
+def advise_beyond(scene, entry):
+    """advise asked for half the front's smallest error, beyond every measured point, then the setting it
+    extrapolates to rerun (after an untimed run of the same code path at the family's coarsest level):
+    promised error and wall time, with advise's stated ranges, against measured."""
+    target = min(p["error"] for p in entry["front"]) / 2
+    advice = advise_target(entry, target, SCENES[scene].dimension + 1)
+    row = {"scene": scene, "target": target}
+    if advice is None or advice.extrapolated is None:
+        return dict(row, failed="advise does not extrapolate to it" if advice is None else "met by a measured point")
+    s = advice.extrapolated
+    row.update(sets=advice.sets, n=advice.n, n_ref=s.n_ref, promised_error=advice.error, error_range=advice.error_range,
+               promised_wall_s=advice.wall_s, wall_range=advice.wall_range)
+    coarse = [x if not x.startswith(entry["resolution"] + "=") else f"{entry['resolution']}={s.levels[0]}"
+              for x in advice.sets]
+    try:
+        run_once(scene, coarse)
+        errors, _, summary, cpu = measure(scene, advice.sets)
+    except (ConfigError, SimulationError) as exc:
+        return dict(row, failed=str(exc))
+    error, wall = errors[advice.point["method"]], summary["wall_s"]
+    (e_lo, e_hi), (w_lo, w_hi) = advice.error_range, advice.wall_range
+    return dict(row, measured_error=error, measured_wall_s=wall, cpu_s=cpu, load=os.getloadavg()[0],
+                error_within=bool(e_lo * (1 - 1e-9) <= error <= e_hi * (1 + 1e-9)),
+                wall_within=bool(w_lo <= wall <= w_hi),
+                target_met=bool(error <= target))
+
+
+def advise_beyond_report(rows):
+    """bench/advise_beyond.md: promised against measured, each with advise's range."""
+    lines = ["| scene | target | advised | promised error (range) | measured error | within | promised wall [s] "
+             "(range) | measured wall [s] | within | load |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if r.get("failed") and "measured_error" not in r:
+            lines.append(f"| {r['scene']} | {r['target']:.3g} | {r.get('failed')} | | | | | | | |")
+            continue
+        e, w = r["error_range"], r["wall_range"]
+        lines.append(f"| {r['scene']} | {r['target']:.3g} | n = {r['n']} ({r['n'] / r['n_ref']:.2g}x the finest) | "
+                     f"{r['promised_error']:.3g} ({e[0]:.3g}-{e[1]:.3g}) | {r['measured_error']:.3g} | "
+                     f"{'yes' if r['error_within'] else 'NO'} | {r['promised_wall_s']:.3g} ({w[0]:.3g}-{w[1]:.3g}) | "
+                     f"{r['measured_wall_s']:.3g} | {'yes' if r['wall_within'] else 'NO'} | {r['load']:.1f} |")
+    return "\n".join(lines) + "\n"
+
+
+def run_advise_beyond(scenes):
+    """The beyond-range check of `scenes` against the shipped fronts: bench/advise_beyond.{json,md}."""
+    fronts = read_json(FRONTS_PATH, {"scenes": {}})
+    rows = []
+    for scene in scenes:
+        if scene in fronts["scenes"]:
+            rows.append(advise_beyond(scene, fronts["scenes"][scene]))
+            print(rows[-1], flush=True)
+    with open(os.path.join(HERE, "advise_beyond.json"), "w") as fh:
+        json.dump({"meta": meta(), "fronts": fronts.get("measured"), "checks": rows}, fh, indent=1)
+    text = advise_beyond_report(rows)
+    with open(os.path.join(HERE, "advise_beyond.md"), "w") as fh:
+        fh.write(text)
+    print(text)
+
+
 # ---- output --------------------------------------------------------------------------------------------------
 
 COLOURS = {"sph": "tab:blue", "asph": "tab:red"}
@@ -537,6 +600,9 @@ def fronts_text(fronts):
 
 def main():
     args = sys.argv[1:]
+    if args[:1] == ["--advise-beyond"]:
+        run_advise_beyond(args[1:] or list(DESIGNS))
+        return
     report_only = args == ["--report"]
     scenes = [] if report_only else args or list(DESIGNS)
     unknown = [s for s in scenes if s not in DESIGNS]
@@ -575,6 +641,8 @@ def main():
     with open(md_path, "w") as fh:
         fh.write(text)
     print(text)
+    if scenes and not QUICK:
+        run_advise_beyond(scenes)          # with the fronts just written
 
 
 if __name__ == "__main__":

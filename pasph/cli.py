@@ -224,9 +224,13 @@ def _take_lock(path, out):
         try:
             fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
         except FileExistsError:
+            why = not_a_regular_file(path)           # a FIFO would block the read below
+            if why is not None:
+                return (f"{path}: {why.removeprefix('is ')}, where a lock file should be: remove it, or choose "
+                        "another --out")
             try:
-                with open(path) as fh:
-                    host, pid = fh.read().split()
+                with open(path, errors="replace") as fh:
+                    host, pid = fh.read(256).split()
                 pid = int(pid)
             except (OSError, ValueError):
                 host, pid = "", 0
@@ -367,12 +371,13 @@ def cmd_advise(args, comm):
     except FrontsError as exc:
         raise ConfigError("advise", str(exc)) from None
     label = entry.get("error_label", "error")
+    asymptotic = SCENES[args.scene].dimension + 1          # particles ~ n^D, steps ~ n
     if args.target is not None:
-        advice = advise_target(entry, args.target)
+        advice = advise_target(entry, args.target, asymptotic)
         ask, chosen = f"{label} <= {args.target:.3g}", "the cheapest measured setting that meets it"
         missing = "no measured setting converges with resolution, so none can be extrapolated to it"
     else:
-        advice = advise_budget(entry, args.budget)
+        advice = advise_budget(entry, args.budget, asymptotic)
         ask, chosen = f"wall time <= {args.budget:.3g} s", "the most accurate measured setting within it"
         cheapest = min(entry["front"], key=lambda p: p["wall_s"])
         missing = f"the cheapest measured setting takes {cheapest['wall_s']:.3g} s"
@@ -406,12 +411,18 @@ def advice_text(scene, entry, advice, ask, chosen, measured):
     else:
         levels = ", ".join(str(n) for n in s.levels)
         n = int(next(x for x in advice.sets if x.startswith(f"{key}=")).split("=", 1)[1])
+        (e_lo, e_hi), (w_lo, w_hi), (r_lo, r_hi), (c_lo, c_hi) = (advice.error_range, advice.wall_range,
+                                                                  s.rate_range, s.cost_range)
+        spread = (f"  uncertainty: {label} {e_lo:.3g} to {e_hi:.3g} (convergence rate {r_hi:.2f}, the fastest "
+                  f"measured, to {r_lo:.0f}, no gain beyond {key} = {s.n_ref}), wall {w_lo:.3g} to {w_hi:.3g} s (cost "
+                  f"exponent {c_lo:.2f}, the finest measured, to {c_hi:.2f}, particles x steps)")
         lines = [f"{scene}: {ask} -- EXTRAPOLATED to {key} = {n}, {n / s.n_ref:.2g}x the finest measured "
                  f"({levels})",
                  f"  pasph run {scene} {sets}", f"{expected} (extrapolated)",
                  f"  extrapolation: assumes {label} ~ {key}^-{s.rate:.2f} (convergence rate {s.rate:.2f}, fitted to "
                  f"this setting at {key} = {levels}) and wall time ~ {key}^{s.cost_exponent:.2f} (fitted to its two "
-                 f"finest), from {label} {s.error_ref:.3g} in {s.wall_ref:.3g} s measured at {key} = {s.n_ref}"]
+                 f"finest), from {label} {s.error_ref:.3g} in {s.wall_ref:.3g} s measured at {key} = {s.n_ref}",
+                 spread]
     lines.append(f"  error norm: {entry.get('error_norm', label)}")
     return "\n".join(lines)
 

@@ -113,56 +113,128 @@ def fit_power(xs, ys):
     return sum((x - mx) * (y - my) for x, y in pairs) / sum((x - mx) ** 2 for x, _ in pairs)
 
 
+def local_exponents(xs, ys):
+    """The exponent of y ~ x^s between each pair of consecutive x (sorted)."""
+    return [math.log(ys[k + 1] / ys[k]) / math.log(xs[k + 1] / xs[k]) for k in range(len(xs) - 1)]
+
+
 @dataclass
 class Scaling:
     """A family's measured scaling with resolution n: error ~ n^-rate, cost ~ n^cost_exponent, anchored
-    at its finest measured level (n_ref, error_ref, wall_ref)."""
+    at its finest measured level (n_ref, error_ref, wall_ref), and the range of each exponent that the
+    extrapolation's uncertainty is stated from (`family_scaling`)."""
     rate: float
     cost_exponent: float
     n_ref: int
     error_ref: float
     wall_ref: float
     levels: list
+    rate_range: tuple = None
+    cost_range: tuple = None
 
-    def error(self, n):
-        return self.error_ref * (n / self.n_ref) ** -self.rate
+    def error(self, n, rate=None):
+        return self.error_ref * (n / self.n_ref) ** -(self.rate if rate is None else rate)
 
-    def wall(self, n):
-        return self.wall_ref * (n / self.n_ref) ** self.cost_exponent
+    def wall(self, n, exponent=None):
+        return self.wall_ref * (n / self.n_ref) ** (self.cost_exponent if exponent is None else exponent)
+
+    def error_range(self, n):
+        """(smallest, largest) error at n over the rate range: the largest at the lowest rate."""
+        return self.error(n, self.rate_range[1]), self.error(n, self.rate_range[0])
+
+    def wall_range(self, n):
+        return self.wall(n, self.cost_range[0]), self.wall(n, self.cost_range[1])
 
 
-def family_scaling(family):
+def family_scaling(family, asymptotic_cost=None):
     """The Scaling of a front point's family, or None where it cannot extrapolate: fewer than two levels,
     or an error that does not fall with resolution (rate <= 0), or a cost that does not rise.  The rate is
     fitted to every level; the cost exponent to the two finest, where fixed costs (start-up, output) weigh
-    least: fitted to all it would understate what more resolution costs."""
+    least: fitted to all it would understate what more resolution costs.
+
+    The uncertainty of an extrapolation is stated from the ranges of the exponents. Three levels cannot say
+    whether the rate holds beyond them (Sod's fell from 0.8 to 0.24 above the finest measured level), so the
+    rate ranges from 0 (more resolution does not make the error worse: at most the finest measured error)
+    to the largest of the fit and the local rates between consecutive levels. The cost exponent ranges
+    from the finest local one (fixed costs only fade with resolution) to `asymptotic_cost` (D + 1 for an
+    explicit code: particles ~ n^D, steps ~ n), where that is larger."""
     order = sorted(range(len(family["resolution"])), key=lambda i: family["resolution"][i])
     n, err, wall = ([family[key][i] for i in order] for key in ("resolution", "error", "wall_s"))
     slope, cost = fit_power(n, err), fit_power(n[-2:], wall[-2:])
     if slope is None or cost is None or slope >= 0 or cost <= 0:
         return None
-    return Scaling(-slope, cost, n[-1], err[-1], wall[-1], n)
+    local = [-r for r in local_exponents(n, err)] if all(e > 0 for e in err) else []
+    rate_range = (0.0, max(local + [-slope]))
+    cost_range = (cost, max(cost, asymptotic_cost or cost))
+    return Scaling(-slope, cost, n[-1], err[-1], wall[-1], n, rate_range, cost_range)
 
 
 @dataclass
 class Advice:
     """What to run: the `--set` options, the expected cost and error, and how they were obtained
-    (`extrapolated`: None for a measured point, else the Scaling assumed)."""
+    (`extrapolated`: None for a measured point, else the Scaling assumed, whose ranges bound the error and
+    the cost: `error_range`, `wall_range`)."""
     sets: list
     wall_s: float
     error: float
     point: dict
     extrapolated: Scaling | None = None
+    n: int | None = None
+
+    @property
+    def error_range(self):
+        return (self.error, self.error) if self.extrapolated is None else self.extrapolated.error_range(self.n)
+
+    @property
+    def wall_range(self):
+        return (self.wall_s, self.wall_s) if self.extrapolated is None else self.extrapolated.wall_range(self.n)
 
 
 def scene_fronts(fronts, scene):
-    """The fronts entry of `scene`, or FrontsError naming the scenes that have one."""
+    """The fronts entry of `scene`, checked (`check_entry`), or FrontsError naming the scenes that have one."""
     entry = fronts.get("scenes", {}).get(scene)
-    if not entry or not entry.get("front"):
+    if not entry or not isinstance(entry, dict) or not entry.get("front"):
         have = ", ".join(sorted(fronts.get("scenes", {}))) or "none"
         raise FrontsError(f"no measured fronts for {scene} (fronts exist for: {have}; `make bench-trade` "
                           "measures them)")
+    check_entry(scene, entry)
     return entry
+
+
+def _number(x, low, integer=False):
+    """Whether x is a finite number >= low (an integer, where asked), below LEVEL_CAP; never a bool."""
+    kinds = (int,) if integer else (int, float)
+    return isinstance(x, kinds) and not isinstance(x, bool) and math.isfinite(x) and low <= x < LEVEL_CAP
+
+
+def check_entry(scene, entry):
+    """Everything advise reads of a scene's entry, or FrontsError naming the first field that is wrong:
+    a resolution key and multiple; per front point its `--set` strings, method, resolution (a positive
+    integer), wall time (> 0) and error (>= 0), all finite; its family's three lists as long as each other."""
+    where = f"fronts entry {scene}"
+    if not isinstance(entry.get("resolution"), str) or not isinstance(entry.get("error_label", ""), str):
+        raise FrontsError(f"{where}: its resolution key and error label must be strings")
+    if not _number(entry.get("resolution_multiple", 1), 1, integer=True):
+        raise FrontsError(f"{where}: resolution_multiple must be an integer >= 1")
+    if not isinstance(entry["front"], list):
+        raise FrontsError(f"{where}: its front must be a list of points")
+    for k, p in enumerate(entry["front"]):
+        at = f"{where}, front point {k}"
+        if not isinstance(p, dict) or not isinstance(p.get("sets"), list) or not all(
+                isinstance(x, str) for x in p["sets"]) or not isinstance(p.get("method"), str):
+            raise FrontsError(f"{at}: needs its sets (a list of strings) and its method")
+        for key, low, integer in (("resolution", 1, True), ("wall_s", 1e-9, False), ("error", 0, False)):
+            if not _number(p.get(key), low, integer):
+                raise FrontsError(f"{at}: {key} must be a finite number >= {low:g} (got {p.get(key)!r})")
+        family = p.get("family")
+        if family is None:
+            continue
+        lists = [family.get(key) if isinstance(family, dict) else None for key in ("resolution", "wall_s", "error")]
+        if not all(isinstance(x, list) and x and len(x) == len(lists[0]) for x in lists) or not (
+                all(_number(n, 1, True) for n in lists[0]) and all(_number(w, 1e-9) for w in lists[1])
+                and all(_number(e, 0) for e in lists[2])):
+            raise FrontsError(f"{at}: its family needs resolution (integers >= 1), wall_s (>= 1e-9) and error (>= 0) "
+                              "lists of one length, all finite")
 
 
 def load_fronts(path=FRONTS_PATH):
@@ -190,6 +262,14 @@ def with_resolution(sets, key, n):
     return out if new in out else out + [new]
 
 
+LEVEL_CAP = 2 ** 62        # a resolution beyond any parameter's bound: the scene's check refuses it in one line
+
+
+def _level(n_ref, log_factor):
+    """n_ref times e^log_factor, capped at LEVEL_CAP (a target of 1e-300 or a budget of 1e308 must not overflow)."""
+    return n_ref * math.exp(min(log_factor, math.log(LEVEL_CAP / n_ref)))
+
+
 def _round(n, multiple, up):
     """n rounded up (or down) to a multiple of `multiple`; a value within round-off of one is that one."""
     m = max(int(multiple), 1)
@@ -199,24 +279,26 @@ def _round(n, multiple, up):
     return max(math.ceil(k) if up else math.floor(k), 1) * m
 
 
-def advise_target(entry, target):
+def advise_target(entry, target, asymptotic_cost=None):
     """The cheapest front point with error <= target; else the cheapest extrapolation along a front
-    point's resolution scaling that reaches it (None when no family converges)."""
+    point's resolution scaling that reaches it (None when no family converges). `asymptotic_cost`: the
+    cost exponent the extrapolated cost may grow to (`family_scaling`)."""
     meeting = [p for p in entry["front"] if p["error"] <= target]
     if meeting:
         p = min(meeting, key=lambda q: q["wall_s"])
         return Advice(p["sets"], p["wall_s"], p["error"], p)
     options = []
     for p in entry["front"]:
-        s = family_scaling(p["family"]) if p.get("family") else None
+        s = family_scaling(p["family"], asymptotic_cost) if p.get("family") else None
         if s is None:
             continue
-        n = _round(s.n_ref * (s.error_ref / target) ** (1.0 / s.rate), entry.get("resolution_multiple", 1), up=True)
-        options.append(Advice(with_resolution(p["sets"], entry["resolution"], n), s.wall(n), s.error(n), p, s))
+        n = _round(_level(s.n_ref, math.log(s.error_ref / target) / s.rate), entry.get("resolution_multiple", 1),
+                   up=True)
+        options.append(Advice(with_resolution(p["sets"], entry["resolution"], n), s.wall(n), s.error(n), p, s, n))
     return min(options, key=lambda a: a.wall_s) if options else None
 
 
-def advise_budget(entry, budget):
+def advise_budget(entry, budget, asymptotic_cost=None):
     """The most accurate front point costing <= budget; with a budget above every measured front point,
     the extrapolation along a front point's scaling that fills it, where that is predicted to be more
     accurate.  None when even the cheapest point costs more."""
@@ -229,11 +311,11 @@ def advise_budget(entry, budget):
     if len(fits) < len(front):
         return advice
     for p in front:
-        s = family_scaling(p["family"]) if p.get("family") else None
+        s = family_scaling(p["family"], asymptotic_cost) if p.get("family") else None
         if s is None:
             continue
-        n = _round(s.n_ref * (budget / s.wall_ref) ** (1.0 / s.cost_exponent), entry.get("resolution_multiple", 1),
-                   up=False)
+        n = _round(_level(s.n_ref, math.log(budget / s.wall_ref) / s.cost_exponent),
+                   entry.get("resolution_multiple", 1), up=False)
         if n > s.n_ref and s.error(n) < advice.error:
-            advice = Advice(with_resolution(p["sets"], entry["resolution"], n), s.wall(n), s.error(n), p, s)
+            advice = Advice(with_resolution(p["sets"], entry["resolution"], n), s.wall(n), s.error(n), p, s, n)
     return advice

@@ -25,7 +25,11 @@ class ConfigError(Exception):
 
 @dataclass
 class Param:
-    """One schema entry: its type, default, allowed choices and a value check."""
+    """One schema entry: its type, default, allowed choices, and for a number its bounds.
+
+    `bounds` is (low, high) or (low, high, low_open, high_open): every built-in numeric Param has finite
+    ones (tests/unit/test_every_param.py), so no value it accepts makes a derived quantity overflow;
+    `check` adds a rule the interval cannot say (described by `requirement`)."""
     kind: type
     default: Any
     doc: str = ""
@@ -33,6 +37,14 @@ class Param:
     check: Callable[[Any], bool] | None = None
     requirement: str = ""
     length: int | None = None      # for list parameters
+    bounds: tuple | None = None
+
+    def __post_init__(self):
+        if self.bounds is not None:
+            low, high, low_open, high_open = (tuple(self.bounds) + (False, False))[:4]
+            self.bounds = (low, high, low_open, high_open)
+            interval = f"in {'(' if low_open else '['}{_shown(low)}, {_shown(high)}{')' if high_open else ']'}"
+            self.requirement = f"{interval}; {self.requirement}" if self.requirement else interval
 
     def coerce(self, name, value):
         if self.kind is list:
@@ -44,6 +56,14 @@ class Param:
                     for k, v in enumerate(value)]
         return _coerce_scalar(name, self.kind, value)
 
+    def within(self, value):
+        """Whether a number (or every number of a list) lies inside the bounds."""
+        if self.bounds is None:
+            return True
+        low, high, low_open, high_open = self.bounds
+        return all((low < v if low_open else low <= v) and (v < high if high_open else v <= high)
+                   for v in (value if isinstance(value, list) else [value]))
+
     def validate(self, name, value):
         value = self.coerce(name, value)
         if self.choices:
@@ -51,9 +71,13 @@ class Param:
             for item in items:
                 if item not in self.choices:
                     raise ConfigError(name, f"must be one of {list(self.choices)}, not {item!r}")
-        if self.check is not None and not self.check(value):
+        if not self.within(value) or (self.check is not None and not self.check(value)):
             raise ConfigError(name, f"must be {self.requirement} (got {value!r})")
         return value
+
+
+def _shown(bound):
+    return str(bound) if isinstance(bound, int) else f"{bound:g}"
 
 
 def _coerce_scalar(name, kind, value):
@@ -81,28 +105,29 @@ def _coerce_scalar(name, kind, value):
     raise TypeError(kind)
 
 
-def positive(v):
-    return v > 0
-
-
-def non_negative(v):
-    return v >= 0
-
-
 def P(kind, default, doc="", **kw):
     return Param(kind, default, doc, **kw)
 
 
-def pos_float(default, doc=""):
-    return Param(float, default, doc, check=positive, requirement="> 0")
+SCALE = (1e-20, 1e20)       # a dimensional quantity in code units: far from under- and overflow either way
 
 
-def nonneg_float(default, doc=""):
-    return Param(float, default, doc, check=non_negative, requirement=">= 0")
+def pos_float(default, doc="", low=SCALE[0], high=SCALE[1]):
+    """A positive number, bounded away from 0 and infinity (by default a code-unit scale)."""
+    return Param(float, default, doc, bounds=(low, high))
 
 
-def pos_int(default, doc=""):
-    return Param(int, default, doc, check=positive, requirement="> 0")
+def nonneg_float(default, doc="", high=SCALE[1]):
+    return Param(float, default, doc, bounds=(0.0, high))
+
+
+def pos_int(default, doc="", high=10 ** 9):
+    return Param(int, default, doc, bounds=(1, high))
+
+
+def number(default, doc="", low=-SCALE[1], high=SCALE[1], **kw):
+    """A float of either sign (a velocity, an offset): bounded both ways."""
+    return Param(float, default, doc, bounds=(low, high), **kw)
 
 
 KERNELS = ("gaussian", "cubic_spline", "wendland_c2", "wendland_c4")
@@ -115,29 +140,32 @@ BASE_SCHEMA = {
     },
     "hydro": {
         "gamma": Param(float, 5.0 / 3.0, "adiabatic index of the ideal gas",
-                       check=lambda v: v > 1.0, requirement="> 1"),
+                       bounds=(1.0, 10.0, True, False)),
         "energy_equation": P(str, "compatible", "du/dt form: compatible (P_i/rho_i^2 only) or symmetric "
                              "((P_i/rho_i^2 + P_j/rho_j^2)/2)", choices=("compatible", "symmetric")),
     },
     "kernel": {
         "name": P(str, "cubic_spline", "smoothing kernel", choices=KERNELS),
-        "eta": pos_float(1.2348, "resolution: the kernel support is 2 eta (m/rho)^(1/D) for every kernel"),
+        "eta": pos_float(1.2348, "resolution: the kernel support is 2 eta (m/rho)^(1/D) for every kernel",
+                         low=0.5, high=4.0),
     },
     "smoothing": {
         "method": P(str, "sph", "smoothing scheme", choices=SMOOTHING_METHODS),
         "h_tolerance": Param(float, 1e-6, "relative tolerance of the h-density iteration",
-                             check=lambda v: 0 < v < 0.1, requirement="in (0, 0.1)"),
-        "max_iterations": pos_int(60, "cap on Newton/bisection iterations for h"),
+                             bounds=(1e-14, 0.1, False, True)),
+        "max_iterations": pos_int(60, "cap on Newton/bisection iterations for h", high=10_000),
         "h_min": nonneg_float(0.0, "lower bound on h (0: none)"),
-        "h_max": nonneg_float(0.0, "upper bound on h, or on every axis of H (0: none, a periodic box caps it)"),
+        "h_max": Param(float, 0.0, "upper bound on h, or on every axis of H (0: none, a periodic box caps it)",
+                       bounds=(0.0, SCALE[1]), check=lambda v: v == 0 or v >= SCALE[0],
+                       requirement=f"0 (none) or >= {SCALE[0]:g}"),
         "h_evolution": P(str, "evolve_correct", "ASPH: evolve H with the flow only, evolve and correct toward "
                          "the ideal H, or set the ideal H every step", choices=("evolve", "evolve_correct", "ideal")),
         "ideal_weight": Param(float, 0.05, "ASPH evolve_correct: fraction of the way to the ideal H per step",
-                              check=lambda v: 0 < v <= 1, requirement="in (0, 1]"),
+                              bounds=(0.0, 1.0, True, False)),
         "ideal_every": pos_int(4, "ASPH evolve_correct: correct H toward the ideal H every this many steps, by "
                                "1 - (1 - ideal_weight)^ideal_every (the same relaxation per step; the shape "
                                "estimate, most of ASPH's H upkeep, is computed only on those steps; "
-                               "h_evolution = ideal corrects every step)"),
+                               "h_evolution = ideal corrects every step)", high=1_000_000),
         "ideal_shape": P(str, "inverse_newton", "ASPH ideal H, its shape estimator: normalised_moment (the "
                          "original step, H psi^-1/2 with psi = sum w^2 eta_hat eta_hat in the particle's frame "
                          "eta = G r), normalised_newton (that psi made isotropic by a Newton step on its own "
@@ -156,7 +184,7 @@ BASE_SCHEMA = {
                            "(neighbours; normalised_moment, which has no estimate to average, ignores it)",
                            choices=("none", "neighbours")),
         "min_axis_ratio": Param(float, 0.1, "ASPH limiter: smallest axis >= this times the largest",
-                                check=lambda v: 0 < v <= 1, requirement="in (0, 1]"),
+                                bounds=(1e-3, 1.0)),
         "velocity_gradient": P(str, "sph", "ASPH: velocity gradient evolving H, the SPH estimate or "
                                "linearly corrected", choices=("sph", "corrected")),
         "pair_average": P(str, "kernel", "pair symmetrisation: mean of the two kernels, or the kernel of "
@@ -164,19 +192,21 @@ BASE_SCHEMA = {
     },
     "viscosity": {
         "switch": P(str, "monaghan", "artificial-viscosity switch", choices=VISCOSITY_SWITCHES),
-        "alpha": nonneg_float(1.0, "linear viscosity coefficient"),
-        "beta": nonneg_float(2.0, "quadratic viscosity coefficient"),
-        "eps2": pos_float(0.01, "softening of mu_ij, in units of h^2"),
+        "alpha": Param(float, 1.0, "linear viscosity coefficient", bounds=(0.0, 10.0), check=lambda v: v == 0 or v >= 1e-3,
+                       requirement="0 (off) or >= 1e-3 (beta / alpha must stay finite)"),
+        "beta": nonneg_float(2.0, "quadratic viscosity coefficient", high=20.0),
+        "eps2": pos_float(0.01, "softening of mu_ij, in units of h^2", low=1e-8, high=1.0),
         "length": P(str, "support", "the length h_ij in mu_ij: half the pair's mean support (the same for every "
                     "kernel at equal support), or the kernel's own h (support / 3 for the Gaussian, as Monaghan "
                     "and PySPH write it; the same for the cubic spline; the support for Wendland)",
                     choices=("support", "kernel")),
-        "conductivity": nonneg_float(0.0, "artificial conductivity alpha_u (Price 2008); 0 is off"),
-        "alpha_min": nonneg_float(0.1, "floor of the time-dependent alpha (morris_monaghan, cullen_dehnen)"),
+        "conductivity": nonneg_float(0.0, "artificial conductivity alpha_u (Price 2008); 0 is off", high=10.0),
+        "alpha_min": nonneg_float(0.1, "floor of the time-dependent alpha (morris_monaghan, cullen_dehnen)",
+                                  high=10.0),
         "decay": pos_float(0.1, "decay constant of the time-dependent alpha: tau = h / (decay c) "
-                           "(Cullen-Dehnen: h / (2 decay v_sig))"),
+                           "(Cullen-Dehnen: h / (2 decay v_sig))", low=1e-4, high=100.0),
         "caustic_steps": pos_float(100.0, "caustic switch: flag a particle whose H axis would collapse "
-                                   "within this many timesteps"),
+                                   "within this many timesteps", low=1e-3, high=1e9),
         "caustic_persist": P(bool, False, "caustic switch: a flagged particle stays heated while div v < 0 "
                              "(it is still being compressed), not only while its H is about to invert"),
         "caustic_energy": P(str, "lost", "caustic switch, a pair with no heated member: its viscous heat is "
@@ -187,34 +217,35 @@ BASE_SCHEMA = {
     "time": {
         "t_end": pos_float(1.0, "end time (code units)"),
         "courant": Param(float, 0.3, "Courant factor on h / v_signal",
-                         check=lambda v: 0 < v <= 1, requirement="in (0, 1]"),
-        "accel_factor": pos_float(0.3, "timestep limit sqrt(h / |a|) factor"),
-        "energy_factor": pos_float(0.3, "timestep limit u / |du/dt| factor (cooling gas)"),
-        "dt_min": pos_float(1e-12, "smallest timestep allowed, relative to t_end; below it the run stops"),
-        "max_steps": pos_int(10_000_000, "stop after this many steps"),
+                         bounds=(1e-4, 1.0)),
+        "accel_factor": pos_float(0.3, "timestep limit sqrt(h / |a|) factor", low=1e-4, high=100.0),
+        "energy_factor": pos_float(0.3, "timestep limit u / |du/dt| factor (cooling gas)", low=1e-4, high=100.0),
+        "dt_min": pos_float(1e-12, "smallest timestep allowed, relative to t_end; below it the run stops",
+                            low=1e-16, high=0.1),
+        "max_steps": pos_int(10_000_000, "stop after this many steps; a run whose first step, held to the end, "
+                             "would take more is refused before it starts", high=10 ** 10),
         "stepping": P(str, "global", "global: every particle takes the smallest step; block: each particle "
                       "on a power-of-two bin of the top step by its own limits, only the particles whose step "
                       "ends computed; long-range forces (PM, external gravity) on the top step",
                       choices=("global", "block")),
         "max_bins": Param(int, 12, "block steps: the top step is cut into 2^max_bins ticks and spans at most "
                           "2^(max_bins - 2) of the shortest step at its start (two bins kept for limits that "
-                          "shrink)", check=lambda v: 1 <= v <= 30, requirement="in [1, 30]"),
+                          "shrink)", bounds=(1, 30)),
         "bin_limiter": Param(int, 2, "block steps: a particle's step is at most 2^bin_limiter times its "
                              "neighbours' (Saitoh & Makino 2009; a woken particle ends its step early)",
-                             check=lambda v: 1 <= v <= 10, requirement="in [1, 10]"),
+                             bounds=(1, 10)),
     },
     "neighbours": {
-        "skin": nonneg_float(0.2, "Verlet skin: lists are built out to (1 + skin) x support"),
+        "skin": nonneg_float(0.2, "Verlet skin: lists are built out to (1 + skin) x support", high=4.0),
         "rebuild_every": Param(int, 0, "also rebuild every N steps (0: only when the skin is used up)",
-                               check=non_negative, requirement=">= 0"),
+                               bounds=(0, 10 ** 9)),
     },
     "parallel": {
         "threads": Param(int, 1, "threads per rank for the pair loops (density, forces): 2 on a 2-core "
-                         "workstation run on one rank; keep 1 with one rank per core", check=lambda v: v >= 1,
-                         requirement=">= 1"),
+                         "workstation run on one rank; keep 1 with one rank per core", bounds=(1, 4096)),
         "balance_threshold": Param(float, 1.1, "MPI slabs move to the work quantiles when max/mean work "
                                    "exceeds this (hysteresis; a huge value keeps the slabs still)",
-                                   check=lambda v: v >= 1.0, requirement=">= 1"),
+                                   bounds=(1.0, 1e6)),
     },
     "units": {
         "system": P(str, "dimensionless", "code units: dimensionless (cgs ones), cgs, astro (Mpc, 1e10 Msun, km/s)",
@@ -222,12 +253,12 @@ BASE_SCHEMA = {
     },
     "output": {
         "snapshots": Param(int, 5, "snapshots evenly spaced in time, the start and the end included",
-                           check=lambda v: v >= 2, requirement=">= 2"),
+                           bounds=(2, 100_000)),
         "progress": P(bool, True, "progress bar on rank 0"),
         "checkpoint_every": Param(int, 0, "write DIR/checkpoint_SSSSSSSS.h5 (a restart file) every this many steps, "
                                   "replacing the previous one once complete (0: only when SIGINT or SIGTERM stops "
                                   "the run; block steps: at the next synchronised substep, with long-range forces "
-                                  "the top step's end)", check=non_negative, requirement=">= 0"),
+                                  "the top step's end)", bounds=(0, 10 ** 10)),
         "check_ids": P(bool, False, "debug: check every step that no particle was lost or duplicated"),
         "parallel_hdf5": P(str, "auto", "snapshots on N ranks: collective MPI-IO (h5py built with MPI), "
                            "per-rank files joined by a virtual dataset, or auto (collective when available)",
@@ -243,14 +274,15 @@ PHYSICS_SCHEMA = {
     "cosmology": {
         "H0": pos_float(1.0, "Hubble constant in code units"),
         "Omega_m": Param(float, 1.0, "matter density today in units of the critical density (1 with Omega_Lambda "
-                         "= 0: Einstein-de Sitter, the paper's tests)", check=lambda v: 0 < v <= 1,
-                         requirement="in (0, 1]"),
+                         "= 0: Einstein-de Sitter, the paper's tests)", bounds=(1e-3, 1.0)),
         "Omega_Lambda": Param(float, 0.0, "cosmological constant today in units of the critical density; the "
                               "universe is flat: Omega_m + Omega_Lambda = 1 (radiation neglected)",
-                              check=lambda v: 0 <= v < 1, requirement="in [0, 1)"),
-        "a_start": pos_float(1.0 / 28.0, "scale factor at the start"),
-        "a_end": pos_float(6.0 / 28.0, "scale factor at the end (snapshots are evenly spaced in a)"),
-        "max_dlna": pos_float(0.01, "timestep limit on the expansion: d ln a per step"),
+                              bounds=(0.0, 0.999), check=lambda v: v == 0 or v >= 1e-4,
+                              requirement="0 (Einstein-de Sitter) or >= 1e-4"),
+        "a_start": pos_float(1.0 / 28.0, "scale factor at the start", low=1e-6, high=100.0),
+        "a_end": pos_float(6.0 / 28.0, "scale factor at the end (snapshots are evenly spaced in a)", low=1e-6,
+                           high=100.0),
+        "max_dlna": pos_float(0.01, "timestep limit on the expansion: d ln a per step", low=1e-6, high=1.0),
         "viscous_hubble_flow": P(bool, True, "the viscosity (and the signal speed) see the physical velocity "
                                  "difference, Hubble flow included; false: the peculiar one alone, as comoving "
                                  "SPH codes of the paper's era did (heats every converging region)"),
@@ -279,15 +311,35 @@ class Config:
         return copy.deepcopy(self.values)
 
 
+@dataclass(frozen=True)
+class Constraint:
+    """A rule between parameters, declared beside them and checked with the schema before anything is
+    written: `field` is the entry the message names; it applies when the run has every section named in
+    `sections`."""
+    field: str
+    holds: Callable[[Any], bool]
+    message: Callable[[Any], str]
+    sections: tuple = ()
+
+
+CONSTRAINTS = [
+    Constraint("viscosity.beta", lambda c: c.viscosity.alpha > 0 or c.viscosity.beta == 0,
+               lambda c: "must be 0 when viscosity.alpha is 0 (beta scales with alpha)"),
+    Constraint("smoothing.h_min", lambda c: c.smoothing.h_max == 0 or c.smoothing.h_min <= c.smoothing.h_max,
+               lambda c: f"{c.smoothing.h_min:g} is above smoothing.h_max = {c.smoothing.h_max:g}"),
+    Constraint("cosmology.a_end", lambda c: c.cosmology.a_end > c.cosmology.a_start,
+               lambda c: f"must be > cosmology.a_start = {c.cosmology.a_start}", sections=("cosmology",)),
+    Constraint("cosmology.Omega_Lambda", lambda c: abs(c.cosmology.Omega_m + c.cosmology.Omega_Lambda - 1) <= 1e-9,
+               lambda c: f"{c.cosmology.Omega_Lambda:g} with cosmology.Omega_m = {c.cosmology.Omega_m:g} is not "
+               "flat: Omega_m + Omega_Lambda must be 1", sections=("cosmology",)),
+]
+
+
 def check_cross_fields(cfg):
-    """Checks that involve several sections (the scene adds its own)."""
-    if cfg.viscosity.alpha == 0 and cfg.viscosity.beta > 0:
-        raise ConfigError("viscosity.beta", "must be 0 when viscosity.alpha is 0 (beta scales with alpha)")
-    if "cosmology" in cfg.values and cfg.cosmology.a_end <= cfg.cosmology.a_start:
-        raise ConfigError("cosmology.a_end", f"must be > cosmology.a_start = {cfg.cosmology.a_start}")
-    if "cosmology" in cfg.values and abs(cfg.cosmology.Omega_m + cfg.cosmology.Omega_Lambda - 1.0) > 1e-9:
-        raise ConfigError("cosmology.Omega_Lambda", f"{cfg.cosmology.Omega_Lambda:g} with cosmology.Omega_m = "
-                          f"{cfg.cosmology.Omega_m:g} is not flat: Omega_m + Omega_Lambda must be 1")
+    """The declared constraints between parameters (the scene's `validate` adds its own)."""
+    for rule in CONSTRAINTS:
+        if all(section in cfg.values for section in rule.sections) and not rule.holds(cfg):
+            raise ConfigError(rule.field, rule.message(cfg))
 
 
 def build_schema(scene):

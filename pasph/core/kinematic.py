@@ -58,6 +58,10 @@ class KinematicRun:
         self.kid = kernel_id(cfg.kernel.name)
         self.kappa = float(KAPPA[self.kid])
         self.asph = ASPHSmoothing(cfg, self.dim, self.kid, cfg.smoothing.h_max or math.inf)
+        total = scene.steps_per_output(cfg) * (cfg.output.snapshots - 1)
+        if total > cfg.time.max_steps:
+            raise ConfigError("time.max_steps", f"this run takes {total} steps (initial.steps per output, "
+                              f"{cfg.output.snapshots - 1} outputs), more than time.max_steps = {cfg.time.max_steps}")
         # the exact states at every sub-step between two outputs: position, velocity, gradient, rho, P
         sub_step_bytes = 8.0 * scene.steps_per_output(cfg) * (2 * self.dim + self.dim ** 2 + 2)
         check_memory(scene, cfg, comm, per_particle=sub_step_bytes, extra_parameter="initial.steps")

@@ -251,9 +251,10 @@ class Simulation:
         """Before any file is written: the first timestep must be possible and the scene's exact solution
         must hold at the end time (the summary compares with it there); either failure is bad input."""
         try:
-            self.timestep()
+            dt = self.step_limit()
         except SimulationError as exc:
             raise ConfigError(exc.field, str(exc).split(": ", 1)[1]) from None
+        self.check_step_budget(dt)
         try:
             self.scene.reference(self.cfg, self.t_end, self.p.pos[: min(self.p.n_local, 1)])
         except (ValueError, RuntimeError) as exc:
@@ -344,9 +345,27 @@ class Simulation:
         self.decomposition.refresh(self.p, names)
         self.p.refresh_ghosts(names, start=max(self.decomposition.ghost_stop, self.p.n_local), mirrored=mirrored)
 
-    def timestep(self):
-        """Courant, acceleration and energy-rate limits (comoving: h a / v_sig, sqrt(h a^2 / |F|) for the
-        canonical force F, and d ln a <= cosmology.max_dlna), the global minimum, clipped to the next output."""
+    def check_step_budget(self, dt):
+        """A run that cannot reach its end within time.max_steps is refused before it starts, unless it writes
+        checkpoints to go on from (a run in parts). Its steps are estimated from the first one held to the end
+        (comoving: the fewer of that in t and in ln a, as the step grows with the expansion), and are at least
+        one per output."""
+        cfg, cosmo = self.cfg, self.cosmology
+        if cfg.output.checkpoint_every:
+            return
+        steps = (self.t_end - self.t) / dt
+        if cosmo.clock_unit == "a":
+            steps = min(steps, math.log(cosmo.clock(self.t_end) / cosmo.clock(self.t))
+                        / math.log(cosmo.clock(self.t + dt) / cosmo.clock(self.t)))
+        steps = max(steps, cfg.output.snapshots - 1 - self.next_output)
+        if steps > cfg.time.max_steps - self.step:
+            raise ConfigError("time.max_steps", f"this run needs about {steps:.3g} steps (its first, dt = {dt:.3g}, "
+                              f"held to the end), more than the {cfg.time.max_steps - self.step} time.max_steps "
+                              "leaves: raise it, set output.checkpoint_every to run in parts, or check what makes "
+                              "the first step short (resolution, smoothing.h_max, time.courant)")
+
+    def step_limit(self):
+        """The global step's limits, before the clip to the next output."""
         p, tc, cosmo = self.p, self.cfg.time, self.cosmology
         n = p.n_local
         dt = cosmo.dt_limit(self.t)
@@ -358,7 +377,12 @@ class Simulation:
             dt = min(dt, module.dt_limit(self))
         dt = self.comm.min(dt)
         self.check_step(dt)
-        return min(dt, self.output_time(self.next_output) - self.t)
+        return dt
+
+    def timestep(self):
+        """Courant, acceleration and energy-rate limits (comoving: h a / v_sig, sqrt(h a^2 / |F|) for the
+        canonical force F, and d ln a <= cosmology.max_dlna), the global minimum, clipped to the next output."""
+        return min(self.step_limit(), self.output_time(self.next_output) - self.t)
 
     def sync_due(self, steps_before):
         """Block steps, collective: must the top step end early, a signal or a checkpoint being due (`run`

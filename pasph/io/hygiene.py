@@ -12,7 +12,7 @@ def process_alive(pid):
     """Whether process `pid` runs on this host (a process of another user counts as alive)."""
     try:
         os.kill(pid, 0)
-    except ProcessLookupError:
+    except (ProcessLookupError, OverflowError):      # no such process, or no such pid at all
         return False
     except PermissionError:
         return True

@@ -5,10 +5,23 @@ import sys
 from tqdm import tqdm
 
 
+class _StderrHandler(logging.StreamHandler):
+    """Writes to sys.stderr as it is at each message, not as it was when the logger was made (a notebook
+    or a test that redirects stderr between runs in one process)."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, _):
+        pass
+
+
 def get_logger(comm):
     log = logging.getLogger(f"pasph.rank{comm.rank}")
     if not log.handlers:
-        handler = logging.StreamHandler(sys.stderr)
+        handler = _StderrHandler()
         prefix = "" if comm.size == 1 else f"[rank {comm.rank}] "
         handler.setFormatter(logging.Formatter(f"pasph: {prefix}%(message)s"))
         log.addHandler(handler)

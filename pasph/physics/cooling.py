@@ -33,11 +33,11 @@ LOG_T_MIN, LOG_T_MAX, TABLE_SIZE = 1.0, 9.5, 4251      # 0.002 dex
 
 SCHEMA = {
     "hydrogen_fraction": Param(float, 0.76, "hydrogen mass fraction X (the rest is helium)",
-                               check=lambda v: 0.0 < v <= 1.0, requirement="in (0, 1]"),
+                               bounds=(0.1, 1.0)),
     "T_floor": Param(float, 100.0, "no gas cools below this temperature, K",
-                     check=lambda v: 10.0 <= v <= 1e8, requirement="in [10, 1e8]"),
+                     bounds=(10.0, 1e8)),
     "subcycle": Param(float, 0.05, "largest sub-step of the integration, in cooling times u / |du/dt|",
-                      check=lambda v: 1e-4 <= v <= 0.5, requirement="in [1e-4, 0.5]"),
+                      bounds=(1e-4, 0.5)),
 }
 
 declare(Field("radiated", "RadiatedEnergies", units={"length": 2, "time": -2}, physical=True, optional=True,
@@ -110,7 +110,8 @@ class CoolingTable:
         self.lam = lambda_two_body(T, self.y)
         self.electrons = equilibrium(T, self.y)[5]
         if not np.all(np.diff(self.log_u) > 0):
-            raise ValueError("u(T) must rise with T")
+            raise ConfigError("cooling.hydrogen_fraction", f"{hydrogen_fraction:g} with hydro.gamma = {gamma:g}: the "
+                              "equilibrium u(T) does not rise with T, so T cannot be read from u")
 
     def u_of_t(self, T):
         """u (erg / g) at temperature T (K)."""

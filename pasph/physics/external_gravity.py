@@ -6,9 +6,9 @@ from ..core.config import Param
 from .modules import PhysicsModule, physics_module
 
 SCHEMA = {
-    "g": Param(float, -0.5, "acceleration along initial axis `axis` (negative: towards lower coordinates)"),
-    "axis": Param(int, -1, "the axis g points along (-1: the last one)", check=lambda v: -3 <= v <= 2,
-                  requirement="in -3..2"),
+    "g": Param(float, -0.5, "acceleration along initial axis `axis` (negative: towards lower coordinates)",
+               bounds=(-1e20, 1e20)),
+    "axis": Param(int, -1, "the axis g points along (-1: the last one)", bounds=(-3, 2)),
 }
 
 

@@ -213,7 +213,7 @@ class PMGravity:
 
 
 SCHEMA = {
-    "mesh": Param(int, 128, "PM mesh cells per side (periodic)", check=lambda v: v >= 4, requirement=">= 4"),
+    "mesh": Param(int, 128, "PM mesh cells per side (periodic)", bounds=(4, 65536)),
     "deconvolve": P(bool, True, "Hockney-Eastwood optimal influence function for CIC (aliasing and the "
                                 "CIC window corrected towards the force of S2 spheres 3 cells across); "
                                 "false: the S2-softened -4 pi G S^2 / k^2 alone"),
@@ -222,8 +222,8 @@ SCHEMA = {
     "interlace": P(bool, False, "average with a second solve on the mesh shifted by half a cell "
                    "(cancels the odd aliases; twice the cost)"),
     "softening_cells": pos_float(3.0, "diameter of the S2 target shape of the force, in mesh cells "
-                                 "(Newtonian beyond it)"),
-    "fft_threads": pos_int(1, "threads of each pyFFTW plan"),
+                                 "(Newtonian beyond it)", low=0.1, high=1000.0),
+    "fft_threads": pos_int(1, "threads of each pyFFTW plan", high=4096),
     "fft_planner": P(str, "estimate", "pyFFTW planner effort (plans are built once per run)",
                      choices=("estimate", "measure", "patient")),
 }

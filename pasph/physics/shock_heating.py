@@ -15,7 +15,7 @@ from ..core.fields import Field, declare
 from .modules import PhysicsModule, physics_module
 
 SCHEMA = {"threshold": Param(float, 10.0, "a gas particle is shocked once T > threshold x T_ad (paper eq. 10)",
-                             check=lambda v: v > 1, requirement="> 1")}
+                             bounds=(1.0, 1e6, True, False))}
 
 # the start's physical density and energy (T_ad's reference), the flag and the scale factor of shocking
 declare(

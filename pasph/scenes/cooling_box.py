@@ -22,12 +22,10 @@ class CoolingBox(Scene):
     physics = ("hydro", "cooling")
     defaults = {"time": {"t_end": 18.0}, "output": {"snapshots": 3}}      # T falls from 1e6 K to 2e5 K
     initial = {
-        "n_side": pos_int(8, "particles along each side of the box"),
-        "box_kpc": pos_float(10.0, "box side, kpc"),
-        "n_H": Param(float, 0.1, "hydrogen number density, cm^-3", check=lambda v: 1e-8 <= v <= 1e4,
-                     requirement="in [1e-8, 1e4]"),
-        "T0": Param(float, 1e6, "initial temperature, K", check=lambda v: 1e2 <= v <= 1e9,
-                    requirement="in [1e2, 1e9]"),
+        "n_side": pos_int(8, "particles along each side of the box", high=1024),
+        "box_kpc": pos_float(10.0, "box side, kpc", low=1e-6, high=1e6),
+        "n_H": Param(float, 0.1, "hydrogen number density, cm^-3", bounds=(1e-8, 1e4)),
+        "T0": Param(float, 1e6, "initial temperature, K", bounds=(1e2, 1e9)),
     }
 
     def box(self, cfg):

@@ -38,27 +38,20 @@ class Cosmo3D(Scene):
     figure = "cosmology"
     defaults = COSMO_DEFAULTS
     initial = {
-        "n_side": pos_int(32, "dark-matter particles per box side"),
-        "gas_stride": Param(int, 2, "gas particles per side: n_side / gas_stride", check=lambda v: 1 <= v <= 8,
-                            requirement="in 1 .. 8"),
-        "box_mpc": Param(float, 100.0, "comoving box side, Mpc (no little-h)", check=lambda v: 1e-3 <= v <= 1e5,
-                         requirement="in [1e-3, 1e5]"),
-        "omega_b": Param(float, 0.05, "baryon density today / critical (the gas)", check=lambda v: 0 < v < 1,
-                         requirement="in (0, 1)"),
+        "n_side": pos_int(32, "dark-matter particles per box side", high=1024),
+        "gas_stride": Param(int, 2, "gas particles per side: n_side / gas_stride", bounds=(1, 8)),
+        "box_mpc": Param(float, 100.0, "comoving box side, Mpc (no little-h)", bounds=(1e-3, 1e5)),
+        "omega_b": Param(float, 0.05, "baryon density today / critical (the gas)", bounds=(0.0, 1.0, True, True)),
         "sigma8": Param(float, 0.8, "rms linear density contrast at z = 0 in top-hat spheres of 8 Mpc/h",
-                        check=lambda v: 0 < v <= 10, requirement="in (0, 10]"),
-        "spectral_index": Param(float, 0.965, "primordial spectral index n_s", check=lambda v: 0 < v < 3,
-                                requirement="in (0, 3)"),
+                        bounds=(1e-6, 10.0)),
+        "spectral_index": Param(float, 0.965, "primordial spectral index n_s", bounds=(0.0, 3.0, True, True)),
         "k_min": Param(float, 1.0, "smallest |wavevector| of the field, in units of 2 pi / box",
-                       check=lambda v: 1 <= v <= 1e4, requirement="in [1, 1e4]"),
+                       bounds=(1.0, 1e4)),
         "k_max": Param(float, 1e4, "largest |wavevector| of the field, in units of 2 pi / box (the lattice's "
-                       "Nyquist index caps it)", check=lambda v: 1 <= v <= 1e4, requirement="in [1, 1e4]"),
-        "T_i": Param(float, 100.0, "initial gas temperature at mean density, K", check=lambda v: 0 < v <= 1e8,
-                     requirement="in (0, 1e8]"),
-        "mu": Param(float, 1.22, "mean molecular weight (neutral primordial gas: 1.22)", check=lambda v: 0.1 <= v <= 10,
-                    requirement="in [0.1, 10]"),
-        "seed": Param(int, 1, "seed of the random phases and amplitudes", check=lambda v: 0 <= v < 2 ** 63,
-                      requirement="in 0 .. 2^63 - 1"),
+                       "Nyquist index caps it)", bounds=(1.0, 1e4)),
+        "T_i": Param(float, 100.0, "initial gas temperature at mean density, K", bounds=(1e-3, 1e8)),
+        "mu": Param(float, 1.22, "mean molecular weight (neutral primordial gas: 1.22)", bounds=(0.1, 10.0)),
+        "seed": Param(int, 1, "seed of the random phases and amplitudes", bounds=(0, 2 ** 63 - 1)),
     }
 
     # ---- set-up -----------------------------------------------------------------------

@@ -23,7 +23,7 @@ class Gresho2D(Scene):
     velocity_label = r"v_\phi"
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": TURNOVER_TIME}}
     initial = {
-        "n_side": pos_int(64, "particles per side of the box"),
+        "n_side": pos_int(64, "particles per side of the box", high=32768),
     }
 
     def validate(self, cfg):

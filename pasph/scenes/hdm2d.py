@@ -37,20 +37,25 @@ class Hdm2D(ComovingScene, Scene):
     figure = "hdm"
     defaults = HDM_DEFAULTS
     initial = {
-        "n_side": pos_int(256, "Lagrangian lattice sites per box side (gas and dark matter together)"),
-        "gas_stride": pos_int(4, "one site in gas_stride^2 is gas (the paper: 1/16)"),
-        "box_mpc": pos_float(200.0, "comoving box side, Mpc (present units, no little-h)"),
-        "hubble_h": pos_float(0.5, "H0 / (100 km/s/Mpc)"),
+        "n_side": pos_int(256, "Lagrangian lattice sites per box side (gas and dark matter together)",
+                          high=32768),
+        "gas_stride": pos_int(4, "one site in gas_stride^2 is gas (the paper: 1/16)", high=64),
+        "box_mpc": pos_float(200.0, "comoving box side, Mpc (present units, no little-h)", low=1e-3, high=1e5),
+        "hubble_h": pos_float(0.5, "H0 / (100 km/s/Mpc)", low=0.01, high=10.0),
         "omega_b": Param(float, 0.0625, "baryon fraction Omega_b (EdS: Omega_DM = 1 - Omega_b)",
-                         check=lambda v: 0 < v < 1, requirement="in (0, 1)"),
-        "T_i": pos_float(10.0, "initial gas temperature at mean density, K (adiabatic since decoupling: ~11 K)"),
-        "mu": pos_float(0.6, "mean molecular weight"),
-        "k_min": pos_float(1.0, "smallest |wavevector| of the field, in units of 2 pi / box"),
-        "k_max": pos_float(32.0, "largest |wavevector| of the field, in units of 2 pi / box"),
-        "spectral_index": Param(float, 1.0, "primordial spectral index n (Harrison-Zel'dovich: 1)"),
-        "delta_h": pos_float(cobe_delta_h(1.0, 1.0), "COBE normalisation delta_H (Bunn & White 1997: EdS, n = 1)"),
-        "seed": Param(int, 1, "seed of the random phases and amplitudes", check=lambda v: v >= 0,
-                      requirement=">= 0"),
+                         bounds=(0.0, 1.0, True, True)),
+        "T_i": pos_float(10.0, "initial gas temperature at mean density, K (adiabatic since decoupling: ~11 K)",
+                         low=1e-3, high=1e8),
+        "mu": pos_float(0.6, "mean molecular weight", low=0.1, high=10.0),
+        "k_min": pos_float(1.0, "smallest |wavevector| of the field, in units of 2 pi / box", low=1.0,
+                           high=1e4),
+        "k_max": pos_float(32.0, "largest |wavevector| of the field, in units of 2 pi / box", low=1.0,
+                           high=1e4),
+        "spectral_index": Param(float, 1.0, "primordial spectral index n (Harrison-Zel'dovich: 1)",
+                                bounds=(0.0, 3.0, True, True)),
+        "delta_h": pos_float(cobe_delta_h(1.0, 1.0), "COBE normalisation delta_H (Bunn & White 1997: EdS, n = 1)",
+                             low=1e-12, high=1.0),
+        "seed": Param(int, 1, "seed of the random phases and amplitudes", bounds=(0, 2 ** 63 - 1)),
     }
 
     # ---- set-up -----------------------------------------------------------------------
@@ -161,4 +166,5 @@ class Hdm2DSmall(Hdm2D):
     summary = "hdm2d at 64^2 sites (16^2 gas) on a 128^2 mesh: the same field's modes, for tests"
     defaults = merge(HDM_DEFAULTS, {"gravity": {"mesh": 128}})
     initial = dict(Hdm2D.initial)
-    initial["n_side"] = pos_int(64, "Lagrangian lattice sites per box side (gas and dark matter together)")
+    initial["n_side"] = pos_int(64, "Lagrangian lattice sites per box side (gas and dark matter together)",
+                                high=32768)

@@ -44,16 +44,15 @@ class Hdm3D(Cosmo3D):
     initial = {key: value for key, value in Cosmo3D.initial.items() if key != "sigma8"}
     initial.update({
         "box_mpc": Param(float, 200.0, "comoving box side, Mpc (no little-h; the paper's 2D box)",
-                         check=lambda v: 1e-3 <= v <= 1e5, requirement="in [1e-3, 1e5]"),
+                         bounds=(1e-3, 1e5)),
         "omega_b": Param(float, 0.0625, "baryon density today / critical (the paper: 1/16; the rest is HDM)",
-                         check=lambda v: 0 < v < 1, requirement="in (0, 1)"),
+                         bounds=(0.0, 1.0, True, True)),
         "spectral_index": Param(float, 1.0, "primordial spectral index n (Harrison-Zel'dovich: 1)",
-                                check=lambda v: 0 < v < 3, requirement="in (0, 3)"),
+                                bounds=(0.0, 3.0, True, True)),
         "delta_h": Param(float, cobe_delta_h(1.0, 1.0), "COBE normalisation delta_H (Bunn & White 1997: EdS, n = 1)",
-                         check=lambda v: 0 < v < 1, requirement="in (0, 1)"),
-        "T_i": Param(float, 10.0, "initial gas temperature at mean density, K", check=lambda v: 0 < v <= 1e8,
-                     requirement="in (0, 1e8]"),
-        "mu": Param(float, 0.6, "mean molecular weight", check=lambda v: 0.1 <= v <= 10, requirement="in [0.1, 10]"),
+                         bounds=(1e-12, 1.0, False, True)),
+        "T_i": Param(float, 10.0, "initial gas temperature at mean density, K", bounds=(1e-3, 1e8)),
+        "mu": Param(float, 0.6, "mean molecular weight", bounds=(0.1, 10.0)),
     })
 
     def check_cosmology(self, cfg):

@@ -42,7 +42,7 @@ class Noh2D(RadialScene):
     dimension = 2
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.6}}
     initial = {
-        "n_side": pos_int(64, "particles per side of the box"),
+        "n_side": pos_int(64, "particles per side of the box", high=32768),
         "half_width": pos_float(1.0, "half-width L of the box [0, 2L)^D, the implosion at its centre"),
         "rho0": pos_float(1.0, "ambient density"),
         "v0": pos_float(1.0, "inflow speed towards the centre"),
@@ -154,4 +154,4 @@ class Noh3D(Noh2D):
     summary = "3D spherical Noh implosion on a lattice with open faces, exact reference"
     dimension = 3
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.5}}
-    initial = dict(Noh2D.initial, n_side=pos_int(32, "particles per side of the box"))
+    initial = dict(Noh2D.initial, n_side=pos_int(32, "particles per side of the box", high=1024))

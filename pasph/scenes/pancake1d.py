@@ -38,15 +38,16 @@ class Pancake1D(ComovingScene, Scene):
     # 2D (the dense core sets it), and at 100 the switch misses the shock (docs/validation.md)
     defaults = merge(PANCAKE_DEFAULTS, {"gravity": {"mesh": 1024}, "viscosity": {"caustic_steps": 300.0}})
     initial = {
-        "n_side": pos_int(64, "gas (and dark-matter) particles per box side"),
-        "wavelength_mpc": pos_float(128.0, "comoving wavelength of the perturbation, Mpc"),
-        "hubble_h": pos_float(0.5, "H0 / (100 km/s/Mpc)"),
+        "n_side": pos_int(64, "gas (and dark-matter) particles per box side", high=100000000),
+        "wavelength_mpc": pos_float(128.0, "comoving wavelength of the perturbation, Mpc", low=1e-3, high=1e5),
+        "hubble_h": pos_float(0.5, "H0 / (100 km/s/Mpc)", low=0.01, high=10.0),
         "omega_b": Param(float, 0.5, "baryon fraction of the matter (Omega_b, EdS: Omega_m = 1)",
-                         check=lambda v: 0 < v < 1, requirement="in (0, 1)"),
-        "T_i": pos_float(100.0, "initial gas temperature at mean density, K"),
-        "mu": pos_float(0.6, "mean molecular weight"),
-        "a_caustic": pos_float(4.0 / 28.0, "scale factor of the caustic (a_c)"),
-        "plane_offset": Param(float, 0.0, "pancake plane from the box centre along k_hat, in wavelengths"),
+                         bounds=(0.0, 1.0, True, True)),
+        "T_i": pos_float(100.0, "initial gas temperature at mean density, K", low=1e-3, high=1e8),
+        "mu": pos_float(0.6, "mean molecular weight", low=0.1, high=10.0),
+        "a_caustic": pos_float(4.0 / 28.0, "scale factor of the caustic (a_c)", low=1e-6, high=100.0),
+        "plane_offset": Param(float, 0.0, "pancake plane from the box centre along k_hat, in wavelengths",
+                              bounds=(-1e6, 1e6)),
     }
 
     # ---- geometry -------------------------------------------------------------------

@@ -22,7 +22,8 @@ class Pancake2DTilted(Pancake1D):
     # (docs/validation.md)
     defaults = merge(PANCAKE_DEFAULTS, {"gravity": {"mesh": 128}})
     initial = dict(Pancake1D.initial)
-    initial["plane_offset"] = Param(float, 0.1037, "pancake plane from the box centre along k_hat, in wavelengths")
+    initial["plane_offset"] = Param(float, 0.1037, "pancake plane from the box centre along k_hat, in wavelengths",
+                                    bounds=(-1e6, 1e6))
 
     def direction(self, cfg):
         return np.array([1.0, 1.0]) / math.sqrt(2.0)

@@ -24,14 +24,15 @@ class PlaneWave1D(Scene):
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.975},
                 "kernel": {"name": "gaussian", "eta": 1.5}, "output": {"snapshots": 4}}
     initial = {
-        "n_per_wavelength": pos_int(60, "particles along one wavelength"),
-        "a_i": pos_float(1.0 / 28.0, "initial scale factor"),
+        "n_per_wavelength": pos_int(60, "particles along one wavelength", high=100000000),
+        "a_i": pos_float(1.0 / 28.0, "initial scale factor", low=1e-6, high=1.0),
         "a_c_over_a_i": Param(float, 4.0, "a_c / a_i: the caustic forms at a = a_c (time is A = a / a_c)",
-                              check=lambda v: v > 1, requirement="> 1"),
+                              bounds=(1.0, 1e6, True, False)),
         "rho_mean": pos_float(1.0, "mean density"),
         "P_mean": pos_float(1.0, "mean pressure of the adiabatic law"),
-        "sph_h_exponent": pos_float(1.0 / 3.0, "SPH h ~ rho^-s (the paper's 1D test: 1/3)"),
-        "steps": pos_int(200, "H-evolution steps between outputs"),
+        "sph_h_exponent": pos_float(1.0 / 3.0, "SPH h ~ rho^-s (the paper's 1D test: 1/3)", low=0.01,
+                                    high=10.0),
+        "steps": pos_int(200, "H-evolution steps between outputs", high=10 ** 7),
     }
 
     def validate(self, cfg):

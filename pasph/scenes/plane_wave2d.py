@@ -14,8 +14,8 @@ class PlaneWave2D(PlaneWave1D):
     dimension = 2
     defaults = dict(PlaneWave1D.defaults, smoothing={"min_axis_ratio": 0.02})
     initial = dict(PlaneWave1D.initial)
-    initial["sph_h_exponent"] = pos_float(0.5, "SPH h ~ rho^-s (1/D)")
-    initial["n_cross"] = pos_int(16, "lattice rows across the wave (periodic)")
+    initial["sph_h_exponent"] = pos_float(0.5, "SPH h ~ rho^-s (1/D)", low=0.01, high=10.0)
+    initial["n_cross"] = pos_int(16, "lattice rows across the wave (periodic)", high=32768)
 
     def cross(self, cfg):
         return cfg.initial.n_cross

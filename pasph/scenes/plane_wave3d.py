@@ -8,6 +8,6 @@ class PlaneWave3D(PlaneWave2D):
     summary = "paper 4.1 in 3D: kinematic planar collapse on a lattice, ASPH vs SPH vs exact"
     dimension = 3
     initial = dict(PlaneWave2D.initial)
-    initial["sph_h_exponent"] = pos_float(1.0 / 3.0, "SPH h ~ rho^-s (1/D)")
-    initial["n_cross"] = pos_int(12, "lattice rows across the wave in y and z (periodic)")
-    initial["steps"] = pos_int(100, "H-evolution steps between outputs")
+    initial["sph_h_exponent"] = pos_float(1.0 / 3.0, "SPH h ~ rho^-s (1/D)", low=0.01, high=10.0)
+    initial["n_cross"] = pos_int(12, "lattice rows across the wave in y and z (periodic)", high=128)
+    initial["steps"] = pos_int(100, "H-evolution steps between outputs", high=10 ** 7)

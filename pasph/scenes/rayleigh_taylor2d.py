@@ -24,7 +24,7 @@ class RayleighTaylor2D(Scene):
     defaults = {"hydro": {"gamma": 1.4}, "time": {"t_end": 3.0}, "external_gravity": {"g": -0.5},
                 "viscosity": {"switch": "balsara"}, "kernel": {"name": "wendland_c4", "eta": 1.8}}
     initial = {
-        "n_x": pos_int(32, "particles across the box (x); 2 n_x rows in y"),
+        "n_x": pos_int(32, "particles across the box (x); 2 n_x rows in y", high=32768),
         "rho_heavy": pos_float(2.0, "density of the upper fluid"),
         "rho_light": pos_float(1.0, "density of the lower fluid"),
         "P_interface": pos_float(2.5, "pressure at the interface y = 1/2"),

@@ -20,13 +20,13 @@ class Sedov2D(RadialScene):
     dimension = 2
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.1}}
     initial = {
-        "n_side": pos_int(64, "particles per side of the box"),
+        "n_side": pos_int(64, "particles per side of the box", high=32768),
         "box_size": pos_float(1.0, "side of the periodic box"),
         "rho0": pos_float(1.0, "ambient density"),
         "P_ambient": pos_float(1e-6, "ambient pressure"),
         "energy": pos_float(1.0, "blast energy (per unit length of the cylinder)"),
         "r_inject": Param(float, 2.0, "radius of the energy deposit in lattice spacings",
-                          check=lambda v: v >= 1.0, requirement=">= 1"),
+                          bounds=(1.0, 1e6)),
     }
 
     def validate(self, cfg):

@@ -23,8 +23,9 @@ class Sod2D(Sod1D):
     # rarefaction sees too few particles along x at eta = 1.2348 (docs/validation.md).
     defaults = {"hydro": {"gamma": 1.4}, "time": {"t_end": 0.2}, "kernel": {"eta": 1.5}}
     initial = dict(Sod1D.initial)
-    initial["n_dense"] = pos_int(128, "dense-gas particles per unit length in x and y")
-    initial["rows_dense"] = pos_int(24, "dense-gas rows across the periodic width (a multiple of the light-gas row factor)")
+    initial["n_dense"] = pos_int(128, "dense-gas particles per unit length in x and y", high=32768)
+    initial["rows_dense"] = pos_int(24, "dense-gas rows across the periodic width (a multiple of the light-gas "
+                                    "row factor)", high=32768)
 
     def row_factor(self, cfg):
         i = cfg.initial

@@ -12,8 +12,8 @@ class Vacuum2D(Vacuum1D):
     dimension = 2
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.08}, "kernel": {"eta": 1.5}}
     initial = dict(Vacuum1D.initial)
-    initial["n_gas"] = pos_int(64, "gas particles per unit length in x and y")
-    initial["rows"] = pos_int(12, "lattice rows across the periodic width")
+    initial["n_gas"] = pos_int(64, "gas particles per unit length in x and y", high=32768)
+    initial["rows"] = pos_int(12, "lattice rows across the periodic width", high=32768)
 
     def particle_count(self, cfg):
         return cfg.initial.n_gas * cfg.initial.rows, "initial.n_gas"

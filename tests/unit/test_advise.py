@@ -128,6 +128,25 @@ def test_cli_flags_an_extrapolation_with_its_rate(capsys, fronts):
     assert "--set initial.n_dense=160" in out[1]
     assert "(extrapolated)" in out[2]
     assert "convergence rate 1.00" in out[3] and "initial.n_dense^2.00" in out[3]
+    # sod2d is 2D: the cost may grow as n^3 (particles x steps); the error at most stays at 64's 0.01
+    assert "uncertainty: L1(rho) 0.004 to 0.01 " in out[4] and "wall 25 to 62.5 s" in out[4], out[4]
+
+
+def test_an_extrapolation_states_its_ranges():
+    """The rate from 0 (no gain beyond the finest level) to the fastest local rate; the cost exponent from
+    the finest local one to the asymptotic one."""
+    s = family_scaling({"resolution": [16, 32, 64], "wall_s": [0.5, 1.0, 4.0], "error": [0.08, 0.02, 0.01]},
+                       asymptotic_cost=3.0)
+    assert s.rate_range == (0.0, pytest.approx(2.0)) and s.cost_range == (pytest.approx(2.0), 3.0)
+    assert s.error_range(128) == (pytest.approx(0.0025), pytest.approx(0.01))
+    assert s.wall_range(128) == (pytest.approx(16.0), pytest.approx(32.0))
+    # a cost already rising faster than the asymptotic exponent keeps its own
+    fast = family_scaling({"resolution": [32, 64], "wall_s": [1.0, 16.0], "error": [0.02, 0.01]}, asymptotic_cost=3.0)
+    assert fast.cost_range == (pytest.approx(4.0), pytest.approx(4.0))
+    a = advise_target(ENTRY, 0.004, asymptotic_cost=3.0)
+    assert a.error_range == (pytest.approx(0.004), pytest.approx(0.01))
+    assert a.wall_range == (pytest.approx(25.0), pytest.approx(4.0 * 2.5 ** 3))
+    assert advise_target(ENTRY, 0.012).error_range == (0.01, 0.01)       # a measured point: as measured
 
 
 @pytest.mark.parametrize("args, code, names", [
@@ -175,3 +194,32 @@ def test_the_shipped_fronts_answer_every_scene(capsys):
         best = min(p["error"] for p in entry["front"])
         code, out, _ = advise(capsys, name, "--target", repr(best))
         assert code == 0 and out[1].startswith(f"  pasph run {name} --set ")
+
+
+def test_fronts_files_at_type_extremes_end_with_one_line(capsys, tmp_path):
+    """Each field advise reads, set to a value at the extremes of its type (NaN, +-1e308, the smallest
+    subnormal, 2^63, 0, a negative, a string, null, a list, a table): exit 0, 1 or 2 with at most one line on
+    stderr, never an internal error, for a target met, one extrapolated and a budget."""
+    import copy
+
+    def changed(path, value):
+        entry = copy.deepcopy(ENTRY)
+        *parents, last = path
+        node = entry
+        for key in parents:
+            node = node[key]
+        node[last] = value
+        return entry
+
+    fields = [("front", 0, "error"), ("front", 0, "wall_s"), ("front", 1, "resolution"), ("front", 0, "sets"),
+              ("front", 1, "family"), ("front", 1, "family", "resolution", 0), ("front", 1, "family", "error", 0),
+              ("front", 1, "family", "wall_s", 0), ("resolution_multiple",), ("resolution",), ("front",)]
+    values = [math.nan, -1.0, 0.0, 1e308, -1e308, 5e-324, 2 ** 63, "x", None, [], {}]
+    path = tmp_path / "fronts.json"
+    for field in fields:
+        for value in values:
+            path.write_text(json.dumps({"scenes": {"sod2d": changed(field, value)}}))
+            for ask in (["--target", "0.5"], ["--target", "0.004"], ["--budget", "100"]):
+                code, out, err = advise(capsys, "sod2d", *ask, "--fronts", str(path))
+                assert code in (0, EXIT_NO_ADVICE, EXIT_BAD_INPUT) and len(err) <= 1, (field, value, ask, err)
+                assert not any("internal error" in line for line in err), (field, value, ask, err)

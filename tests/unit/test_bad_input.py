@@ -42,10 +42,10 @@ def run_cli(args, tmp_path, capsys):
     ("pancake2d_tilted", ["gravity.assignment=ngp"], "gravity.assignment"),
     ("sod1d", ["time.t_end=0.3"], "time.t_end"),                # the two interfaces' waves meet at 0.285
     ("sod1d", ["initial.n_dense=1e9"], "initial.n_dense"),      # refused before anything is allocated
-    ("sedov2d", ["initial.n_side=100000"], "initial.n_side"),
+    ("sedov2d", ["initial.n_side=30000"], "initial.n_side"),        # within its bounds: the memory check
     ("pancake3d", ["initial.n_side=2000"], "initial.n_side"),
-    ("rotational_flow2d", ["initial.steps=1000000000"], "initial.n_side"),   # with its sub-step states
-    ("plane_wave3d", ["initial.n_cross=5000"], "initial.n_per_wavelength"),                # the two interfaces' waves meet at 0.285
+    ("rotational_flow2d", ["initial.steps=10000000", "time.max_steps=1000000000"], "initial.n_side"),  # sub-steps
+    ("plane_wave3d", ["initial.n_per_wavelength=20000"], "initial.n_per_wavelength"),  # the memory check
     ("hdm2d_small", ["initial.k_max=1e6"], "initial.k_max"),
     ("hdm2d_small", ["initial.gas_stride=1"], "initial.gas_stride"),
     ("hdm2d_small", ["initial.omega_b=0.2"], "initial.omega_b"),

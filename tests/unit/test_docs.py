@@ -36,3 +36,15 @@ def test_the_snapshot_format_doc_holds_the_declared_fields_table():
     table = text[text.index(begin) + len(begin):text.index("<!-- end of the fields table -->")]
     assert table == docs_table()
     assert all(f"`{f.dataset}`" in table for f in FIELDS.values() if f.dataset)
+
+
+def test_the_parameter_tables_are_the_generated_ones():
+    """docs/scene-format.md's parameter tables, bounds included, are what docs/gen_parameters.py writes from
+    the schemas (run it after changing a parameter)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("gen_parameters", os.path.join(ROOT, "docs", "gen_parameters.py"))
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    text = open(gen.PATH).read()
+    assert text[text.index(gen.START) + len(gen.START):text.index(gen.END)] == gen.tables()

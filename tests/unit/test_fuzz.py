@@ -10,11 +10,12 @@ import itertools
 import math
 import os
 import shutil
+import socket
 
 import pytest
 
 hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import HealthCheck, example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from pasph.cli import main  # noqa: E402
@@ -24,9 +25,12 @@ from pasph.scenes import SCENES  # noqa: E402
 FUZZED_SCENES = ("sod1d", "sod2d", "noh2d", "gresho2d", "vacuum1d", "sedov2d", "pancake1d", "hdm2d_small")
 SIZE_KEYS = {"n_dense", "n_side", "rows_dense", "n_gas", "mesh", "n_per_wavelength", "max_steps", "snapshots"}
 COUNTER = itertools.count()
-# 194 cases in `make test`; `make bench-extremes` raises the counts five-fold (PASPH_FUZZ_SCALE=5: 500 --set
-# cases, 125 damaged snapshots, 20 on 2 ranks, 150 IC files, 125 user scenes, 50 rank-file sets)
+# 221 cases in `make test`; `make bench-extremes` raises the counts five-fold (PASPH_FUZZ_SCALE=5: 500 --set
+# cases, 125 damaged snapshots, 20 on 2 ranks, 150 IC files, 125 user scenes, 50 rank-file sets, 125 lock files)
 SCALE = int(os.environ.get("PASPH_FUZZ_SCALE", "1"))
+# Every generated run ends at the time.max_steps guard (exit 3) if nothing refuses it first; declared a run in
+# parts (checkpoint_every), it is not refused for needing more steps than that guard allows.
+GUARD = ["time.max_steps=3", "output.snapshots=2", "output.checkpoint_every=1000000000"]
 
 values = st.one_of(
     st.integers(min_value=-10, max_value=10 ** 12),
@@ -103,7 +107,7 @@ def test_fuzzed_set_values_keep_the_error_contract(tmp_path, capsys, case):
     scene, sets = case
     out = tmp_path / f"run{next(COUNTER)}"
     args = ["run", scene, "--out", str(out), "--quiet"]
-    for s in sets + ["time.max_steps=3", "output.snapshots=2"]:
+    for s in sets + GUARD:
         args += ["--set", s]
     code = main(args)
     check_contract(code, capsys.readouterr().err)
@@ -133,7 +137,8 @@ def test_damaged_snapshots_keep_the_error_contract(tmp_path, capsys, snapshot, d
     path = tmp_path / f"damaged{next(COUNTER)}.h5"
     path.write_bytes(bytes(data))
     code = main(["run", str(path), "--out", str(tmp_path / f"out{next(COUNTER)}"), "--quiet",
-                 "--set", "time.max_steps=3"])
+                 "--set", "time.max_steps=3",
+                 "--set", "output.checkpoint_every=1000000000"])
     check_contract(code, capsys.readouterr().err)
 
 
@@ -155,7 +160,7 @@ def test_fuzzed_set_values_on_two_ranks_end_every_rank():
     for k, (scene, sets) in enumerate(cases):
         out = os.path.join(os.environ.get("TMPDIR", "/tmp"), f"pasph_fuzz2_{os.getpid()}_{k}")
         done = pasph("run", scene, "--quiet", "--out", out, ranks=2,
-                     sets=sets + ["time.max_steps=3", "output.snapshots=2"])
+                     sets=sets + GUARD)
         check_contract(done.returncode, done.stderr)
         shutil.rmtree(out, ignore_errors=True)
 
@@ -247,7 +252,7 @@ def test_fuzzed_ic_files_keep_the_error_contract(tmp_path, capsys, changes):
     apply_ic_changes(path, changes)
     out = tmp_path / f"out{next(COUNTER)}"
     code = main(["run", str(path), "--out", str(out), "--quiet", "--set", "time.max_steps=2",
-                 "--set", "time.t_end=0.001"])
+                 "--set", "output.checkpoint_every=1000000000", "--set", "time.t_end=0.001"])
     check_contract(code, capsys.readouterr().err)
     shutil.rmtree(out, ignore_errors=True)
 
@@ -300,7 +305,8 @@ def test_fuzzed_user_scenes_keep_the_error_contract(tmp_path, capsys, parts):
     path = tmp_path / f"scene{next(COUNTER)}.py"
     path.write_text(SCENE_SOURCE.format(**parts))
     out = tmp_path / f"out{next(COUNTER)}"
-    code = main(["run", str(path), "--out", str(out), "--quiet", "--set", "time.max_steps=2"])
+    code = main(["run", str(path), "--out", str(out), "--quiet", "--set", "time.max_steps=2",
+                 "--set", "output.checkpoint_every=1000000000"])
     check_contract(code, capsys.readouterr().err)
     shutil.rmtree(out, ignore_errors=True)
 
@@ -347,5 +353,51 @@ def test_fuzzed_rank_file_sets_keep_the_error_contract(tmp_path, capsys, rank_se
         elif how == "copy rank 0" and member(1, 0).exists():
             shutil.copy(member(1, 0), member(1, 1))
     out = tmp_path / f"out{next(COUNTER)}"
-    code = main(["run", str(run / "snapshot_0001.h5"), "--out", str(out), "--quiet", "--set", "time.max_steps=3"])
+    code = main(["run", str(run / "snapshot_0001.h5"), "--out", str(out), "--quiet", "--set", "time.max_steps=3",
+                 "--set", "output.checkpoint_every=1000000000"])
     check_contract(code, capsys.readouterr().err)
+
+
+def lock_text(host, pid):
+    return f"{host} {pid}\n".encode()
+
+
+LOCKS = st.one_of(
+    st.tuples(st.just("file"), st.binary(max_size=80)),
+    st.tuples(st.just("file"), st.builds(lock_text, st.sampled_from([socket.gethostname(), "elsewhere", "", "a b"]),
+                                         st.one_of(st.integers(min_value=-2 ** 70, max_value=2 ** 70),
+                                                   st.sampled_from([os.getpid(), 1, 0, -1, 2 ** 31 - 1, 2 ** 22 + 7,
+                                                                    2 ** 63])))),
+    st.tuples(st.sampled_from(["directory", "fifo", "dangling link", "link to a lock"]), st.just(b"")),
+)
+
+
+@settings(max_examples=25 * SCALE, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(LOCKS)
+@example(("file", lock_text(socket.gethostname(), 2 ** 70)))      # no such pid: os.kill overflows
+@example(("fifo", b""))                                           # reading it would block
+def test_fuzzed_lock_files_keep_the_error_contract(tmp_path, capsys, lock):
+    """A `.pasph.lock` of any content or kind in --out: the run takes it over when its process is gone on
+    this host (exit 0), else is refused in one line (exit 2); never a traceback, never a blocked read."""
+    kind, data = lock
+    out = tmp_path / f"out{next(COUNTER)}"
+    out.mkdir()
+    path = out / ".pasph.lock"
+    if kind == "file":
+        path.write_bytes(data)
+    elif kind == "directory":
+        path.mkdir()
+    elif kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "dangling link":
+        path.symlink_to(tmp_path / "nowhere")
+    else:
+        (tmp_path / "elsewhere.lock").write_bytes(lock_text(socket.gethostname(), 2 ** 22 + 7))
+        path.symlink_to(tmp_path / "elsewhere.lock")
+    code = main(["run", "sod1d", "--out", str(out), "--quiet", "--set", "initial.n_dense=50",
+                 "--set", "time.t_end=0.005", "--set", "output.snapshots=2"])
+    err = capsys.readouterr().err
+    check_contract(code, err)
+    assert code in (0, 2), (lock, err)
+    assert (code == 2) == os.path.lexists(path) or kind == "link to a lock", (lock, code, err)

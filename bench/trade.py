@@ -24,9 +24,10 @@ fronts `pasph advise` reads, pasph/analysis/data/fronts.json.  Then, per scene, 
 target error and reruns the advised setting: predicted against measured wall time.  PASPH_TRADE_QUICK=1 is
 a few-minute smoke run (small resolutions, the scene's kernel, one variation of each kind) that writes only
 bench/trade_quick.json, bench/trade_quick.md, bench/trade_quick_fronts.json and bench/trade_quick_*.png.
-Last, per scene, advise is asked for half the front's smallest error, beyond every measured point, and the
-setting it extrapolates to is rerun: promised against measured, with advise's ranges
-(bench/advise_beyond.{json,md}; `--advise-beyond [SCENE ...]` runs only that, against the shipped fronts).
+Last, per scene, advise is asked for the front's smallest error / 2 and / 1.5, beyond every measured point,
+and the setting it extrapolates to is rerun: promised against measured, with advise's ranges
+(bench/advise_beyond.{json,md}; `--advise-beyond [SCENE ...]` runs only that, against the shipped fronts;
+`--advise-report` judges the stored runs by today's advise).
 Arguments: scene names to run only those (their points replace theirs in bench/trade.json; the fronts
 file keeps the other scenes' entries), or --report to rebuild the tables, figures, comparisons and fronts
 from bench/trade.json without running anything.
@@ -379,13 +380,16 @@ def advise_check(scene, entry):
                 measured_cpu_s=cpu, cpu_ratio=cpu / p["cpu_s"])
 
 
-def advise_beyond(scene, entry):
-    """advise asked for half the front's smallest error, beyond every measured point, then the setting it
+BEYOND = (2.0, 1.5)     # targets: the front's smallest error over these
+
+
+def advise_beyond(scene, entry, factor):
+    """advise asked for the front's smallest error / factor, beyond every measured point, then the setting it
     extrapolates to rerun (after an untimed run of the same code path at the family's coarsest level):
     promised error and wall time, with advise's stated ranges, against measured."""
-    target = min(p["error"] for p in entry["front"]) / 2
+    target = min(p["error"] for p in entry["front"]) / factor
     advice = advise_target(entry, target, SCENES[scene].dimension + 1)
-    row = {"scene": scene, "target": target}
+    row = {"scene": scene, "factor": factor, "target": target}
     if advice is None or advice.extrapolated is None:
         return dict(row, failed="advise does not extrapolate to it" if advice is None else "met by a measured point")
     s = advice.extrapolated
@@ -408,28 +412,52 @@ def advise_beyond(scene, entry):
 
 def advise_beyond_report(rows):
     """bench/advise_beyond.md: promised against measured, each with advise's range."""
-    lines = ["| scene | target | advised | promised error (range) | measured error | within | promised wall [s] "
-             "(range) | measured wall [s] | within | load |", "|---|---|---|---|---|---|---|---|---|---|"]
+    def where(x, low, high):
+        return "yes" if low * (1 - 1e-9) <= x <= high * (1 + 1e-9) else "below" if x < low else "ABOVE"
+
+    lines = ["| scene | target | advised | promised error (range) | measured error | in range | target met | "
+             "promised wall [s] (range) | measured wall [s] | in range | load |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        target = f"{r['target']:.3g} (best / {r['factor']:g})"
         if r.get("failed") and "measured_error" not in r:
-            lines.append(f"| {r['scene']} | {r['target']:.3g} | {r.get('failed')} | | | | | | | |")
+            lines.append(f"| {r['scene']} | {target} | {r.get('failed')} | | | | | | | | |")
             continue
         e, w = r["error_range"], r["wall_range"]
-        lines.append(f"| {r['scene']} | {r['target']:.3g} | n = {r['n']} ({r['n'] / r['n_ref']:.2g}x the finest) | "
+        lines.append(f"| {r['scene']} | {target} | n = {r['n']} ({r['n'] / r['n_ref']:.2g}x the finest) | "
                      f"{r['promised_error']:.3g} ({e[0]:.3g}-{e[1]:.3g}) | {r['measured_error']:.3g} | "
-                     f"{'yes' if r['error_within'] else 'NO'} | {r['promised_wall_s']:.3g} ({w[0]:.3g}-{w[1]:.3g}) | "
-                     f"{r['measured_wall_s']:.3g} | {'yes' if r['wall_within'] else 'NO'} | {r['load']:.1f} |")
+                     f"{where(r['measured_error'], *e)} | {'yes' if r['measured_error'] <= r['target'] else 'no'} | "
+                     f"{r['promised_wall_s']:.3g} ({w[0]:.3g}-{w[1]:.3g}) | {r['measured_wall_s']:.3g} | "
+                     f"{where(r['measured_wall_s'], *w)} | {r['load']:.1f} |")
     return "\n".join(lines) + "\n"
+
+
+def rejudge_beyond(rows):
+    """The stored rows' promises recomputed by today's advise (its ranges), against their measurements."""
+    fronts = read_json(FRONTS_PATH, {"scenes": {}})
+    out = []
+    for r in rows:
+        if "measured_error" not in r:
+            out.append(r)
+            continue
+        advice = advise_target(fronts["scenes"][r["scene"]], r["target"], SCENES[r["scene"]].dimension + 1)
+        (e_lo, e_hi), (w_lo, w_hi) = advice.error_range, advice.wall_range
+        out.append(dict(r, promised_error=advice.error, error_range=advice.error_range, promised_wall_s=advice.wall_s,
+                        wall_range=advice.wall_range,
+                        error_within=bool(e_lo * (1 - 1e-9) <= r["measured_error"] <= e_hi * (1 + 1e-9)),
+                        wall_within=bool(w_lo <= r["measured_wall_s"] <= w_hi)))
+    return out
 
 
 def run_advise_beyond(scenes):
     """The beyond-range check of `scenes` against the shipped fronts: bench/advise_beyond.{json,md}."""
     fronts = read_json(FRONTS_PATH, {"scenes": {}})
     rows = []
-    for scene in scenes:
-        if scene in fronts["scenes"]:
-            rows.append(advise_beyond(scene, fronts["scenes"][scene]))
-            print(rows[-1], flush=True)
+    for factor in BEYOND:
+        for scene in scenes:
+            if scene in fronts["scenes"]:
+                rows.append(advise_beyond(scene, fronts["scenes"][scene], factor))
+                print(rows[-1], flush=True)
     with open(os.path.join(HERE, "advise_beyond.json"), "w") as fh:
         json.dump({"meta": meta(), "fronts": fronts.get("measured"), "checks": rows}, fh, indent=1)
     text = advise_beyond_report(rows)
@@ -602,6 +630,16 @@ def main():
     args = sys.argv[1:]
     if args[:1] == ["--advise-beyond"]:
         run_advise_beyond(args[1:] or list(DESIGNS))
+        return
+    if args == ["--advise-report"]:           # the stored beyond-range runs judged by today's advise
+        stored = read_json(os.path.join(HERE, "advise_beyond.json"), {"checks": []})
+        rows = rejudge_beyond(stored["checks"])
+        with open(os.path.join(HERE, "advise_beyond.json"), "w") as fh:
+            json.dump(dict(stored, checks=rows), fh, indent=1)
+        text = advise_beyond_report(rows)
+        with open(os.path.join(HERE, "advise_beyond.md"), "w") as fh:
+            fh.write(text)
+        print(text)
         return
     report_only = args == ["--report"]
     scenes = [] if report_only else args or list(DESIGNS)

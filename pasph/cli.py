@@ -413,9 +413,10 @@ def advice_text(scene, entry, advice, ask, chosen, measured):
         n = int(next(x for x in advice.sets if x.startswith(f"{key}=")).split("=", 1)[1])
         (e_lo, e_hi), (w_lo, w_hi), (r_lo, r_hi), (c_lo, c_hi) = (advice.error_range, advice.wall_range,
                                                                   s.rate_range, s.cost_range)
-        spread = (f"  uncertainty: {label} {e_lo:.3g} to {e_hi:.3g} (convergence rate {r_hi:.2f}, the fastest "
+        spread = (f"  uncertainty: {label} {e_lo:.3g} to {e_hi:.3g} (convergence rate {r_hi:.2f}, 1.25 x the fastest "
                   f"measured, to {r_lo:.0f}, no gain beyond {key} = {s.n_ref}), wall {w_lo:.3g} to {w_hi:.3g} s (cost "
-                  f"exponent {c_lo:.2f}, the finest measured, to {c_hi:.2f}, particles x steps)")
+                  f"exponent {c_lo:.2f}, the finest measured, to {c_hi:.2f}, the larger of D + 1 and 1.25 x the "
+                  "finest; +-25% for one timing)")
         lines = [f"{scene}: {ask} -- EXTRAPOLATED to {key} = {n}, {n / s.n_ref:.2g}x the finest measured "
                  f"({levels})",
                  f"  pasph run {scene} {sets}", f"{expected} (extrapolated)",

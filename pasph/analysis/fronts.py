@@ -113,9 +113,19 @@ def fit_power(xs, ys):
     return sum((x - mx) * (y - my) for x, y in pairs) / sum((x - mx) ** 2 for x, _ in pairs)
 
 
+# One timing's noise on the shared machine that measures the fronts: six settings timed twice, an hour apart,
+# differed by 2-18%, and one by 47% as the load changed (bench/advise_beyond.json, docs/performance.md).
+WALL_NOISE = 0.25
+
+
 def local_exponents(xs, ys):
     """The exponent of y ~ x^s between each pair of consecutive x (sorted)."""
     return [math.log(ys[k + 1] / ys[k]) / math.log(xs[k + 1] / xs[k]) for k in range(len(xs) - 1)]
+
+
+# Roache's factor of safety for a convergence study of three or more levels (the grid convergence index,
+# J. Fluids Eng. 116, 405, 1994): the measured exponents are widened by it, beyond the levels they came from.
+SAFETY = 1.25
 
 
 @dataclass
@@ -143,7 +153,9 @@ class Scaling:
         return self.error(n, self.rate_range[1]), self.error(n, self.rate_range[0])
 
     def wall_range(self, n):
-        return self.wall(n, self.cost_range[0]), self.wall(n, self.cost_range[1])
+        """(shortest, longest) wall time at n over the cost range, widened by one timing's noise."""
+        return (self.wall(n, self.cost_range[0]) * (1 - WALL_NOISE),
+                self.wall(n, self.cost_range[1]) * (1 + WALL_NOISE))
 
 
 def family_scaling(family, asymptotic_cost=None):
@@ -155,17 +167,19 @@ def family_scaling(family, asymptotic_cost=None):
     The uncertainty of an extrapolation is stated from the ranges of the exponents. Three levels cannot say
     whether the rate holds beyond them (Sod's fell from 0.8 to 0.24 above the finest measured level), so the
     rate ranges from 0 (more resolution does not make the error worse: at most the finest measured error)
-    to the largest of the fit and the local rates between consecutive levels. The cost exponent ranges
-    from the finest local one (fixed costs only fade with resolution) to `asymptotic_cost` (D + 1 for an
-    explicit code: particles ~ n^D, steps ~ n), where that is larger."""
+    to SAFETY times the largest of the fit and the local rates between consecutive levels. The cost
+    exponent ranges from the finest local one (fixed costs only fade with resolution) to the larger of
+    `asymptotic_cost` (D + 1 for an explicit code: particles ~ n^D, steps ~ n) and SAFETY times the finest
+    local one (Noh's step count grows faster than n); the wall times are widened by WALL_NOISE, one
+    timing's noise."""
     order = sorted(range(len(family["resolution"])), key=lambda i: family["resolution"][i])
     n, err, wall = ([family[key][i] for i in order] for key in ("resolution", "error", "wall_s"))
     slope, cost = fit_power(n, err), fit_power(n[-2:], wall[-2:])
     if slope is None or cost is None or slope >= 0 or cost <= 0:
         return None
     local = [-r for r in local_exponents(n, err)] if all(e > 0 for e in err) else []
-    rate_range = (0.0, max(local + [-slope]))
-    cost_range = (cost, max(cost, asymptotic_cost or cost))
+    rate_range = (0.0, SAFETY * max(local + [-slope]))
+    cost_range = (cost, max(SAFETY * cost, asymptotic_cost or cost))
     return Scaling(-slope, cost, n[-1], err[-1], wall[-1], n, rate_range, cost_range)
 
 

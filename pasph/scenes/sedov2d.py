@@ -32,6 +32,8 @@ class Sedov2D(RadialScene):
     def validate(self, cfg):
         i = cfg.initial
         require(i.n_side >= 8, "initial.n_side", f"needs at least 8 particles per side (got {i.n_side})")
+        require(i.r_inject < 0.45 * i.n_side, "initial.r_inject", f"a deposit of {i.r_inject:g} lattice spacings "
+                f"reaches the periodic images of a box {i.n_side} spacings across: keep it below {0.45 * i.n_side:g}")
         sol = SedovSolution(i.energy, i.rho0, cfg.hydro.gamma, 2)
         r_end = sol.shock_radius(cfg.time.t_end)
         require(r_end < 0.45 * i.box_size, "time.t_end",

@@ -128,24 +128,26 @@ def test_cli_flags_an_extrapolation_with_its_rate(capsys, fronts):
     assert "--set initial.n_dense=160" in out[1]
     assert "(extrapolated)" in out[2]
     assert "convergence rate 1.00" in out[3] and "initial.n_dense^2.00" in out[3]
-    # sod2d is 2D: the cost may grow as n^3 (particles x steps); the error at most stays at 64's 0.01
-    assert "uncertainty: L1(rho) 0.004 to 0.01 " in out[4] and "wall 25 to 62.5 s" in out[4], out[4]
+    # the rate up to 1.25 x 1 (Roache's safety factor), down to 0 (the error stays at 64's 0.01); sod2d is 2D:
+    # the cost may grow as n^3 (particles x steps); the wall times 25% wider (one timing's noise)
+    assert "uncertainty: L1(rho) 0.00318 to 0.01 " in out[4] and "wall 18.8 to 78.1 s" in out[4], out[4]
 
 
 def test_an_extrapolation_states_its_ranges():
-    """The rate from 0 (no gain beyond the finest level) to the fastest local rate; the cost exponent from
-    the finest local one to the asymptotic one."""
+    """The rate from 0 (no gain beyond the finest level) to 1.25 times the fastest local rate; the cost
+    exponent from the finest local one to the asymptotic one, or 1.25 times the finest where that is more;
+    the wall times 25% wider."""
     s = family_scaling({"resolution": [16, 32, 64], "wall_s": [0.5, 1.0, 4.0], "error": [0.08, 0.02, 0.01]},
                        asymptotic_cost=3.0)
-    assert s.rate_range == (0.0, pytest.approx(2.0)) and s.cost_range == (pytest.approx(2.0), 3.0)
-    assert s.error_range(128) == (pytest.approx(0.0025), pytest.approx(0.01))
-    assert s.wall_range(128) == (pytest.approx(16.0), pytest.approx(32.0))
-    # a cost already rising faster than the asymptotic exponent keeps its own
+    assert s.rate_range == (0.0, pytest.approx(2.5)) and s.cost_range == (pytest.approx(2.0), 3.0)
+    assert s.error_range(128) == (pytest.approx(0.01 * 2 ** -2.5), pytest.approx(0.01))
+    assert s.wall_range(128) == (pytest.approx(16.0 * 0.75), pytest.approx(32.0 * 1.25))
+    # a cost already rising faster than the asymptotic exponent: up to 1.25 times its own
     fast = family_scaling({"resolution": [32, 64], "wall_s": [1.0, 16.0], "error": [0.02, 0.01]}, asymptotic_cost=3.0)
-    assert fast.cost_range == (pytest.approx(4.0), pytest.approx(4.0))
+    assert fast.cost_range == (pytest.approx(4.0), pytest.approx(5.0))
     a = advise_target(ENTRY, 0.004, asymptotic_cost=3.0)
-    assert a.error_range == (pytest.approx(0.004), pytest.approx(0.01))
-    assert a.wall_range == (pytest.approx(25.0), pytest.approx(4.0 * 2.5 ** 3))
+    assert a.error_range == (pytest.approx(0.01 * 2.5 ** -1.25), pytest.approx(0.01))
+    assert a.wall_range == (pytest.approx(25.0 * 0.75), pytest.approx(4.0 * 2.5 ** 3 * 1.25))
     assert advise_target(ENTRY, 0.012).error_range == (0.01, 0.01)       # a measured point: as measured
 
 

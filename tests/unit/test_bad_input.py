@@ -43,6 +43,7 @@ def run_cli(args, tmp_path, capsys):
     ("sod1d", ["time.t_end=0.3"], "time.t_end"),                # the two interfaces' waves meet at 0.285
     ("sod1d", ["initial.n_dense=1e9"], "initial.n_dense"),      # refused before anything is allocated
     ("sedov2d", ["initial.n_side=30000"], "initial.n_side"),        # within its bounds: the memory check
+    ("sedov2d", ["initial.r_inject=40"], "initial.r_inject"),        # a deposit bigger than the box
     ("pancake3d", ["initial.n_side=2000"], "initial.n_side"),
     ("rotational_flow2d", ["initial.steps=10000000", "time.max_steps=1000000000"], "initial.n_side"),  # sub-steps
     ("plane_wave3d", ["initial.n_per_wavelength=20000"], "initial.n_per_wavelength"),  # the memory check

@@ -225,6 +225,8 @@ def _take_lock(path, out):
             fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
         except FileExistsError:
             why = not_a_regular_file(path)           # a FIFO would block the read below
+            if why == "no such file" and not os.path.islink(path):
+                continue                             # its run removed it meanwhile: try again
             if why is not None:
                 return (f"{path}: {why.removeprefix('is ')}, where a lock file should be: remove it, or choose "
                         "another --out")

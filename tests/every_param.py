@@ -16,7 +16,7 @@ import random
 import time
 
 from pasph.cli import main
-from pasph.core.config import build_schema
+from pasph.core.config import ConfigError, build_schema
 from pasph.scenes import SCENES
 
 CASE_SECONDS = 20.0
@@ -131,9 +131,23 @@ def run_case(case, out, capsys):
     return code, capsys.readouterr().err, seconds
 
 
+def refused_by_schema(case):
+    """Whether the parameter's own declaration (type, choices, bounds, check) refuses the value."""
+    name, key, _, value = case
+    section, field = key.split(".")
+    try:
+        build_schema(SCENES[name]())[section][field].validate(key, value)
+    except ConfigError:
+        return True
+    return False
+
+
 def check(case, code, err, seconds):
-    """exit 0 or 2 (then one error line), or 3 at the step budget's guard; no traceback; within CASE_SECONDS."""
+    """exit 0 or 2 (then one error line), or 3 at the step budget's guard; a value its declaration refuses
+    is refused in a line naming its key; no traceback; within CASE_SECONDS."""
     assert "Traceback" not in err, (case_id(case), err[-3000:])
+    if refused_by_schema(case):
+        assert code == 2 and f"pasph: error: {case[1]}:" in err, (case_id(case), code, err[-3000:])
     budget_spent = code == 3 and "pasph: error: time.max_steps: reached" in err
     assert code in (0, 2) or budget_spent, (case_id(case), code, err[-3000:])
     if code:

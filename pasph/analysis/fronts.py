@@ -245,10 +245,10 @@ def check_entry(scene, entry):
             continue
         lists = [family.get(key) if isinstance(family, dict) else None for key in ("resolution", "wall_s", "error")]
         if not all(isinstance(x, list) and x and len(x) == len(lists[0]) for x in lists) or not (
-                all(_number(n, 1, True) for n in lists[0]) and all(_number(w, 1e-9) for w in lists[1])
-                and all(_number(e, 0) for e in lists[2])):
-            raise FrontsError(f"{at}: its family needs resolution (integers >= 1), wall_s (>= 1e-9) and error (>= 0) "
-                              "lists of one length, all finite")
+                all(_number(n, 1, True) for n in lists[0]) and len(set(lists[0])) == len(lists[0])
+                and all(_number(w, 1e-9) for w in lists[1]) and all(_number(e, 5e-324) for e in lists[2])):
+            raise FrontsError(f"{at}: its family needs resolution (distinct integers >= 1), wall_s (>= 1e-9) and "
+                              "error (> 0) lists of one length, all finite")
 
 
 def load_fronts(path=FRONTS_PATH):

@@ -8,7 +8,7 @@ import copy
 import json
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from types import SimpleNamespace
 from typing import Any, Callable
 
@@ -40,11 +40,24 @@ class Param:
     bounds: tuple | None = None
 
     def __post_init__(self):
-        if self.bounds is not None:
-            low, high, low_open, high_open = (tuple(self.bounds) + (False, False))[:4]
-            self.bounds = (low, high, low_open, high_open)
-            interval = f"in {'(' if low_open else '['}{_shown(low)}, {_shown(high)}{')' if high_open else ']'}"
-            self.requirement = f"{interval}; {self.requirement}" if self.requirement else interval
+        if self.bounds is None:
+            return
+        bounds = tuple(self.bounds) if isinstance(self.bounds, (tuple, list)) else ()
+        numbers = bounds[:2]
+        if (len(bounds) not in (2, 4) or not all(isinstance(b, (int, float)) and not isinstance(b, bool)
+                                                 and math.isfinite(b) for b in numbers) or numbers[0] > numbers[1]):
+            raise ValueError(f"Param bounds must be (low, high) or (low, high, low_open, high_open), finite numbers "
+                             f"with low <= high (got {self.bounds!r})")
+        self.bounds = (bounds + (False, False))[:4]
+
+    @property
+    def rule(self):
+        """What a value must be, in words: the interval, and the check's requirement."""
+        if self.bounds is None:
+            return self.requirement
+        low, high, low_open, high_open = self.bounds
+        interval = f"in {'(' if low_open else '['}{_shown(low)}, {_shown(high)}{')' if high_open else ']'}"
+        return f"{interval}; {self.requirement}" if self.requirement else interval
 
     def coerce(self, name, value):
         if self.kind is list:
@@ -72,7 +85,7 @@ class Param:
                 if item not in self.choices:
                     raise ConfigError(name, f"must be one of {list(self.choices)}, not {item!r}")
         if not self.within(value) or (self.check is not None and not self.check(value)):
-            raise ConfigError(name, f"must be {self.requirement} (got {value!r})")
+            raise ConfigError(name, f"must be {self.rule} (got {value!r})")
         return value
 
 
@@ -123,6 +136,15 @@ def nonneg_float(default, doc="", high=SCALE[1]):
 
 def pos_int(default, doc="", high=10 ** 9):
     return Param(int, default, doc, bounds=(1, high))
+
+
+def per_side(param, dimension):
+    """A particles-per-side count made for another dimension, bounded for `dimension` (PER_SIDE: about
+    1e8-1e9 particles in all, so that no count derived from it overflows before the memory check)."""
+    return replace(param, bounds=(1, PER_SIDE[dimension]))
+
+
+PER_SIDE = {1: 10 ** 8, 2: 32768, 3: 1024}
 
 
 def number(default, doc="", low=-SCALE[1], high=SCALE[1], **kw):
@@ -245,7 +267,7 @@ BASE_SCHEMA = {
                          "workstation run on one rank; keep 1 with one rank per core", bounds=(1, 4096)),
         "balance_threshold": Param(float, 1.1, "MPI slabs move to the work quantiles when max/mean work "
                                    "exceeds this (hysteresis; a huge value keeps the slabs still)",
-                                   bounds=(1.0, 1e6)),
+                                   bounds=(1.0, SCALE[1])),
     },
     "units": {
         "system": P(str, "dimensionless", "code units: dimensionless (cgs ones), cgs, astro (Mpc, 1e10 Msun, km/s)",
@@ -462,7 +484,7 @@ def schema_table(schema, sections=None):
             doc = p.doc
             if p.choices:
                 doc += f" (one of {', '.join(p.choices)})"
-            if p.requirement:
-                doc += f"; must be {p.requirement}"
+            if p.rule:
+                doc += f"; must be {p.rule}"
             rows.append(f"| `{section}.{key}` | {p.kind.__name__} | {default} | {doc} |")
     return "\n".join(rows)

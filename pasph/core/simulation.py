@@ -51,6 +51,9 @@ RUN_LOG_COLUMNS = ("step", "time", "scale_factor", "dt", "caustic_flagged", "nei
                    "mass", "momentum", "energy")
 
 
+BUDGET_MARGIN = 4     # check_step_budget: how far a run's estimated step count may exceed time.max_steps
+
+
 class SimulationError(Exception):
     """The run cannot go on (timestep underflow, non-finite state); `field` names the cause."""
 
@@ -347,22 +350,25 @@ class Simulation:
 
     def check_step_budget(self, dt):
         """A run that cannot reach its end within time.max_steps is refused before it starts, unless it writes
-        checkpoints to go on from (a run in parts). Its steps are estimated from the first one held to the end
-        (comoving: the fewer of that in t and in ln a, as the step grows with the expansion), and are at least
-        one per output."""
+        a checkpoint before that guard ends it (a run in parts). Its steps are estimated from the first one
+        held to the end (comoving: the fewer of that count in t and in ln a, as the step grows with the
+        expansion), at least one per output still to write; the first step is often the shortest (a blast
+        starts hot), so only an estimate above BUDGET_MARGIN times what time.max_steps leaves is refused."""
         cfg, cosmo = self.cfg, self.cosmology
-        if cfg.output.checkpoint_every:
+        left = cfg.time.max_steps - self.step
+        if 0 < cfg.output.checkpoint_every <= left:
             return
         steps = (self.t_end - self.t) / dt
         if cosmo.clock_unit == "a":
-            steps = min(steps, math.log(cosmo.clock(self.t_end) / cosmo.clock(self.t))
-                        / math.log(cosmo.clock(self.t + dt) / cosmo.clock(self.t)))
-        steps = max(steps, cfg.output.snapshots - 1 - self.next_output)
-        if steps > cfg.time.max_steps - self.step:
+            dlna = cosmo.hubble(self.t) * dt
+            if dlna > 0:
+                steps = min(steps, math.log(cosmo.clock(self.t_end) / cosmo.clock(self.t)) / dlna)
+        steps = max(steps, cfg.output.snapshots - max(self.next_output, 1))
+        if steps > BUDGET_MARGIN * left:
             raise ConfigError("time.max_steps", f"this run needs about {steps:.3g} steps (its first, dt = {dt:.3g}, "
-                              f"held to the end), more than the {cfg.time.max_steps - self.step} time.max_steps "
-                              "leaves: raise it, set output.checkpoint_every to run in parts, or check what makes "
-                              "the first step short (resolution, smoothing.h_max, time.courant)")
+                              f"held to the end), more than {BUDGET_MARGIN} x the {left} time.max_steps leaves: "
+                              "raise it, set output.checkpoint_every to run in parts, or check what makes the "
+                              "first step short (resolution, smoothing.h_max, time.courant)")
 
     def step_limit(self):
         """The global step's limits, before the clip to the next output."""

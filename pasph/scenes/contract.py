@@ -38,6 +38,10 @@ def check_scene_class(cls):
         if not isinstance(key, str) or not NAME.match(key) or not isinstance(value, Param):
             raise breach(cls, f"initial[{key!r}]", f"must be a Param (pasph.core.config.Param, pos_float, ...) "
                          f"under an identifier, not {type(value).__name__}")
+        try:
+            value.validate(f"initial.{key}", value.default)
+        except ConfigError as exc:
+            raise breach(cls, f"initial[{key!r}]", f"its default does not pass its own check: {exc}") from None
     if not isinstance(cls.defaults, dict) or not all(isinstance(s, str) and isinstance(v, dict)
                                                      for s, v in cls.defaults.items()):
         raise breach(cls, "defaults", "must map section names to dicts of parameter values, e.g. "

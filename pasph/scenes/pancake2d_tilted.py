@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from ..core.config import Param, merge
+from ..core.config import Param, merge, per_side
 from .pancake1d import PANCAKE_DEFAULTS, Pancake1D
 
 
@@ -21,7 +21,7 @@ class Pancake2DTilted(Pancake1D):
     # resolves the cusp at a = 0.9 a_c to 1.8% (2.5% at eta 1.2348), and sharpens the shocks
     # (docs/validation.md)
     defaults = merge(PANCAKE_DEFAULTS, {"gravity": {"mesh": 128}})
-    initial = dict(Pancake1D.initial)
+    initial = dict(Pancake1D.initial, n_side=per_side(Pancake1D.initial["n_side"], 2))
     initial["plane_offset"] = Param(float, 0.1037, "pancake plane from the box centre along k_hat, in wavelengths",
                                     bounds=(-1e6, 1e6))
 

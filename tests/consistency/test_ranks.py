@@ -135,7 +135,7 @@ def test_two_rank_snapshot_is_per_rank_files_joined_by_a_virtual_dataset(tmp_pat
 def test_ranks_with_no_particles_run_correctly(tmp_path, method):
     """Gas in half the periodic box, slabs held still: the ranks over the vacuum start with no particle
     and fill as the gas expands into them; the run equals the 1-rank one, which matches the exact solution."""
-    sets = ["initial.n_gas=48", "initial.rows=8", "time.t_end=0.04", "parallel.balance_threshold=1e30",
+    sets = ["initial.n_gas=48", "initial.rows=8", "time.t_end=0.04", "parallel.balance_threshold=1e20",
             "output.check_ids=true", f"smoothing.method={method}"]
     one, one_snap = run(tmp_path / "n1", "vacuum2d", sets, 1)
     serial_l1 = json.loads((tmp_path / "n1" / "summary.json").read_text())["errors"]["rho"]

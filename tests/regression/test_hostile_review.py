@@ -10,9 +10,11 @@ from cli_runs import MPIEXEC, pasph, refused
 
 @pytest.mark.skipif(MPIEXEC is None, reason="no mpiexec")
 def test_bad_initial_state_on_one_rank_ends_both(tmp_path):
+    """A subnormal pressure on the right (one rank's slab) once gave u = 0 there only; its bounds now refuse
+    it before any state is built, on both ranks with one line."""
     done = pasph("run", "sod1d", "--out", str(tmp_path / "x"), "--quiet", "--set", "hydro.gamma=10",
                  "--set", "initial.P_right=5e-324", "--set", "initial.rho_right=1", ranks=2)
-    refused(done, "initial.u")
+    refused(done, "initial.P_right", "must be in [1e-20, 1e+20]")
 
 
 def test_restart_never_steps_back_through_a_new_schedule(tmp_path):

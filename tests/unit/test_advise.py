@@ -218,6 +218,13 @@ def test_fronts_files_at_type_extremes_end_with_one_line(capsys, tmp_path):
               ("front", 1, "family", "wall_s", 0), ("resolution_multiple",), ("resolution",), ("front",)]
     values = [math.nan, -1.0, 0.0, 1e308, -1e308, 5e-324, 2 ** 63, "x", None, [], {}]
     path = tmp_path / "fronts.json"
+    # a family measured twice at one resolution, and one whose finest error is 0 (log-log fits of both fail)
+    twice = changed(("front", 1, "family", "resolution"), [32, 32])
+    exact = changed(("front", 1, "family", "error"), [0.02, 0.0])
+    for entry in (twice, exact):
+        path.write_text(json.dumps({"scenes": {"sod2d": entry}}))
+        code, out, err = advise(capsys, "sod2d", "--target", "0.004", "--fronts", str(path))
+        assert code == EXIT_BAD_INPUT and len(err) == 1 and "family" in err[0], err
     for field in fields:
         for value in values:
             path.write_text(json.dumps({"scenes": {"sod2d": changed(field, value)}}))

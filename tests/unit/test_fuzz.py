@@ -28,9 +28,9 @@ COUNTER = itertools.count()
 # 221 cases in `make test`; `make bench-extremes` raises the counts five-fold (PASPH_FUZZ_SCALE=5: 500 --set
 # cases, 125 damaged snapshots, 20 on 2 ranks, 150 IC files, 125 user scenes, 50 rank-file sets, 125 lock files)
 SCALE = int(os.environ.get("PASPH_FUZZ_SCALE", "1"))
-# Every generated run ends at the time.max_steps guard (exit 3) if nothing refuses it first; declared a run in
-# parts (checkpoint_every), it is not refused for needing more steps than that guard allows.
-GUARD = ["time.max_steps=3", "output.snapshots=2", "output.checkpoint_every=1000000000"]
+# Every generated run ends at the time.max_steps guard (exit 3) if nothing refuses it first; a run in parts (a
+# checkpoint due before that guard), it is not refused for needing more steps than the guard allows.
+GUARD = ["time.max_steps=3", "output.snapshots=2", "output.checkpoint_every=3"]
 
 values = st.one_of(
     st.integers(min_value=-10, max_value=10 ** 12),
@@ -138,7 +138,7 @@ def test_damaged_snapshots_keep_the_error_contract(tmp_path, capsys, snapshot, d
     path.write_bytes(bytes(data))
     code = main(["run", str(path), "--out", str(tmp_path / f"out{next(COUNTER)}"), "--quiet",
                  "--set", "time.max_steps=3",
-                 "--set", "output.checkpoint_every=1000000000"])
+                 "--set", "output.checkpoint_every=3"])
     check_contract(code, capsys.readouterr().err)
 
 
@@ -252,7 +252,7 @@ def test_fuzzed_ic_files_keep_the_error_contract(tmp_path, capsys, changes):
     apply_ic_changes(path, changes)
     out = tmp_path / f"out{next(COUNTER)}"
     code = main(["run", str(path), "--out", str(out), "--quiet", "--set", "time.max_steps=2",
-                 "--set", "output.checkpoint_every=1000000000", "--set", "time.t_end=0.001"])
+                 "--set", "output.checkpoint_every=2", "--set", "time.t_end=0.001"])
     check_contract(code, capsys.readouterr().err)
     shutil.rmtree(out, ignore_errors=True)
 
@@ -306,7 +306,7 @@ def test_fuzzed_user_scenes_keep_the_error_contract(tmp_path, capsys, parts):
     path.write_text(SCENE_SOURCE.format(**parts))
     out = tmp_path / f"out{next(COUNTER)}"
     code = main(["run", str(path), "--out", str(out), "--quiet", "--set", "time.max_steps=2",
-                 "--set", "output.checkpoint_every=1000000000"])
+                 "--set", "output.checkpoint_every=2"])
     check_contract(code, capsys.readouterr().err)
     shutil.rmtree(out, ignore_errors=True)
 
@@ -354,7 +354,7 @@ def test_fuzzed_rank_file_sets_keep_the_error_contract(tmp_path, capsys, rank_se
             shutil.copy(member(1, 0), member(1, 1))
     out = tmp_path / f"out{next(COUNTER)}"
     code = main(["run", str(run / "snapshot_0001.h5"), "--out", str(out), "--quiet", "--set", "time.max_steps=3",
-                 "--set", "output.checkpoint_every=1000000000"])
+                 "--set", "output.checkpoint_every=3"])
     check_contract(code, capsys.readouterr().err)
 
 

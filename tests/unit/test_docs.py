@@ -40,11 +40,14 @@ def test_the_snapshot_format_doc_holds_the_declared_fields_table():
 
 def test_the_parameter_tables_are_the_generated_ones():
     """docs/scene-format.md's parameter tables, bounds included, are what docs/gen_parameters.py writes from
-    the schemas (run it after changing a parameter)."""
-    import importlib.util
+    the schemas (run it after changing a parameter). Checked in a fresh process: other tests register scenes
+    and modules of their own."""
+    import subprocess
+    import sys
 
-    spec = importlib.util.spec_from_file_location("gen_parameters", os.path.join(ROOT, "docs", "gen_parameters.py"))
-    gen = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(gen)
-    text = open(gen.PATH).read()
-    assert text[text.index(gen.START) + len(gen.START):text.index(gen.END)] == gen.tables()
+    check = ("import importlib.util, sys; spec = importlib.util.spec_from_file_location('gen', sys.argv[1]); "
+             "gen = importlib.util.module_from_spec(spec); spec.loader.exec_module(gen); text = open(gen.PATH).read(); "
+             "sys.exit(text[text.index(gen.START) + len(gen.START):text.index(gen.END)] != gen.tables())")
+    done = subprocess.run([sys.executable, "-c", check, os.path.join(ROOT, "docs", "gen_parameters.py")],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, "docs/scene-format.md's tables are stale: run docs/gen_parameters.py " + done.stderr

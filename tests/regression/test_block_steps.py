@@ -30,7 +30,9 @@ def test_sedov_blast_on_block_steps_matches_the_global_step_at_a_third_of_the_up
     assert block["particle_updates_per_s"] == pytest.approx(block_updates / block["wall_s"])
 
 
-@pytest.mark.parametrize("method", ["sph", "asph"])
+# ASPH in the slow set: 1D ASPH on block steps is its own compile (15 s); the pancake's block-step tests
+# keep ASPH on block steps in the default
+@pytest.mark.parametrize("method", ["sph", pytest.param("asph", marks=pytest.mark.slow)])
 def test_sod_tube_on_block_steps_keeps_the_global_step_error(run_scene, method):
     sets = [f"smoothing.method={method}"]
     glob, _ = errors_and_updates(run_scene, "sod1d", sets, "global")

@@ -53,7 +53,8 @@ def uninterrupted(tmp_path_factory):
     return gas(out / "snapshot_0003.h5")
 
 
-@pytest.mark.parametrize("seed", [1, 2, 3])
+# one kill moment in the default, three in the slow set (make bench-extremes kills 20 times)
+@pytest.mark.parametrize("seed", [pytest.param(1, marks=pytest.mark.slow), 2, pytest.param(3, marks=pytest.mark.slow)])
 def test_sigkill_then_resume_equals_the_uninterrupted_run(tmp_path, uninterrupted, seed):
     out = tmp_path / "killed"
     proc = subprocess.Popen(sedov(out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -14,7 +14,8 @@ def test_hydrostatic_without_a_seed(run_scene):
     assert abs(s["conservation"]["energy"]) < 1e-6
 
 
-@pytest.mark.parametrize("g, grows", [(-0.5, True), (0.0, False)])
+# the control without gravity in the slow set
+@pytest.mark.parametrize("g, grows", [(-0.5, True), pytest.param(0.0, False, marks=pytest.mark.slow)])
 def test_the_seeded_mode_grows_only_under_gravity(run_scene, g, grows):
     s, _ = run_scene("rayleigh_taylor2d", f"external_gravity.g={g}", "output.snapshots=2")
     assert abs(s["conservation"]["energy"]) < 1e-6          # kinetic + thermal + m |g| y

@@ -45,7 +45,7 @@ def run_case(name, method, n_dense, out_root):
                "rho_right": right[0], "v_right": right[1], "P_right": right[2]}
     sim = pasph.Simulation.from_scene("sod1d", initial=initial, time={"t_end": t_end},
                                       smoothing={"method": method}, output={"snapshots": 2})
-    s = sim.run(out=os.path.join(out_root, f"{name}_{method}"))
+    s = sim.run(out=os.path.join(out_root, f"{name}_{method}"), force=True)
     return {"case": name, "method": method, "steps": s["n_steps"], "l1_rho": s["errors"]["rho"],
             "energy": s["conservation"]["energy"], "u_min": float(sim.gas["u"].min()),
             "rho_min": float(sim.gas["rho"].min())}

@@ -379,7 +379,10 @@ def cmd_advise(args, comm):
         ask, chosen = f"{label} <= {args.target:.3g}", "the cheapest measured setting that meets it"
         missing = "no measured setting converges with resolution, so none can be extrapolated to it"
     else:
-        advice = advise_budget(entry, args.budget, asymptotic)
+        section, key = entry["resolution"].split(".", 1) if "." in entry["resolution"] else ("", "")
+        param = build_schema(SCENES[args.scene]()).get(section, {}).get(key)
+        bound = param.bounds[1] if param is not None and param.bounds is not None else None
+        advice = advise_budget(entry, args.budget, asymptotic, n_max=bound)
         ask, chosen = f"wall time <= {args.budget:.3g} s", "the most accurate measured setting within it"
         cheapest = min(entry["front"], key=lambda p: p["wall_s"])
         missing = f"the cheapest measured setting takes {cheapest['wall_s']:.3g} s"

@@ -312,10 +312,11 @@ def advise_target(entry, target, asymptotic_cost=None):
     return min(options, key=lambda a: a.wall_s) if options else None
 
 
-def advise_budget(entry, budget, asymptotic_cost=None):
+def advise_budget(entry, budget, asymptotic_cost=None, n_max=None):
     """The most accurate front point costing <= budget; with a budget above every measured front point,
     the extrapolation along a front point's scaling that fills it, where that is predicted to be more
-    accurate.  None when even the cheapest point costs more."""
+    accurate, its resolution at most `n_max` (the parameter's upper bound: a budget beyond it buys the
+    largest run the scene takes).  None when even the cheapest point costs more."""
     front = entry["front"]
     fits = [p for p in front if p["wall_s"] <= budget]
     if not fits:
@@ -328,8 +329,10 @@ def advise_budget(entry, budget, asymptotic_cost=None):
         s = family_scaling(p["family"], asymptotic_cost) if p.get("family") else None
         if s is None:
             continue
-        n = _round(_level(s.n_ref, math.log(budget / s.wall_ref) / s.cost_exponent),
-                   entry.get("resolution_multiple", 1), up=False)
+        multiple = entry.get("resolution_multiple", 1)
+        n = _round(_level(s.n_ref, math.log(budget / s.wall_ref) / s.cost_exponent), multiple, up=False)
+        if n_max is not None and n > n_max:
+            n = _round(n_max, multiple, up=False)
         if n > s.n_ref and s.error(n) < advice.error:
             advice = Advice(with_resolution(p["sets"], entry["resolution"], n), s.wall(n), s.error(n), p, s, n)
     return advice

@@ -232,3 +232,12 @@ def test_fronts_files_at_type_extremes_end_with_one_line(capsys, tmp_path):
                 code, out, err = advise(capsys, "sod2d", *ask, "--fronts", str(path))
                 assert code in (0, EXIT_NO_ADVICE, EXIT_BAD_INPUT) and len(err) <= 1, (field, value, ask, err)
                 assert not any("internal error" in line for line in err), (field, value, ask, err)
+
+
+def test_a_budget_beyond_the_largest_run_buys_the_largest_run(capsys, fronts):
+    """A budget whose extrapolation passes the resolution's upper bound is met at that bound (sod2d's
+    initial.n_dense <= 32768), not refused."""
+    code, out, err = advise(capsys, "sod2d", "--budget", "1e300", "--fronts", fronts)
+    assert code == 0 and "EXTRAPOLATED to initial.n_dense = 32768" in out[0] and "--set initial.n_dense=32768" in out[1]
+    b = advise_budget(ENTRY, 1e300, n_max=1000)                  # multiples of 8: 1000 itself
+    assert "initial.n_dense=1000" in b.sets

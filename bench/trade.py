@@ -44,6 +44,8 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):    # one core: the fronts' cost model
+    os.environ.setdefault(_name, "1")
 
 import matplotlib  # noqa: E402
 
@@ -437,10 +439,11 @@ def rejudge_beyond(rows):
     fronts = read_json(FRONTS_PATH, {"scenes": {}})
     out = []
     for r in rows:
-        if "measured_error" not in r:
-            out.append(r)
+        entry = fronts["scenes"].get(r["scene"])
+        advice = advise_target(entry, r["target"], SCENES[r["scene"]].dimension + 1) if entry else None
+        if "measured_error" not in r or advice is None or advice.sets != r["sets"]:
+            out.append(r if "measured_error" not in r else dict(r, stale="today's advise picks another setting"))
             continue
-        advice = advise_target(fronts["scenes"][r["scene"]], r["target"], SCENES[r["scene"]].dimension + 1)
         (e_lo, e_hi), (w_lo, w_hi) = advice.error_range, advice.wall_range
         out.append(dict(r, promised_error=advice.error, error_range=advice.error_range, promised_wall_s=advice.wall_s,
                         wall_range=advice.wall_range,
@@ -450,9 +453,14 @@ def rejudge_beyond(rows):
 
 
 def run_advise_beyond(scenes):
-    """The beyond-range check of `scenes` against the shipped fronts: bench/advise_beyond.{json,md}."""
+    """The beyond-range check of `scenes` against the shipped fronts: their rows of bench/advise_beyond.{json,md}
+    replaced, the other scenes' kept."""
     fronts = read_json(FRONTS_PATH, {"scenes": {}})
-    rows = []
+    unknown = [s for s in scenes if s not in fronts["scenes"]]
+    if unknown:
+        sys.exit(f"no fronts for {unknown}: the fronts cover {list(fronts['scenes'])}")
+    stored = read_json(os.path.join(HERE, "advise_beyond.json"), {"checks": []})
+    rows = [r for r in stored["checks"] if r["scene"] not in scenes]
     for factor in BEYOND:
         for scene in scenes:
             if scene in fronts["scenes"]:

@@ -393,9 +393,11 @@ def cmd_advise(args, comm):
         try:
             load_scene(args.scene, advice.sets)
         except ConfigError as exc:
-            print(f"pasph: advise: the setting extrapolated to {ask} for {args.scene} cannot run: {exc}",
-                  file=sys.stderr)
-            return EXIT_NO_ADVICE
+            if args.target is not None:
+                print(f"pasph: advise: the setting extrapolated to {ask} for {args.scene} cannot run: {exc}",
+                      file=sys.stderr)
+                return EXIT_NO_ADVICE
+            advice = advise_budget(entry, args.budget, asymptotic, extrapolate=False)    # the measured best
     print(advice_text(args.scene, entry, advice, ask, chosen, fronts.get("measured", {})))
     return 0
 

@@ -118,6 +118,11 @@ def fit_power(xs, ys):
 WALL_NOISE = 0.25
 
 
+def _power(y, ratio, exponent):
+    """y ratio^exponent in log space, capped below float overflow (a damaged fronts file's exponents)."""
+    return y * math.exp(min(exponent * math.log(ratio), 700.0))
+
+
 def local_exponents(xs, ys):
     """The exponent of y ~ x^s between each pair of consecutive x (sorted)."""
     return [math.log(ys[k + 1] / ys[k]) / math.log(xs[k + 1] / xs[k]) for k in range(len(xs) - 1)]
@@ -143,10 +148,10 @@ class Scaling:
     cost_range: tuple = None
 
     def error(self, n, rate=None):
-        return self.error_ref * (n / self.n_ref) ** -(self.rate if rate is None else rate)
+        return _power(self.error_ref, n / self.n_ref, -(self.rate if rate is None else rate))
 
     def wall(self, n, exponent=None):
-        return self.wall_ref * (n / self.n_ref) ** (self.cost_exponent if exponent is None else exponent)
+        return _power(self.wall_ref, n / self.n_ref, self.cost_exponent if exponent is None else exponent)
 
     def error_range(self, n):
         """(smallest, largest) error at n over the rate range: the largest at the lowest rate."""
@@ -165,7 +170,7 @@ def family_scaling(family, asymptotic_cost=None):
     least: fitted to all it would understate what more resolution costs.
 
     The uncertainty of an extrapolation is stated from the ranges of the exponents. Three levels cannot say
-    whether the rate holds beyond them (Sod's fell from 0.8 to 0.24 above the finest measured level), so the
+    whether the rate holds beyond them (Sod's fell from 0.8 to ~0.26 above the finest measured level), so the
     rate ranges from 0 (more resolution does not make the error worse: at most the finest measured error)
     to SAFETY times the largest of the fit and the local rates between consecutive levels. The cost
     exponent ranges from the finest local one (fixed costs only fade with resolution) to the larger of
@@ -312,25 +317,29 @@ def advise_target(entry, target, asymptotic_cost=None):
     return min(options, key=lambda a: a.wall_s) if options else None
 
 
-def advise_budget(entry, budget, asymptotic_cost=None, n_max=None):
-    """The most accurate front point costing <= budget; with a budget above every measured front point,
-    the extrapolation along a front point's scaling that fills it, where that is predicted to be more
-    accurate, its resolution at most `n_max` (the parameter's upper bound: a budget beyond it buys the
-    largest run the scene takes).  None when even the cheapest point costs more."""
+def advise_budget(entry, budget, asymptotic_cost=None, n_max=None, extrapolate=True):
+    """The most accurate front point costing <= budget; with a budget above every measured front point
+    (and `extrapolate`), the extrapolation along a front point's scaling whose wall time, at the top of its
+    stated range, fills the budget, where that is predicted to be more accurate (a family whose finest
+    measured error is already at or below the best answer), its resolution at most `n_max` (the
+    parameter's upper bound: a budget beyond it buys the largest run the scene takes).  None when even the
+    cheapest point costs more."""
     front = entry["front"]
     fits = [p for p in front if p["wall_s"] <= budget]
     if not fits:
         return None
     best = min(fits, key=lambda q: q["error"])
     advice = Advice(best["sets"], best["wall_s"], best["error"], best)
-    if len(fits) < len(front):
+    if len(fits) < len(front) or not extrapolate:
         return advice
+    measured_best = advice.error
     for p in front:
         s = family_scaling(p["family"], asymptotic_cost) if p.get("family") else None
-        if s is None:
+        if s is None or s.error_ref > measured_best:
             continue
         multiple = entry.get("resolution_multiple", 1)
-        n = _round(_level(s.n_ref, math.log(budget / s.wall_ref) / s.cost_exponent), multiple, up=False)
+        top = s.cost_range[1]
+        n = _round(_level(s.n_ref, math.log(budget / (s.wall_ref * (1 + WALL_NOISE))) / top), multiple, up=False)
         if n_max is not None and n > n_max:
             n = _round(n_max, multiple, up=False)
         if n > s.n_ref and s.error(n) < advice.error:

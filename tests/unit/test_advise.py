@@ -25,6 +25,9 @@ ENTRY = {"error_label": "L1(rho)", "error_norm": "a test norm", "resolution": "i
                    point(32, "asph", 6.0, 0.008, ASPH)]}
 
 
+SPH_ONLY = dict(ENTRY, front=ENTRY["front"][:2])
+
+
 @pytest.fixture
 def fronts(tmp_path):
     path = tmp_path / "fronts.json"
@@ -74,8 +77,13 @@ def test_extrapolation_follows_the_family_scaling():
     a = advise_target(ENTRY, 0.004)                         # n = 64 * 0.01 / 0.004 = 160: a multiple of 8
     assert a.extrapolated is not None and a.sets[0] == "initial.n_dense=160"
     assert a.error == pytest.approx(0.004) and a.wall_s == pytest.approx(4.0 * 2.5 ** 2)
-    b = advise_budget(ENTRY, 100.0)                         # n = 64 * sqrt(25) = 320 fills 100 s
-    assert b.extrapolated is not None and "initial.n_dense=320" in b.sets and b.error == pytest.approx(0.002)
+    # a budget: no extrapolation of SPH, whose finest error (0.01) is above ASPH's measured 0.008 ...
+    assert advise_budget(ENTRY, 100.0).extrapolated is None and advise_budget(ENTRY, 100.0).error == 0.008
+    # ... without the ASPH point, n fills 100 s at the top of the wall range: cost exponent up to 1.25 x 2,
+    # the wall 25% over: n = 64 (100 / (4 x 1.25))^(1 / 2.5) = 212 -> 208, a multiple of 8
+    b = advise_budget(SPH_ONLY, 100.0)
+    assert b.extrapolated is not None and "initial.n_dense=208" in b.sets and b.error == pytest.approx(0.01 * 64 / 208)
+    assert b.wall_range[1] <= 100.0
 
 
 def test_fronts_compared_at_equal_cost_and_equal_error():
@@ -234,10 +242,17 @@ def test_fronts_files_at_type_extremes_end_with_one_line(capsys, tmp_path):
                 assert not any("internal error" in line for line in err), (field, value, ask, err)
 
 
-def test_a_budget_beyond_the_largest_run_buys_the_largest_run(capsys, fronts):
+def test_a_budget_beyond_the_largest_run_buys_the_largest_run(capsys, tmp_path):
     """A budget whose extrapolation passes the resolution's upper bound is met at that bound (sod2d's
-    initial.n_dense <= 32768), not refused."""
-    code, out, err = advise(capsys, "sod2d", "--budget", "1e300", "--fronts", fronts)
+    initial.n_dense <= 32768), not refused; where the scene refuses even that, the measured best answers."""
+    path = tmp_path / "fronts.json"
+    path.write_text(json.dumps({"scenes": {"sod2d": SPH_ONLY}}))
+    code, out, err = advise(capsys, "sod2d", "--budget", "1e300", "--fronts", str(path))
     assert code == 0 and "EXTRAPOLATED to initial.n_dense = 32768" in out[0] and "--set initial.n_dense=32768" in out[1]
-    b = advise_budget(ENTRY, 1e300, n_max=1000)                  # multiples of 8: 1000 itself
+    b = advise_budget(SPH_ONLY, 1e300, n_max=1000)               # multiples of 8: 1000 itself
     assert "initial.n_dense=1000" in b.sets
+    refused_beyond = dict(SPH_ONLY, resolution="initial.rows_dense")       # sod2d takes rows_dense <= 32768 ...
+    path.write_text(json.dumps({"scenes": {"sod2d": dict(refused_beyond, front=[
+        dict(p, sets=[s.replace("n_dense", "rows_dense") for s in p["sets"]]) for p in SPH_ONLY["front"]])}}))
+    code, out, err = advise(capsys, "sod2d", "--budget", "1e300", "--fronts", str(path))
+    assert code == 0 and "the most accurate measured setting" in out[0], (out, err)  # ... not at rows 32768

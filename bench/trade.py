@@ -383,6 +383,23 @@ def advise_check(scene, entry):
 
 
 BEYOND = (2.0, 1.5)     # targets: the front's smallest error over these
+ERROR_SLACK = 1e-9      # an error measured at the top of its range (rate 0: the finest level's) is inside it
+
+
+def placed(x, bounds, slack=0.0):
+    """Where a measurement falls against a stated range: "yes" inside, "below" or "ABOVE"."""
+    low, high = bounds
+    return "yes" if low * (1 - slack) <= x <= high * (1 + slack) else "below" if x < low else "ABOVE"
+
+
+def judged(row, advice):
+    """`row` with advice's promise (value and range, error and wall time) and where its measurements fall."""
+    row = dict(row, promised_error=advice.error, error_range=advice.error_range, promised_wall_s=advice.wall_s,
+               wall_range=advice.wall_range)
+    if "measured_error" in row:
+        row.update(error_within=placed(row["measured_error"], advice.error_range, ERROR_SLACK) == "yes",
+                   wall_within=placed(row["measured_wall_s"], advice.wall_range) == "yes")
+    return row
 
 
 def advise_beyond(scene, entry, factor):
@@ -395,8 +412,7 @@ def advise_beyond(scene, entry, factor):
     if advice is None or advice.extrapolated is None:
         return dict(row, failed="advise does not extrapolate to it" if advice is None else "met by a measured point")
     s = advice.extrapolated
-    row.update(sets=advice.sets, n=advice.n, n_ref=s.n_ref, promised_error=advice.error, error_range=advice.error_range,
-               promised_wall_s=advice.wall_s, wall_range=advice.wall_range)
+    row = judged(dict(row, sets=advice.sets, n=advice.n, n_ref=s.n_ref), advice)
     coarse = [x if not x.startswith(entry["resolution"] + "=") else f"{entry['resolution']}={s.levels[0]}"
               for x in advice.sets]
     try:
@@ -404,19 +420,13 @@ def advise_beyond(scene, entry, factor):
         errors, _, summary, cpu = measure(scene, advice.sets)
     except (ConfigError, SimulationError) as exc:
         return dict(row, failed=str(exc))
-    error, wall = errors[advice.point["method"]], summary["wall_s"]
-    (e_lo, e_hi), (w_lo, w_hi) = advice.error_range, advice.wall_range
-    return dict(row, measured_error=error, measured_wall_s=wall, cpu_s=cpu, load=os.getloadavg()[0],
-                error_within=bool(e_lo * (1 - 1e-9) <= error <= e_hi * (1 + 1e-9)),
-                wall_within=bool(w_lo <= wall <= w_hi),
-                target_met=bool(error <= target))
+    error = errors[advice.point["method"]]
+    return judged(dict(row, measured_error=error, measured_wall_s=summary["wall_s"], cpu_s=cpu,
+                       load=os.getloadavg()[0], target_met=bool(error <= target)), advice)
 
 
 def advise_beyond_report(rows):
     """bench/advise_beyond.md: promised against measured, each with advise's range."""
-    def where(x, low, high):
-        return "yes" if low * (1 - 1e-9) <= x <= high * (1 + 1e-9) else "below" if x < low else "ABOVE"
-
     lines = ["| scene | target | advised | promised error (range) | measured error | in range | target met | "
              "promised wall [s] (range) | measured wall [s] | in range | load |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -428,9 +438,10 @@ def advise_beyond_report(rows):
         e, w = r["error_range"], r["wall_range"]
         lines.append(f"| {r['scene']} | {target} | n = {r['n']} ({r['n'] / r['n_ref']:.2g}x the finest) | "
                      f"{r['promised_error']:.3g} ({e[0]:.3g}-{e[1]:.3g}) | {r['measured_error']:.3g} | "
-                     f"{where(r['measured_error'], *e)} | {'yes' if r['measured_error'] <= r['target'] else 'no'} | "
+                     f"{placed(r['measured_error'], e, ERROR_SLACK)} | "
+                     f"{'yes' if r['measured_error'] <= r['target'] else 'no'} | "
                      f"{r['promised_wall_s']:.3g} ({w[0]:.3g}-{w[1]:.3g}) | {r['measured_wall_s']:.3g} | "
-                     f"{where(r['measured_wall_s'], *w)} | {r['load']:.1f} |")
+                     f"{placed(r['measured_wall_s'], w)} | {r['load']:.1f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -444,11 +455,7 @@ def rejudge_beyond(rows):
         if "measured_error" not in r or advice is None or advice.sets != r["sets"]:
             out.append(r if "measured_error" not in r else dict(r, stale="today's advise picks another setting"))
             continue
-        (e_lo, e_hi), (w_lo, w_hi) = advice.error_range, advice.wall_range
-        out.append(dict(r, promised_error=advice.error, error_range=advice.error_range, promised_wall_s=advice.wall_s,
-                        wall_range=advice.wall_range,
-                        error_within=bool(e_lo * (1 - 1e-9) <= r["measured_error"] <= e_hi * (1 + 1e-9)),
-                        wall_within=bool(w_lo <= r["measured_wall_s"] <= w_hi)))
+        out.append(judged(r, advice))
     return out
 
 

@@ -408,6 +408,8 @@ def advice_text(scene, entry, advice, ask, chosen, measured):
     and the error norm."""
     import shlex
 
+    from .analysis.fronts import SAFETY, WALL_NOISE
+
     label, key, s = entry.get("error_label", "error"), entry["resolution"], advice.extrapolated
     sets = " ".join(f"--set {shlex.quote(x)}" for x in advice.sets)
     expected = f"  expected: {advice.wall_s:.3g} s wall, {label} {advice.error:.3g}"
@@ -417,13 +419,13 @@ def advice_text(scene, entry, advice, ask, chosen, measured):
                  f"{expected} (measured{': ' + where if where else ''})"]
     else:
         levels = ", ".join(str(n) for n in s.levels)
-        n = int(next(x for x in advice.sets if x.startswith(f"{key}=")).split("=", 1)[1])
+        n = advice.n
         (e_lo, e_hi), (w_lo, w_hi), (r_lo, r_hi), (c_lo, c_hi) = (advice.error_range, advice.wall_range,
                                                                   s.rate_range, s.cost_range)
-        spread = (f"  uncertainty: {label} {e_lo:.3g} to {e_hi:.3g} (convergence rate {r_hi:.2f}, 1.25 x the fastest "
-                  f"measured, to {r_lo:.0f}, no gain beyond {key} = {s.n_ref}), wall {w_lo:.3g} to {w_hi:.3g} s (cost "
-                  f"exponent {c_lo:.2f}, the finest measured, to {c_hi:.2f}, the larger of D + 1 and 1.25 x the "
-                  "finest; +-25% for one timing)")
+        spread = (f"  uncertainty: {label} {e_lo:.3g} to {e_hi:.3g} (convergence rate {r_hi:.2f}, {SAFETY:g} x the "
+                  f"fastest measured, to {r_lo:.0f}, no gain beyond {key} = {s.n_ref}), wall {w_lo:.3g} to "
+                  f"{w_hi:.3g} s (cost exponent {c_lo:.2f}, the finest measured, to {c_hi:.2f}, the larger of D + 1 "
+                  f"and {SAFETY:g} x the finest; +-{WALL_NOISE:.0%} for one timing)")
         lines = [f"{scene}: {ask} -- EXTRAPOLATED to {key} = {n}, {n / s.n_ref:.2g}x the finest measured "
                  f"({levels})",
                  f"  pasph run {scene} {sets}", f"{expected} (extrapolated)",

@@ -138,13 +138,13 @@ def pos_int(default, doc="", high=10 ** 9):
     return Param(int, default, doc, bounds=(1, high))
 
 
+PER_SIDE = {1: 10 ** 8, 2: 32768, 3: 1024}     # particles per side: ~1e8-1e9 in all, per dimension
+
+
 def per_side(param, dimension):
-    """A particles-per-side count made for another dimension, bounded for `dimension` (PER_SIDE: about
-    1e8-1e9 particles in all, so that no count derived from it overflows before the memory check)."""
+    """A particles-per-side count made for another dimension, bounded for `dimension` (PER_SIDE), so that no
+    count derived from it overflows before the memory check."""
     return replace(param, bounds=(1, PER_SIDE[dimension]))
-
-
-PER_SIDE = {1: 10 ** 8, 2: 32768, 3: 1024}
 
 
 def number(default, doc="", low=-SCALE[1], high=SCALE[1], **kw):
@@ -214,7 +214,8 @@ BASE_SCHEMA = {
     },
     "viscosity": {
         "switch": P(str, "monaghan", "artificial-viscosity switch", choices=VISCOSITY_SWITCHES),
-        "alpha": Param(float, 1.0, "linear viscosity coefficient", bounds=(0.0, 10.0), check=lambda v: v == 0 or v >= 1e-3,
+        "alpha": Param(float, 1.0, "linear viscosity coefficient", bounds=(0.0, 10.0),
+                       check=lambda v: v == 0 or v >= 1e-3,
                        requirement="0 (off) or >= 1e-3 (beta / alpha must stay finite)"),
         "beta": nonneg_float(2.0, "quadratic viscosity coefficient", high=20.0),
         "eps2": pos_float(0.01, "softening of mu_ij, in units of h^2", low=1e-8, high=1.0),

@@ -223,14 +223,16 @@ def audit(fh, path):
                              "and the file states no cosmology (Omega0, OmegaLambda, HubbleParam or a "
                              "Cosmology group); from_file starts such a file at t = 0 with a = 1, so it would "
                              "be lost")
-    for name, default in (("Flag_Entropy_ICs", 0), ("NumFilesPerSnapshot", 1)):
-        if name in header.attrs and _scalar(header.attrs, name) is None:
+    for name, allowed, problem in (
+            ("Flag_Entropy_ICs", 0, "= 1: the file holds entropies, and from_file reads specific internal energies"),
+            ("NumFilesPerSnapshot", 1, "is not 1: from_file reads a single-file set")):
+        if name not in header.attrs:
+            continue
+        value = _scalar(header.attrs, name)
+        if value is None:
             raise refuse(f"Header/{name} must be one finite number (got {np.asarray(header.attrs[name])!r})")
-    if "Flag_Entropy_ICs" in header.attrs and _scalar(header.attrs, "Flag_Entropy_ICs") != 0:
-        raise refuse("Header/Flag_Entropy_ICs = 1: the file holds entropies, and from_file reads specific "
-                     "internal energies")
-    if "NumFilesPerSnapshot" in header.attrs and _scalar(header.attrs, "NumFilesPerSnapshot") != 1:
-        raise refuse("Header/NumFilesPerSnapshot is not 1: from_file reads a single-file set")
+        if value != allowed:
+            raise refuse(f"Header/{name} {problem}")
     for name in ("NumPart_ThisFile", "NumPart_Total", "NumPart_Total_HighWord"):
         raw = np.ravel(np.asarray(header.attrs[name])) if name in header.attrs else np.zeros(0, dtype=np.int64)
         if not np.issubdtype(raw.dtype, np.integer) or np.any(raw < 0):

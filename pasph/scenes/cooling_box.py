@@ -5,7 +5,7 @@ LSODA at rtol 1e-10, on the same rate tables, at the particles' SPH density) to 
 temperature at the end."""
 import numpy as np
 
-from ..core.config import Param, pos_float, pos_int
+from ..core.config import PER_SIDE, Param, pos_float, pos_int
 from ..core.units import CM_PER_PC, G_PER_MSUN, UnitSystem
 from ..physics import cooling  # noqa: F401  (registers the module)
 from .base import InitialState, Scene, lattice
@@ -22,7 +22,7 @@ class CoolingBox(Scene):
     physics = ("hydro", "cooling")
     defaults = {"time": {"t_end": 18.0}, "output": {"snapshots": 3}}      # T falls from 1e6 K to 2e5 K
     initial = {
-        "n_side": pos_int(8, "particles along each side of the box", high=1024),
+        "n_side": pos_int(8, "particles along each side of the box", high=PER_SIDE[3]),
         "box_kpc": pos_float(10.0, "box side, kpc", low=1e-6, high=1e6),
         "n_H": Param(float, 0.1, "hydrogen number density, cm^-3", bounds=(1e-8, 1e4)),
         "T0": Param(float, 1e6, "initial temperature, K", bounds=(1e2, 1e9)),

@@ -16,7 +16,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..core.config import Param, pos_int
+from ..core.config import PER_SIDE, Param, pos_int
 from ..core.units import UnitSystem
 from ..physics import dark_matter as _dark_matter, gravity as _gravity  # noqa: F401  (register the modules)
 from ..physics.cosmology import make_cosmology
@@ -38,7 +38,7 @@ class Cosmo3D(Scene):
     figure = "cosmology"
     defaults = COSMO_DEFAULTS
     initial = {
-        "n_side": pos_int(32, "dark-matter particles per box side", high=1024),
+        "n_side": pos_int(32, "dark-matter particles per box side", high=PER_SIDE[3]),
         "gas_stride": Param(int, 2, "gas particles per side: n_side / gas_stride", bounds=(1, 8)),
         "box_mpc": Param(float, 100.0, "comoving box side, Mpc (no little-h)", bounds=(1e-3, 1e5)),
         "omega_b": Param(float, 0.05, "baryon density today / critical (the gas)", bounds=(0.0, 1.0, True, True)),

@@ -11,7 +11,7 @@ the velocity peak at r = 0.2, 2 pi 0.2 = 1.2566.
 import numpy as np
 
 from ..analysis.gresho import R_PEAK, TURNOVER_TIME, GreshoSolution, azimuthal_velocity, vphi_l1_error
-from ..core.config import pos_int
+from ..core.config import PER_SIDE, pos_int
 from .base import InitialState, Scene, lattice, require
 
 
@@ -23,7 +23,7 @@ class Gresho2D(Scene):
     velocity_label = r"v_\phi"
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": TURNOVER_TIME}}
     initial = {
-        "n_side": pos_int(64, "particles per side of the box", high=32768),
+        "n_side": pos_int(64, "particles per side of the box", high=PER_SIDE[2]),
     }
 
     def validate(self, cfg):

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from ..core.config import Param, merge, pos_float, pos_int
+from ..core.config import PER_SIDE, Param, merge, pos_float, pos_int
 from ..physics import shock_heating  # noqa: F401  (registers the shock_tracking module)
 from .base import CollisionlessState, InitialState, Scene, lattice, require
 from .comoving import ComovingScene
@@ -38,7 +38,7 @@ class Hdm2D(ComovingScene, Scene):
     defaults = HDM_DEFAULTS
     initial = {
         "n_side": pos_int(256, "Lagrangian lattice sites per box side (gas and dark matter together)",
-                          high=32768),
+                          high=PER_SIDE[2]),
         "gas_stride": pos_int(4, "one site in gas_stride^2 is gas (the paper: 1/16)", high=64),
         "box_mpc": pos_float(200.0, "comoving box side, Mpc (present units, no little-h)", low=1e-3, high=1e5),
         "hubble_h": pos_float(0.5, "H0 / (100 km/s/Mpc)", low=0.01, high=10.0),
@@ -167,4 +167,4 @@ class Hdm2DSmall(Hdm2D):
     defaults = merge(HDM_DEFAULTS, {"gravity": {"mesh": 128}})
     initial = dict(Hdm2D.initial)
     initial["n_side"] = pos_int(64, "Lagrangian lattice sites per box side (gas and dark matter together)",
-                                high=32768)
+                                high=PER_SIDE[2])

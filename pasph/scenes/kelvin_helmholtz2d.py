@@ -35,7 +35,7 @@ layer until the mode is stable; at eta = 1.8 with Balsara's switch (the earlier 
 import numpy as np
 
 from ..analysis import kelvin_helmholtz as kh
-from ..core.config import number, pos_float, pos_int
+from ..core.config import PER_SIDE, number, pos_float, pos_int
 from .base import InitialState, Scene, require
 
 FINE = 1 << 16      # points of the fine y grid on which the layout's maps are tabulated and inverted
@@ -53,7 +53,7 @@ class KelvinHelmholtz2D(Scene):
                 "viscosity": {"switch": "cullen_dehnen", "alpha_min": 0.0}}
     initial = {
         "n_side": pos_int(64, "particles per unit length in the light gas (the dense band has "
-                              "sqrt(rho2 / rho1) times as many)", high=32768),
+                              "sqrt(rho2 / rho1) times as many)", high=PER_SIDE[2]),
         "rho1": pos_float(1.0, "density of the light gas (y < 1/4 and y > 3/4)"),
         "rho2": pos_float(2.0, "density of the dense band (1/4 < y < 3/4)"),
         "U1": number(0.5, "x velocity of the light gas"),

@@ -28,7 +28,7 @@ exact solution for every particle (what the run summary averages over).
 import numpy as np
 
 from ..analysis.noh import NohSolution, origin_density_deficit, preshock_heated
-from ..core.config import pos_float, pos_int
+from ..core.config import PER_SIDE, pos_float, pos_int
 from .base import InitialState, RadialScene, centred_lattice, require
 
 # The shock must stay within this fraction of r_valid at t_end, so a band of
@@ -42,7 +42,7 @@ class Noh2D(RadialScene):
     dimension = 2
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.6}}
     initial = {
-        "n_side": pos_int(64, "particles per side of the box", high=32768),
+        "n_side": pos_int(64, "particles per side of the box", high=PER_SIDE[2]),
         "half_width": pos_float(1.0, "half-width L of the box [0, 2L)^D, the implosion at its centre"),
         "rho0": pos_float(1.0, "ambient density"),
         "v0": pos_float(1.0, "inflow speed towards the centre"),
@@ -154,4 +154,4 @@ class Noh3D(Noh2D):
     summary = "3D spherical Noh implosion on a lattice with open faces, exact reference"
     dimension = 3
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.5}}
-    initial = dict(Noh2D.initial, n_side=pos_int(32, "particles per side of the box", high=1024))
+    initial = dict(Noh2D.initial, n_side=pos_int(32, "particles per side of the box", high=PER_SIDE[3]))

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..analysis.pancake import shock_profile
 from ..core.boundaries import Boundaries
-from ..core.config import Param, merge, pos_float, pos_int
+from ..core.config import PER_SIDE, Param, merge, pos_float, pos_int
 from .base import CollisionlessState, InitialState, Scene, lattice, lattice_at, part_range, require
 from .comoving import ComovingScene
 
@@ -38,7 +38,7 @@ class Pancake1D(ComovingScene, Scene):
     # 2D (the dense core sets it), and at 100 the switch misses the shock (docs/validation.md)
     defaults = merge(PANCAKE_DEFAULTS, {"gravity": {"mesh": 1024}, "viscosity": {"caustic_steps": 300.0}})
     initial = {
-        "n_side": pos_int(64, "gas (and dark-matter) particles per box side", high=100000000),
+        "n_side": pos_int(64, "gas (and dark-matter) particles per box side", high=PER_SIDE[1]),
         "wavelength_mpc": pos_float(128.0, "comoving wavelength of the perturbation, Mpc", low=1e-3, high=1e5),
         "hubble_h": pos_float(0.5, "H0 / (100 km/s/Mpc)", low=0.01, high=10.0),
         "omega_b": Param(float, 0.5, "baryon fraction of the matter (Omega_b, EdS: Omega_m = 1)",

@@ -11,7 +11,7 @@ with the exact solution.  Gaussian kernel, h = dx at the mean density (eta = 1.5
 import numpy as np
 
 from ..analysis import plane_wave as wave
-from ..core.config import Param, pos_float, pos_int
+from ..core.config import PER_SIDE, Param, pos_float, pos_int
 from .base import InitialState, Scene, require
 
 
@@ -24,7 +24,7 @@ class PlaneWave1D(Scene):
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.975},
                 "kernel": {"name": "gaussian", "eta": 1.5}, "output": {"snapshots": 4}}
     initial = {
-        "n_per_wavelength": pos_int(60, "particles along one wavelength", high=100000000),
+        "n_per_wavelength": pos_int(60, "particles along one wavelength", high=PER_SIDE[1]),
         "a_i": pos_float(1.0 / 28.0, "initial scale factor", low=1e-6, high=1.0),
         "a_c_over_a_i": Param(float, 4.0, "a_c / a_i: the caustic forms at a = a_c (time is A = a / a_c)",
                               bounds=(1.0, 1e6, True, False)),

@@ -4,7 +4,7 @@ The same wave as `plane_wave1d` with `initial.n_cross` rows across (periodic in 
 uses h ~ rho^-1/D.  The limiter's minimum axis ratio is lowered to 0.02 so that H can
 follow the 30:1 compression at A = 0.975.
 """
-from ..core.config import per_side, pos_float, pos_int
+from ..core.config import PER_SIDE, per_side, pos_float, pos_int
 from .plane_wave1d import PlaneWave1D
 
 
@@ -15,7 +15,7 @@ class PlaneWave2D(PlaneWave1D):
     defaults = dict(PlaneWave1D.defaults, smoothing={"min_axis_ratio": 0.02})
     initial = dict(PlaneWave1D.initial, n_per_wavelength=per_side(PlaneWave1D.initial["n_per_wavelength"], 2))
     initial["sph_h_exponent"] = pos_float(0.5, "SPH h ~ rho^-s (1/D)", low=0.01, high=10.0)
-    initial["n_cross"] = pos_int(16, "lattice rows across the wave (periodic)", high=32768)
+    initial["n_cross"] = pos_int(16, "lattice rows across the wave (periodic)", high=PER_SIDE[2])
 
     def cross(self, cfg):
         return cfg.initial.n_cross

@@ -10,7 +10,7 @@ reports where the heavy fluid's spike and the light fluid's bubble have reached.
 """
 import numpy as np
 
-from ..core.config import pos_float, pos_int
+from ..core.config import PER_SIDE, pos_float, pos_int
 from ..physics import external_gravity  # noqa: F401  (registers the module)
 from .base import InitialState, Scene, lattice
 
@@ -24,7 +24,7 @@ class RayleighTaylor2D(Scene):
     defaults = {"hydro": {"gamma": 1.4}, "time": {"t_end": 3.0}, "external_gravity": {"g": -0.5},
                 "viscosity": {"switch": "balsara"}, "kernel": {"name": "wendland_c4", "eta": 1.8}}
     initial = {
-        "n_x": pos_int(32, "particles across the box (x); 2 n_x rows in y", high=32768),
+        "n_x": pos_int(32, "particles across the box (x); 2 n_x rows in y", high=PER_SIDE[2]),
         "rho_heavy": pos_float(2.0, "density of the upper fluid"),
         "rho_light": pos_float(1.0, "density of the lower fluid"),
         "P_interface": pos_float(2.5, "pressure at the interface y = 1/2"),

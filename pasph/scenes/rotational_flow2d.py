@@ -11,7 +11,7 @@ ellipse |G r| < 3 and inside the SPH circle r < 3h.  Its axis ratio reaches 10 a
 import numpy as np
 
 from ..analysis import rotational_flow as flow
-from ..core.config import number, pos_float, pos_int
+from ..core.config import PER_SIDE, number, pos_float, pos_int
 from .base import InitialState, Scene, centred_lattice, require
 
 
@@ -24,7 +24,7 @@ class RotationalFlow2D(Scene):
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.6},
                 "kernel": {"name": "gaussian", "eta": 3.0}, "output": {"snapshots": 7}}
     initial = {
-        "n_side": pos_int(31, "lattice particles per side (odd: one sits at the centre)", high=32768),
+        "n_side": pos_int(31, "lattice particles per side (odd: one sits at the centre)", high=PER_SIDE[2]),
         "dx": pos_float(0.05, "lattice spacing"),
         "c1": number(1.0, "v_x = c1 y + c2 x^2 / 2"),
         "c2": number(0.5, "v_x = c1 y + c2 x^2 / 2"),

@@ -10,7 +10,7 @@ the ambient pressure, which is why P_ambient is tiny.
 import numpy as np
 
 from ..analysis.sedov import SedovSolution
-from ..core.config import Param, pos_float, pos_int
+from ..core.config import PER_SIDE, Param, pos_float, pos_int
 from .base import InitialState, RadialScene, lattice, require
 
 
@@ -20,7 +20,7 @@ class Sedov2D(RadialScene):
     dimension = 2
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.1}}
     initial = {
-        "n_side": pos_int(64, "particles per side of the box", high=32768),
+        "n_side": pos_int(64, "particles per side of the box", high=PER_SIDE[2]),
         "box_size": pos_float(1.0, "side of the periodic box"),
         "rho0": pos_float(1.0, "ambient density"),
         "P_ambient": pos_float(1e-6, "ambient pressure"),

@@ -12,7 +12,7 @@ superposition of the two Riemann problems.
 import numpy as np
 
 from ..analysis.riemann import riemann_profile, sod_periodic_profile
-from ..core.config import Param, number, pos_float, pos_int
+from ..core.config import PER_SIDE, Param, number, pos_float, pos_int
 from .base import InitialState, PlanarScene, require
 
 
@@ -25,7 +25,7 @@ class Sod1D(PlanarScene):
     # +0.23%, a resolution-independent floor in the L1 norm); see docs/validation.md.
     defaults = {"hydro": {"gamma": 1.4}, "time": {"t_end": 0.2}, "kernel": {"eta": 1.0}}
     initial = {
-        "n_dense": pos_int(800, "particles per unit length in the dense (left) gas", high=100000000),
+        "n_dense": pos_int(800, "particles per unit length in the dense (left) gas", high=PER_SIDE[1]),
         "rho_left": pos_float(1.0, "density of the left (dense) state"),
         "P_left": pos_float(1.0, "pressure of the left state"),
         "v_left": number(0.0, "x velocity of the left state"),

@@ -10,7 +10,7 @@ The reference is the 1D solution along x.
 """
 import numpy as np
 
-from ..core.config import pos_int
+from ..core.config import PER_SIDE, pos_int
 from .base import InitialState, lattice, require
 from .sod1d import Sod1D
 
@@ -23,9 +23,9 @@ class Sod2D(Sod1D):
     # rarefaction sees too few particles along x at eta = 1.2348 (docs/validation.md).
     defaults = {"hydro": {"gamma": 1.4}, "time": {"t_end": 0.2}, "kernel": {"eta": 1.5}}
     initial = dict(Sod1D.initial)
-    initial["n_dense"] = pos_int(128, "dense-gas particles per unit length in x and y", high=32768)
+    initial["n_dense"] = pos_int(128, "dense-gas particles per unit length in x and y", high=PER_SIDE[2])
     initial["rows_dense"] = pos_int(24, "dense-gas rows across the periodic width (a multiple of the light-gas "
-                                    "row factor)", high=32768)
+                                    "row factor)", high=PER_SIDE[2])
 
     def row_factor(self, cfg):
         i = cfg.initial

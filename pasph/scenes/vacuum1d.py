@@ -12,7 +12,7 @@ the slabs still) as much as the vacuum front.
 import numpy as np
 
 from ..analysis.riemann import vacuum_profile
-from ..core.config import pos_float, pos_int
+from ..core.config import PER_SIDE, pos_float, pos_int
 from .base import InitialState, PlanarScene, require
 
 
@@ -22,7 +22,7 @@ class Vacuum1D(PlanarScene):
     dimension = 1
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.08}, "kernel": {"eta": 1.0}}
     initial = {
-        "n_gas": pos_int(400, "particles per unit length in the gas", high=100000000),
+        "n_gas": pos_int(400, "particles per unit length in the gas", high=PER_SIDE[1]),
         "rho0": pos_float(1.0, "density of the gas"),
         "P0": pos_float(1.0, "pressure of the gas"),
     }

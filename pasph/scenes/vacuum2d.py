@@ -1,7 +1,7 @@
 """Expansion into vacuum on a 2D lattice (planar), periodic in y: `vacuum1d` extruded over a width."""
 import numpy as np
 
-from ..core.config import pos_int
+from ..core.config import PER_SIDE, pos_int
 from .base import InitialState, lattice
 from .vacuum1d import Vacuum1D
 
@@ -12,8 +12,8 @@ class Vacuum2D(Vacuum1D):
     dimension = 2
     defaults = {"hydro": {"gamma": 5.0 / 3.0}, "time": {"t_end": 0.08}, "kernel": {"eta": 1.5}}
     initial = dict(Vacuum1D.initial)
-    initial["n_gas"] = pos_int(64, "gas particles per unit length in x and y", high=32768)
-    initial["rows"] = pos_int(12, "lattice rows across the periodic width", high=32768)
+    initial["n_gas"] = pos_int(64, "gas particles per unit length in x and y", high=PER_SIDE[2])
+    initial["rows"] = pos_int(12, "lattice rows across the periodic width", high=PER_SIDE[2])
 
     def particle_count(self, cfg):
         return cfg.initial.n_gas * cfg.initial.rows, "initial.n_gas"

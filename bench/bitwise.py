@@ -64,6 +64,11 @@ CONFIGS = {
                                                   "smoothing.method=sph", "viscosity.switch=monaghan",
                                                   "viscosity.caustic_persist=false"]),
     "rayleigh_taylor2d": (0, "rayleigh_taylor2d", ["time.t_end=0.05", "output.snapshots=2"]),
+    "cooling_box": (0, "cooling_box", ["output.snapshots=3"]),
+    "cooling_box-block": (0, "cooling_box", ["output.snapshots=3", "time.stepping=block"]),
+    "gresho2d-asph-block": (0, "gresho2d", GRESHO + ASPH + ["time.stepping=block"]),
+    "hdm2d_small-2ranks-block": (2, "hdm2d_small", ["cosmology.a_end=0.08", "output.snapshots=2",
+                                                    "time.stepping=block"]),
 }
 for switch in ("monaghan", "balsara", "morris_monaghan", "cullen_dehnen", "caustic"):
     for method in ("sph", "asph"):

@@ -191,7 +191,7 @@ declare(
     Field("vcorr", "VelocityGradientCorrections", "tensor", restart="optional", optional=True, owner="gradient",
           description="C of the linearly corrected velocity gradient L C^-1 "
                       "(smoothing.velocity_gradient = corrected; restart state)"),
-    # block steps (core/block_steps.py): the particle's step [tick_begin, tick_end) on the top step's ticks,
+    # block steps (core/integrator.py): the particle's step [tick_begin, tick_end) on the top step's ticks,
     # ASPH's steps since the last ideal-H correction, the modules' (gravity's) share of acc on the top step
     Field("tick_begin", dtype=np.int64, optional=True, owner="block"),
     Field("tick_end", dtype=np.int64, optional=True, owner="block"),

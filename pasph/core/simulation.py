@@ -6,7 +6,7 @@ One step (global timestep, every particle active):
   -> forces -> kick v, u by dt/2.
 The timestep is the global minimum of the Courant, acceleration and
 energy-rate limits, clipped to land exactly on output times (`time.stepping
-= block`: each particle on its own bin, core/block_steps.py).  All
+= block`: each particle on its own bin, core/integrator.py).  All
 communication goes through `comm` (a no-op on one rank).
 """
 import json
@@ -26,14 +26,14 @@ from ..io.log import RunLog, get_logger, progress_bar
 from ..io.snapshot import read_snapshot
 from ..io.snapshot_layouts import rank_file, snapshot_layout
 from ..kernels.sph_kernel import KAPPA, kernel_id
-from ..kernels.steps import count_broken, step_limits
+from ..kernels.steps import count_broken
 from ..physics.cosmology import background, make_cosmology
 from ..physics.hydro import compute_forces, equation_of_state
 from ..physics.modules import PHYSICS_MODULES
 from ..physics.smoothing import SPHSmoothing, make_smoothing
 from ..physics.viscosity import Viscosity
 from . import stop
-from .block_steps import BlockSteps
+from .integrator import SimulationError, TimeBins
 from .boundaries import Boundaries
 from .config import ConfigError
 from .neighbour_list import NeighbourList
@@ -49,17 +49,6 @@ IMPLEMENTED_PHYSICS = {"hydro", "cosmology"}
 # run.log: one line per step (io/log.py RunLog); a is 1 without cosmology, the totals include every species
 RUN_LOG_COLUMNS = ("step", "time", "scale_factor", "dt", "caustic_flagged", "neighbour_list_rebuilds", "imbalance",
                    "mass", "momentum", "energy")
-
-
-BUDGET_MARGIN = 4     # check_step_budget: how far a run's estimated step count may exceed time.max_steps
-
-
-class SimulationError(Exception):
-    """The run cannot go on (timestep underflow, non-finite state); `field` names the cause."""
-
-    def __init__(self, field_name, message):
-        super().__init__(f"{field_name}: {message}")
-        self.field = field_name
 
 
 @dataclass
@@ -90,7 +79,7 @@ class Simulation:
         self.scene = scene
         self.cfg = cfg
         self.comm = comm
-        self.block = BlockSteps(cfg) if cfg.time.stepping == "block" else None
+        self.integrator = TimeBins(cfg)
         self.p = particles
         self.dim = scene.dimension
         self.cosmology = make_cosmology(cfg, scene)
@@ -123,7 +112,6 @@ class Simulation:
         self.initial_totals = initial_totals
         self.snapshots_written = []
         self.snapshot_layout = snapshot_layout(comm, comm.size > 1 and use_collective_hdf5(cfg.output.parallel_hdf5))
-        self.last_dt = 0.0
         self.step_log = []        # (step, t, dt, caustic flags, list rebuilds, imbalance) per step
         self.run_log = None       # run.log while run() goes
         self.step_max = {}        # the scene's per-step counts, their maximum over the run
@@ -254,10 +242,10 @@ class Simulation:
         """Before any file is written: the first timestep must be possible and the scene's exact solution
         must hold at the end time (the summary compares with it there); either failure is bad input."""
         try:
-            dt = self.step_limit()
+            dt = self.integrator.shortest_step(self)
         except SimulationError as exc:
             raise ConfigError(exc.field, str(exc).split(": ", 1)[1]) from None
-        self.check_step_budget(dt)
+        self.integrator.check_step_budget(self, dt)
         try:
             self.scene.reference(self.cfg, self.t_end, self.p.pos[: min(self.p.n_local, 1)])
         except (ValueError, RuntimeError) as exc:
@@ -286,7 +274,7 @@ class Simulation:
 
     def active_rows(self):
         """The local slots a pass computes: None for every one (block steps: those whose step ends now)."""
-        return None if self.block is None else self.block.active_rows(self.p)
+        return self.integrator.active_rows(self.p)
 
     def compute_forces(self):
         """Everything between two kicks: list, density (and h), EOS, switch, forces (block steps: of the
@@ -297,12 +285,11 @@ class Simulation:
             self.rebuild_list()
         self.smoothing.density(self)
         n = p.n_local
-        rows, flags, dt, horizon = self.active_rows(), None, self.last_dt, self.last_dt
+        rows, flags = self.active_rows(), None
         if rows is not None:
             flags = np.zeros(p.n_total, dtype=np.int8)
             flags[rows] = 1
-            dt = self.block.row_rates(self, p.tick_begin[rows], p.tick_end[rows])
-            horizon = self.block.shortest_rate(self)    # the caustic switch counts the global scheme's steps
+        dt, horizon = self.integrator.rates(self, rows)   # the caustic switch counts the global scheme's steps
         equation_of_state(self.cfg.hydro.gamma, p.rho[:n], p.u[:n], p.pressure[:n], p.cs[:n])
         self.viscosity.update(p, self.smoothing, horizon, rows)
         self.refresh_ghosts(["vel"] + list(GHOST_SCALARS + GHOST_TENSORS))
@@ -347,106 +334,6 @@ class Simulation:
             return
         self.decomposition.refresh(self.p, names)
         self.p.refresh_ghosts(names, start=max(self.decomposition.ghost_stop, self.p.n_local), mirrored=mirrored)
-
-    def check_step_budget(self, dt):
-        """A run that cannot reach its end within time.max_steps is refused before it starts, unless it writes
-        a checkpoint before that guard ends it (a run in parts). Its steps are estimated from the first one
-        held to the end (comoving: the fewer of that count in t and in ln a, as the step grows with the
-        expansion), at least one per output still to write; the first step is often the shortest (a blast
-        starts hot), so only an estimate above BUDGET_MARGIN times what time.max_steps leaves is refused."""
-        cfg, cosmo = self.cfg, self.cosmology
-        left = cfg.time.max_steps - self.step
-        if 0 < cfg.output.checkpoint_every <= left:
-            return
-        steps = (self.t_end - self.t) / dt
-        if cosmo.clock_unit == "a":
-            dlna = cosmo.hubble(self.t) * dt
-            if dlna > 0:
-                steps = min(steps, math.log(cosmo.clock(self.t_end) / cosmo.clock(self.t)) / dlna)
-        steps = max(steps, cfg.output.snapshots - max(self.next_output, 1))
-        if steps > BUDGET_MARGIN * left:
-            raise ConfigError("time.max_steps", f"this run needs about {steps:.3g} steps (its first, dt = {dt:.3g}, "
-                              f"held to the end), more than {BUDGET_MARGIN} x the {left} time.max_steps leaves: "
-                              "raise it, set output.checkpoint_every to run in parts, or check what makes the "
-                              "first step short (resolution, smoothing.h_max, time.courant)")
-
-    def step_limit(self):
-        """The global step's limits, before the clip to the next output."""
-        p, tc, cosmo = self.p, self.cfg.time, self.cosmology
-        n = p.n_local
-        dt = cosmo.dt_limit(self.t)
-        if n:
-            h_eff = cosmo.physical_length(self.smoothing.smallest_h(p, n), self.t)
-            courant, accel, cooling = step_limits(h_eff, p.vsig, p.acc, p.u, p.dudt, n, p.dim)
-            dt = min(dt, tc.courant * courant, tc.accel_factor * accel, tc.energy_factor * cooling)
-        for module in self.modules:
-            dt = min(dt, module.dt_limit(self))
-        dt = self.comm.min(dt)
-        self.check_step(dt)
-        return dt
-
-    def timestep(self):
-        """Courant, acceleration and energy-rate limits (comoving: h a / v_sig, sqrt(h a^2 / |F|) for the
-        canonical force F, and d ln a <= cosmology.max_dlna), the global minimum, clipped to the next output."""
-        return min(self.step_limit(), self.output_time(self.next_output) - self.t)
-
-    def sync_due(self, steps_before):
-        """Block steps, collective: must the top step end early, a signal or a checkpoint being due (`run`
-        acts on either once every particle is synchronised)?"""
-        every = self.cfg.output.checkpoint_every
-        return bool(self.comm.max(stop.requested())) or bool(every and self.step // every > steps_before // every)
-
-    def check_step_count(self):
-        """time.max_steps ends the run."""
-        if self.step >= self.cfg.time.max_steps:
-            raise SimulationError("time.max_steps", f"reached {self.cfg.time.max_steps} steps at t = {self.t:.6g}")
-
-    def check_step(self, dt):
-        """A step (the global one, or block steps' shortest) must be finite and at least dt_min of the run."""
-        span = self.t_end - self.t_start
-        if not math.isfinite(dt) or dt < self.cfg.time.dt_min * span:
-            raise SimulationError("time.dt_min", f"timestep {dt:.3e} at t = {self.t:.6g} (step {self.step}) "
-                                  f"fell below dt_min * (run length) = {self.cfg.time.dt_min * span:.3e}")
-
-    def advance(self, dt):
-        """One kick-drift-kick step of length dt, in the canonical momentum p = a v (p = v without
-        cosmology, where a = 1 and every factor below is exactly 1 or dt)."""
-        p, cosmo = self.p, self.cosmology
-        n = p.n_local
-        half = 0.5 * dt
-        a0, a1 = cosmo.a(self.t), cosmo.a(self.t + dt)
-        drift = cosmo.drift(self.t, dt)
-        rate_dt = cosmo.rate_dt(self.t, dt)       # int dt / a: the step of comoving shape changes
-        vel, u = p.vel[:n], p.u[:n]
-        cosmo.to_canonical(vel, a0)
-        vel += half * p.acc[:n]
-        u += half * p.dudt[:n]
-        self.count_viscous_loss(half)
-        p.pos[:n] += drift * vel
-        # walls flip the half-step velocity of reflected particles; on N ranks x wraps at the list builds
-        self.boundaries.apply(p.pos[:n], vel, keep_x=self.decomposition is not None)
-        p.vel_half[:n] = vel
-        p.u_half[:n] = u
-        vel += half * p.acc[:n]
-        cosmo.to_peculiar(vel, a1)
-        u += half * p.dudt[:n]
-        for module in self.modules:
-            module.first_kick_drift(self, a0, half, drift)
-        self.smoothing.predict(p, rate_dt)
-        self.last_dt = rate_dt
-        self.t += dt
-        self.compute_forces()           # may migrate particles between ranks: n changes
-        n = p.n_local
-        np.add(p.vel_half[:n], half * p.acc[:n], out=p.vel[:n])
-        cosmo.to_peculiar(p.vel[:n], a1)
-        np.add(p.u_half[:n], half * p.dudt[:n], out=p.u[:n])
-        self.count_viscous_loss(half)
-        for module in self.modules:
-            module.closing_kick(self, a1, half)
-        self.smoothing.finish(p, rate_dt)
-        for module in self.modules:
-            module.after_step(self)
-        self.close_step(dt)
 
     def close_step(self, dt):
         """The end of a step (block steps: of a substep) of length dt: health checks, the step's log line."""
@@ -540,7 +427,7 @@ class Simulation:
         everything = self.comm.gather(rows)
         report = os.path.join(out_dir, "failure.txt")
         if self.comm.is_root:
-            lines = [f"pasph: {error}", f"step {self.step}, t = {self.t!r}, last dt = {self.last_dt!r}, "
+            lines = [f"pasph: {error}", f"step {self.step}, t = {self.t!r}, last dt = {self.integrator.last_dt!r}, "
                      f"{self.comm.size} ranks; diagnostic snapshot {os.path.basename(path)}",
                      "the last good snapshot is the newest snapshot_NNNN.h5", "broken particles (first 20 per field "
                      "and rank):"] + [row for part in everything for row in part]
@@ -610,8 +497,7 @@ class Simulation:
         p = self.p
         n = p.n_local
         self.wrap_x()
-        if self.block is not None:        # x moved by a box: the next top step recomputes what a restart would
-            self.block.long_current = False
+        self.integrator.long_current = False   # x moved by a box: the next top step recomputes what a restart would
         gas = {ds: p.arrays[name][:n] for ds, name in self.snapshot_fields.items()}
         gas.update(self.smoothing.tensor_datasets(p, n))
         temperature = self.scene.temperature(self.cfg, p.u[:n])
@@ -667,7 +553,7 @@ class Simulation:
         every = self.cfg.output.checkpoint_every
         try:
             while self.next_output < self.cfg.output.snapshots:
-                self.check_step_count()
+                self.integrator.check_step_count(self)
                 try:
                     stop.check(self.comm)
                 except stop.Interrupted as exc:
@@ -675,11 +561,7 @@ class Simulation:
                     raise
                 steps_before = self.step
                 try:
-                    if self.block is None:
-                        dt = self.timestep()
-                        self.advance(dt)
-                    else:
-                        dt = self.block.advance(self)
+                    dt = self.integrator.advance(self)
                 except SimulationError as exc:
                     if exc.field == "hydro":
                         snapshot, report = self.write_failure(out_dir, exc)
@@ -759,8 +641,9 @@ class Simulation:
             "final_scale_factor": self.cosmology.a(self.t),
             "wall_s": wall,
             "peak_memory_mb_per_rank": self.comm.allgather(peak_memory_mb()),
-            "particle_updates_per_s": self.particle_updates(n_global, steps) / wall if wall > 0 else 0.0,
-            "time_stepping": self.stepping_summary(),
+            "particle_updates_per_s": self.comm.sum(self.integrator.counts["particle_updates"]) / wall
+            if wall > 0 else 0.0,
+            "time_stepping": self.integrator.summary(self.comm),
             "errors": errors,
             "conservation": dict(relative_change(self.initial_totals, final),
                                  viscous_loss=self.comm.sum(self.viscous_loss) / abs(self.initial_totals["energy"])),
@@ -779,23 +662,6 @@ class Simulation:
             "snapshots": [os.path.basename(s) for s in self.snapshots_written],
             "failed": {} if self.diagnostics_failure is None else {"diagnostics": failure_text(self.diagnostics_failure)},
         }
-
-
-    def particle_updates(self, n_global, steps):
-        """Particles computed over the run: every particle every step, or (block steps) the active ones."""
-        if self.block is None:
-            return n_global * steps
-        return self.comm.sum(self.block.counts["particle_updates"])
-
-    def stepping_summary(self):
-        """summary.json `time_stepping`: the scheme and, for block steps, what it did."""
-        if self.block is None:
-            return {"scheme": "global"}
-        counts = self.block.counts
-        return {"scheme": "block", "top_steps": counts["top_steps"], "substeps": counts["substeps"],
-                "particle_updates": self.comm.sum(counts["particle_updates"]),
-                "woken": self.comm.sum(counts["woken"]), "deepest_bin": self.comm.max(counts["deepest_bin"]),
-                "below_own_limit": self.comm.sum(counts["below_own_limit"])}
 
 
 def global_extent(comm, x):

@@ -28,27 +28,6 @@ def count_broken(u, rho, h, vel, pos, n, dim, h_lo, hten, tensors):
     return bad
 
 
-@njit(cache=True, error_model="numpy")
-def step_limits(length, vsig, acc, u, dudt, n, dim):
-    """(min length / v_sig, min sqrt(length / |a|) over a != 0, min u / -du/dt over cooling particles) of
-    slots [0, n); inf where no particle sets a limit, NaN where a NaN takes part (the driver then refuses
-    the step, as it refuses a NaN state).  Divisions by zero give inf, as in NumPy (a signal speed of 0
-    before the first force pass: no limit)."""
-    courant = math.inf
-    accel = math.inf
-    cooling = math.inf
-    for i in range(n):
-        courant = _min_nan(courant, length[i] / vsig[i])
-        a2 = 0.0
-        for d in range(dim):
-            a2 += acc[i, d] * acc[i, d]
-        if a2 > 0.0 or a2 != a2:
-            accel = _min_nan(accel, math.sqrt(length[i] / math.sqrt(a2)))
-        if dudt[i] < 0.0 or dudt[i] != dudt[i]:
-            cooling = _min_nan(cooling, u[i] / -dudt[i])
-    return courant, accel, cooling
-
-
 @njit(cache=True, inline="always")
 def _min_nan(m, x):
     """min(m, x), NaN once either is NaN (Python's min drops a NaN second argument)."""
@@ -75,8 +54,10 @@ def slot_displacements(pos, pos_at_build, n, dim, box, periodic, out):
 
 @njit(cache=True, error_model="numpy")
 def own_steps(length, vsig, acc, u, dudt, n, dim, courant, accel_factor, energy_factor, out):
-    """Each of slots [0, n)'s own step (block steps): the `step_limits` of that slot alone, times their
-    factors, into `out` (inf where nothing limits it, NaN where a NaN takes part)."""
+    """Each of slots [0, n)'s own step (core/integrator.py): min(courant length / v_sig, accel_factor
+    sqrt(length / |a|) over a != 0, energy_factor u / -du/dt where it cools) into `out` (inf where nothing
+    limits it, NaN where a NaN takes part: the integrator then refuses the step, as it refuses a NaN state).
+    Divisions by zero give inf, as in NumPy (a signal speed of 0 before the first force pass: no limit)."""
     for i in range(n):
         dt = courant * (length[i] / vsig[i])
         a2 = 0.0

@@ -225,7 +225,6 @@ class Cooling(PhysicsModule):
         self.table = cooling_table(c.hydrogen_fraction, cfg.hydro.gamma)
         self.u_floor_cgs = float(self.table.u_of_t(c.T_floor))
         self.subcycle = c.subcycle
-        self.step = 0.0             # the global step's length (from the opening kick); 0 before the first
         self.substeps = 0
 
     def attach(self, sim):
@@ -237,16 +236,13 @@ class Cooling(PhysicsModule):
         self.u_cgs = (units.length_cgs / units.time_cgs) ** 2
         self.t_cgs = units.time_cgs
 
-    def first_kick_drift(self, sim, a0, half, drift):
-        self.step = 2.0 * half
-
     def sources(self, sim, rows):
         """Cool the slots `rows` (None: every local one) over their steps ending now: u_half loses what the
         integration takes off the step's predicted end value."""
         p = sim.p
         n = p.n_local
+        steps = np.broadcast_to(sim.integrator.row_steps(p, rows), (n if rows is None else len(rows),))
         rows = np.arange(n) if rows is None else rows
-        steps = np.full(len(rows), self.step) if sim.block is None else sim.block.row_steps(p, rows)
         if not len(rows) or not np.any(steps > 0.0):
             return
         a = sim.cosmology.a(sim.t)

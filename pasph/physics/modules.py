@@ -81,7 +81,7 @@ class PhysicsModule:
 
     def accelerations(self, sim):
         """Add this module's long-range accelerations of the gas (sim.p.acc), after the forces: every step on
-        global steps, on the top step on block steps (`core/block_steps.py`).  Heating and cooling go in
+        global steps, on the top step on block steps (`core/integrator.py`).  Heating and cooling go in
         `sources`, which every particle's own step sees."""
 
     def sources(self, sim, rows):

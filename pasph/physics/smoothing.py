@@ -99,24 +99,17 @@ class SPHSmoothing:
         raise ConfigError("smoothing.h_max", f"h did not settle after {self.MAX_ROUNDS} neighbour searches "
                                              "(a particle without neighbours?): set smoothing.h_max")
 
-    def predict(self, p, dt):
-        """First guess of h after a drift: h ~ rho^(-1/D) and d rho/dt = -rho div v give
+    # the integrator's three stages of a particle's step (core/integrator.py); rows None: every local slot
+    def begin_steps(self, p, rows):
+        """Nothing: h keeps no state from a step's start."""
+
+    def predict(self, p, dt, elapsed):
+        """First guess of h after a drift of dt: h ~ rho^(-1/D) and d rho/dt = -rho div v give
         dh/dt = +(h/D) div v (expansion grows h)."""
         n = p.n_local
         p.h[:n] *= np.exp(p.divv[:n] * dt / self.dim)
 
-    def finish(self, p, dt):
-        """Nothing: h is already consistent with the density."""
-
-    # block steps (core/block_steps.py): the same three stages per particle
-    def begin_steps(self, p, rows):
-        """Nothing: h keeps no state from a step's start."""
-
-    def predict_block(self, p, dt, elapsed):
-        """h of every local particle over a substep of length dt (`predict`)."""
-        self.predict(p, dt)
-
-    def finish_rows(self, p, rows, dt):
+    def finish(self, p, rows, dt):
         """Nothing: h is already consistent with the density."""
 
 
@@ -216,7 +209,7 @@ class ASPHSmoothing(SPHSmoothing):
         ends) and at the top step's end (every particle, so that a snapshot holds no count and a restart
         continues bit for bit); each is weighted by the steps it stands for.  The shape estimate is then
         computed once per correction tick, as the global scheme computes it once per `ideal_every` steps."""
-        p, block = sim.p, sim.block
+        p, block = sim.p, sim.integrator
         if self.ideal_weight <= 0:
             return rows[:0]
         steps = p.tick_end[rows] - p.tick_begin[rows]
@@ -292,19 +285,40 @@ class ASPHSmoothing(SPHSmoothing):
         advect_metric(metric, np.ascontiguousarray(vgrad), len(metric), self.dim, dt, out)
         return out
 
-    def predict(self, p, dt):
-        """M over the drift with the step's starting L (the end-of-step update replaces it).
-        In `ideal` mode H does not follow the flow: it stays until the end-of-step correction."""
+    def begin_steps(self, p, rows):
+        """The metric M0 = G^2 and velocity gradient L0 at the start of the steps of slots `rows` (None:
+        every local one; `ideal` mode, where H does not follow the flow: M0 only)."""
         n = p.n_local
-        metric_squares(p.G, n, self.dim, p.M0)
+        if rows is None:
+            metric_squares(p.G, n, self.dim, p.M0)
+            if self.mode != "ideal":
+                p.L0[:n] = self.velocity_gradient(p, n)
+            return
+        g = p.G[rows]
+        p.M0[rows] = g @ g
+        p.L0[rows] = self.velocity_gradient(p, n)[rows]
+
+    def predict(self, p, dt, elapsed):
+        """H of every local particle at the end of a substep: its step's starting metric advected with the
+        starting L over `elapsed` (the time since its step began: one number on global steps, per particle
+        on block steps; the end-of-step update replaces it).  In `ideal` mode H does not follow the flow: it
+        stays until the end-of-step correction."""
         if self.mode == "ideal":
             return
-        p.L0[:n] = self.velocity_gradient(p, n)
-        self.set_metric(p, self.advect(p.M0[:n], p.L0[:n], dt), limit=False)
+        n = p.n_local
+        self.set_metric(p, self.advect_each(p.M0[:n], p.L0[:n], elapsed), limit=False)
 
-    def finish(self, p, dt):
-        """M over the step with L at its start and end (half each), ideal-H correction (every
-        `ideal_every` steps, by the weight of that many steps), limiter."""
+    def finish(self, p, rows, dt):
+        """The end of the steps of slots `rows` (None: every local one), their own steps dt: M over the step
+        with L at its start and end (half each), the ideal-H correction of those due, then the limiter."""
+        if rows is None:
+            self.finish_all(p, dt)
+        else:
+            self.finish_rows(p, rows, dt)
+
+    def finish_all(self, p, dt):
+        """`finish` of every local slot: the correction every `ideal_every` steps, by the weight of that
+        many steps (`density`)."""
         n = p.n_local
         if self.mode != "ideal":
             metric = self.advect(self.advect(p.M0[:n], p.L0[:n], 0.5 * dt),
@@ -321,26 +335,9 @@ class ASPHSmoothing(SPHSmoothing):
                 ideal_correction(p.H, p.moment, p.mass, p.rho, n, self.dim, self.eta_k, weight, metric)
             self.set_metric(p, metric, limit=True)
 
-    # block steps: the metric of a particle's step start, the prediction of every particle, the end of the
-    # active ones' steps
-    def begin_steps(self, p, rows):
-        """The metric M0 = G^2 and velocity gradient L0 at the start of the steps of slots `rows`."""
-        g = p.G[rows]
-        p.M0[rows] = g @ g
-        p.L0[rows] = self.velocity_gradient(p, p.n_local)[rows]
-
-    def predict_block(self, p, dt, elapsed):
-        """H of every local particle at the end of a substep: its step's starting metric advected with the
-        starting L over `elapsed` (per particle, the time since its step began)."""
-        if self.mode == "ideal":
-            return
-        n = p.n_local
-        self.set_metric(p, self.advect_each(p.M0[:n], p.L0[:n], elapsed), limit=False)
-
     def finish_rows(self, p, rows, dt):
-        """`finish` for the slots `rows` (their own steps dt): M over the step with L at its start and end,
-        then the ideal-H correction of those due (`block_corrections`), each by the weight of the steps it
-        stands for, then the limiter."""
+        """`finish` of the slots `rows` on block steps: the ideal-H correction of those due
+        (`block_corrections`), each by the weight of the steps it stands for."""
         due = np.isin(rows, self.due)
         if self.mode != "ideal":
             metric = self.advect_each(self.advect_each(p.M0[rows], p.L0[rows], 0.5 * dt),
@@ -363,7 +360,9 @@ class ASPHSmoothing(SPHSmoothing):
         p.uncorrected[self.due] = 0
 
     def advect_each(self, metric, vgrad, dts):
-        """`advect` with a step per row (block steps: few distinct values, one call each)."""
+        """`advect` with a step per row (block steps: few distinct values, one call each), or one for all."""
+        if np.ndim(dts) == 0:
+            return self.advect(metric, vgrad, float(dts))
         dts = np.broadcast_to(dts, (len(metric),))
         out = np.empty_like(metric)
         for dt in np.unique(dts):

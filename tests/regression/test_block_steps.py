@@ -95,7 +95,7 @@ def test_a_signal_stops_a_block_run_at_the_next_substep(tmp_path):
             sim.run(str(tmp_path))
     finally:
         stop._received.clear()
-    assert sim.block.counts["top_steps"] == 1                 # still in the first top step
+    assert sim.integrator.counts["top_steps"] == 1                 # still in the first top step
     assert read_snapshot(stopped.value.checkpoint).metadata["step"] == 21
 
 

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from pasph.cli import load_scene
-from pasph.core.block_steps import BIN_SLACK, BlockSteps, power_of_two_floor
+from pasph.core.integrator import BIN_SLACK, TimeBins, power_of_two_floor
 from pasph.kernels.steps import neighbour_step_cap, wake_ends
 
 
@@ -17,7 +17,7 @@ def test_power_of_two_floor_is_exact_up_to_2_to_the_62():
 def block_steps(max_bins=10, limiter=2):
     _, cfg = load_scene("sod1d", [f"time.max_bins={max_bins}", f"time.bin_limiter={limiter}",
                                   "time.stepping=block"])
-    steps = BlockSteps(cfg)
+    steps = TimeBins(cfg)
     steps.tick_dt = 1.0 / steps.ticks
     return steps
 

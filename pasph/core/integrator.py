@@ -1,0 +1,446 @@
+"""The time-bin integrator (`Simulation.integrator`): kick-drift-kick leapfrog in the canonical momentum
+p = a v (docs/method.md), each particle on a power-of-two bin of the top step.  Global steps
+(`time.stepping = global`) are its one-bin case: every particle active at every substep, the rows of each
+stage `None` (all local slots), and the same arithmetic, bit for bit, as a loop written for them alone.
+
+A top step starts with every particle synchronised and ends synchronised (at an output time, or after
+the longest step any particle may take).  It is cut into 2^max_bins ticks (one on global steps); each
+particle takes steps of a power of two of ticks, the largest within its own Courant, acceleration and
+energy-rate limits, that starts on a multiple of itself (so steps nest: a particle can lengthen its step
+only where the longer step's boundary falls).  Each substep advances to the next tick at which some
+particle's step ends:
+
+  drift every particle with its half-step velocity -> predict h and rho of every particle (from div v),
+  ASPH's H (from its step's start) and v, u (v_half + a (t - t_mid)) -> density, EOS, switch, forces of
+  the particles whose step ends (the others' values stay; pairs with them update the active member only)
+  -> closing half kick of those and the end of their H's step -> their next step (own limits, then the
+  bin limiter) -> wake-up -> their opening half kick.
+
+The bin limiter (Saitoh & Makino 2009; SWIFT's time-step limiter): a particle's step is at most
+2^bin_limiter times its neighbours', and a particle in mid-step whose neighbour starts a step more
+than that many times shorter ends its own within 2^bin_limiter of the neighbour's, its opening kick
+corrected to the shorter step (its drift so far is not redone).  This is what lets a blast wave reach
+cold gas on long steps.  Momentum and energy are conserved only to the integration error: a pair
+with one member inactive acts on the active member only.  The per-tick state lives in the particle
+fields `tick_begin` and `tick_end`, which travel with a particle across ranks; snapshots fall on top
+step ends, so a restart needs nothing more.  On block steps the physics modules' long-range forces (PM
+and external gravity) kick on the top step: half at its start, half at its end (`acc_long`); their own
+particles (dark matter) are kicked and drifted once per top step on either scheme.  Local sources
+(cooling) act in the force pass on the rows it computes, at the rate of their own steps (`row_steps`).
+"""
+import math
+
+import numpy as np
+
+from ..kernels.steps import neighbour_step_cap, own_steps, wake_ends
+from . import stop
+from .config import ConfigError
+
+HEADROOM_BINS = 2       # bins kept below the shortest step at a top step's start, for limits that shrink in it
+BIN_SLACK = 1e-9        # a limit within this of a bin's length takes that bin: round-off never picks the bin
+BUDGET_MARGIN = 4       # check_step_budget: how far a run's estimated step count may exceed time.max_steps
+
+
+class SimulationError(Exception):
+    """The run cannot go on (timestep underflow, non-finite state); `field` names the cause."""
+
+    def __init__(self, field_name, message):
+        super().__init__(f"{field_name}: {message}")
+        self.field = field_name
+
+
+class TimeBins:
+    """The tick line of the current top step, the step limits and the counts `summary.json` reports."""
+
+    def __init__(self, cfg):
+        tc = cfg.time
+        self.cfg = cfg
+        self.binned = tc.stepping == "block"
+        bins = tc.max_bins if self.binned else 0
+        self.ticks = 1 << bins               # ticks per top step
+        self.factor = 1 << tc.bin_limiter
+        self.headroom = min(HEADROOM_BINS, bins)
+        self.tick_dt = 0.0
+        self.t0 = 0.0
+        self.end = self.ticks                # the current top step's end (earlier when it is ended early)
+        self.tick_next = None                # the tick the current substep advances to (None between)
+        self.rate = 0.0                      # int dt / a of the current substep (0 before the first)
+        self.last_dt = 0.0                   # the current (or last) substep's length
+        self.long_range = False              # whether modules' forces kick on the top step (acc_long)
+        self.long_current = False            # whether acc_long holds them at the particles' positions
+        self.counts = {"top_steps": 0, "substeps": 0, "particle_updates": 0, "woken": 0, "deepest_bin": 0,
+                       "below_own_limit": 0}
+
+    # ---- the active set --------------------------------------------------------------------
+    def active_rows(self, p):
+        """The local slots whose step ends at the current substep (ascending); None between substeps and on
+        global steps (every local slot)."""
+        if self.tick_next is None or not self.binned:
+            return None
+        return np.flatnonzero(p.tick_end[: p.n_local] == self.tick_next)
+
+    def row_steps(self, p, rows):
+        """The step lengths (time) of slots `rows` (None: the one bin's step, a number)."""
+        if rows is None:
+            return self.end * self.tick_dt
+        return (p.tick_end[rows] - p.tick_begin[rows]) * self.tick_dt
+
+    def rates(self, sim, rows):
+        """(the rate step of each of slots `rows`, the shortest step's) of the current force pass: what H, h and
+        the switches advance by, and the step the caustic switch's horizon counts (None: the substep's)."""
+        if rows is None:
+            return self.rate, self.rate
+        return self.row_rates(sim, sim.p.tick_begin[rows], sim.p.tick_end[rows]), self.shortest_rate(sim)
+
+    def row_rates(self, sim, begin, end):
+        """int dt / a over each [begin, end) of ticks (the comoving rate step of H, h and the switches; the
+        time itself without cosmology): one evaluation per distinct interval."""
+        if not sim.cosmology.comoving:
+            return (end - begin) * self.tick_dt
+        keys, inverse = np.unique(begin * (self.ticks + 1) + end, return_inverse=True)   # < 2^61 (max_bins <= 30)
+        rates = np.array([sim.cosmology.rate_dt(self.t0 + int(b) * self.tick_dt, int(e - b) * self.tick_dt)
+                          for b, e in zip(keys // (self.ticks + 1), keys % (self.ticks + 1))])
+        return rates[inverse.ravel()] if len(rates) else np.zeros(0)
+
+    def shortest_rate(self, sim):
+        """The rate step (int dt / a) of the shortest step any particle takes now, ending at this substep:
+        the step the global scheme would take, which the caustic switch's horizon counts (collective)."""
+        p = sim.p
+        n = p.n_local
+        shortest = int(sim.comm.min(int((p.tick_end[:n] - p.tick_begin[:n]).min()) if n else self.ticks))
+        return float(self.row_rates(sim, np.array([self.tick_next - shortest]), np.array([self.tick_next]))[0])
+
+    def bounds(self, p):
+        """(tick_begin, tick_end) of every local slot (global steps: the one bin's, as numbers)."""
+        if not self.binned:
+            return 0, self.end
+        return p.tick_begin[: p.n_local], p.tick_end[: p.n_local]
+
+    # ---- limits ----------------------------------------------------------------------------
+    def own_steps(self, sim):
+        """Each local particle's own step limit (time): Courant h a / v_sig, sqrt(h a^2 / |F|) of the canonical
+        force F and u / |du/dt| of cooling gas, times their factors (block steps with long-range forces: of
+        the hydro acceleration; the long-range one bounds the top step, `common_limit`)."""
+        p, tc = sim.p, sim.cfg.time
+        n = p.n_local
+        out = np.empty(n)
+        own_steps(sim.cosmology.physical_length(sim.smoothing.smallest_h(p, n), sim.t), p.vsig, p.acc, p.u, p.dudt,
+                  n, p.dim, tc.courant, tc.accel_factor, tc.energy_factor, out)
+        return out
+
+    def common_limit(self, sim):
+        """The step every particle must keep to: the expansion's (d ln a <= cosmology.max_dlna), the modules'
+        (the dark matter's mesh limit), and accel_factor sqrt(h / |a_long|) of the long-range acceleration
+        (collective)."""
+        p, tc, cosmo = sim.p, sim.cfg.time, sim.cosmology
+        n = p.n_local
+        dt = cosmo.dt_limit(sim.t)
+        for module in sim.modules:
+            dt = min(dt, module.dt_limit(sim))
+        if self.long_range and n:
+            length = cosmo.physical_length(sim.smoothing.smallest_h(p, n), sim.t)
+            a_long = np.sqrt((p.acc_long[:n] ** 2).sum(axis=1))
+            with np.errstate(divide="ignore"):
+                dt = min(dt, float(np.min(tc.accel_factor * np.sqrt(length / a_long))))
+        return sim.comm.min(dt)
+
+    def shortest_steps(self, sim, own):
+        """(the shortest of the particles' own limits `own`, the common limit) over every rank, their minimum
+        checked against time.dt_min (collective)."""
+        shortest = sim.comm.min(float(own.min()) if len(own) else math.inf)
+        common = self.common_limit(sim)
+        self.check_step(sim, min(shortest, common))
+        return shortest, common
+
+    def shortest_step(self, sim):
+        """The shortest step any particle must take now: the global step, before the clip to the next output
+        (collective)."""
+        return min(self.shortest_steps(sim, self.own_steps(sim)))
+
+    def check_step(self, sim, dt):
+        """A step (the global one, or block steps' shortest) must be finite and at least dt_min of the run."""
+        span = sim.t_end - sim.t_start
+        if not math.isfinite(dt) or dt < sim.cfg.time.dt_min * span:
+            raise SimulationError("time.dt_min", f"timestep {dt:.3e} at t = {sim.t:.6g} (step {sim.step}) "
+                                  f"fell below dt_min * (run length) = {sim.cfg.time.dt_min * span:.3e}")
+
+    def check_step_count(self, sim):
+        """time.max_steps ends the run."""
+        if sim.step >= self.cfg.time.max_steps:
+            raise SimulationError("time.max_steps", f"reached {self.cfg.time.max_steps} steps at t = {sim.t:.6g}")
+
+    def check_step_budget(self, sim, dt):
+        """A run that cannot reach its end within time.max_steps is refused before it starts, unless it writes
+        a checkpoint before that guard ends it (a run in parts). Its steps are estimated from the first one
+        held to the end (comoving: the fewer of that count in t and in ln a, as the step grows with the
+        expansion), at least one per output still to write; the first step is often the shortest (a blast
+        starts hot), so only an estimate above BUDGET_MARGIN times what time.max_steps leaves is refused."""
+        cfg, cosmo = self.cfg, sim.cosmology
+        left = cfg.time.max_steps - sim.step
+        if 0 < cfg.output.checkpoint_every <= left:
+            return
+        steps = (sim.t_end - sim.t) / dt
+        if cosmo.clock_unit == "a":
+            dlna = cosmo.hubble(sim.t) * dt
+            if dlna > 0:
+                steps = min(steps, math.log(cosmo.clock(sim.t_end) / cosmo.clock(sim.t)) / dlna)
+        steps = max(steps, cfg.output.snapshots - max(sim.next_output, 1))
+        if steps > BUDGET_MARGIN * left:
+            raise ConfigError("time.max_steps", f"this run needs about {steps:.3g} steps (its first, dt = {dt:.3g}, "
+                              f"held to the end), more than {BUDGET_MARGIN} x the {left} time.max_steps leaves: "
+                              "raise it, set output.checkpoint_every to run in parts, or check what makes the "
+                              "first step short (resolution, smoothing.h_max, time.courant)")
+
+    def sync_due(self, sim, steps_before):
+        """Block steps, collective: must the top step end early, a signal or a checkpoint being due (`run`
+        acts on either once every particle is synchronised)?"""
+        every = self.cfg.output.checkpoint_every
+        return bool(sim.comm.max(stop.requested())) or bool(every and sim.step // every > steps_before // every)
+
+    # ---- one top step ----------------------------------------------------------------------
+    def advance(self, sim):
+        """One top step of `sim` (every particle synchronised at both ends); returns its length.  It spans
+        2^k of the shortest step, k up to max_bins - 2 (two bins kept for limits that shrink within it) or the
+        range of the particles' limits (global steps: k = 0), clipped to the next output and to the steps
+        every particle must take (the expansion's, the modules', and the long-range acceleration's); a signal
+        or a due checkpoint ends it early, at the next substep (`end_early`; with long-range forces, at its
+        end).  On block steps the modules' forces (PM gravity, external gravity) kick on the top step: half
+        at its start, half at its end, between them the gas's hydro kicks on its own bins."""
+        p, comm, nlist, cosmo = sim.p, sim.comm, sim.nlist, sim.cosmology
+        self.long_range = self.binned and "acc_long" in p.arrays
+        if self.long_range:
+            if not self.long_current:         # a run's first top step: at the positions and in the order the
+                sim.long_range_accelerations()    # last top step's end had them (a restart's snapshot's)
+            p.acc[: p.n_local] -= p.acc_long[: p.n_local]    # acc: the hydro share, acc_long: the modules'
+            self.long_current = False
+        if self.binned and nlist.is_stale(p, sim.geometry, comm):      # the limiter reads the neighbours
+            sim.rebuild_list()
+        n = p.n_local
+        own = self.own_steps(sim)
+        shortest, common = self.shortest_steps(sim, own)
+        span = 1.0
+        if self.binned:
+            longest = comm.max(float(own.max()) if n else 0.0)
+            spread = math.ceil(math.log2(longest / shortest)) if longest < math.inf else self.ticks
+            span = 2.0 ** min(spread, self.ticks.bit_length() - 1 - self.headroom)
+        top = min(shortest * span, sim.output_time(sim.next_output) - sim.t, common)
+        self.tick_dt = top / self.ticks
+        self.end = self.ticks
+        self.t0 = sim.t
+        steps_before = sim.step
+        rows = None
+        if self.binned:
+            rows = np.arange(n)
+            self.first_bins(sim, own)
+        a0 = cosmo.a(self.t0)
+        momentum = p.vel[:n] * a0                           # canonical p = a v
+        if self.long_range:
+            momentum += 0.5 * top * p.acc_long[:n]
+        for module in sim.modules:                          # their own particles: the whole top step at once
+            module.first_kick_drift(sim, a0, 0.5 * top, cosmo.drift(self.t0, top))
+        self.opening_kick(sim, rows, momentum)
+        self.counts["top_steps"] += 1
+        tick = 0
+        while tick < self.end:
+            self.check_step_count(sim)
+            n = p.n_local
+            tick_next = int(comm.min(int(p.tick_end[:n].min()) if n else self.end)) if self.binned else self.end
+            self.substep(sim, tick, tick_next)
+            tick = tick_next
+            if tick < self.end and not self.long_range and self.sync_due(sim, steps_before):
+                self.end_early(sim)
+        return tick * self.tick_dt
+
+    def first_bins(self, sim, own):
+        """Every particle's first step of the top step: its own bin, then the bin limiter over the whole set
+        until no step shortens."""
+        p, comm = sim.p, sim.comm
+        n = p.n_local
+        p.tick_begin[:n] = 0
+        p.tick_end[:n] = self.bin_ticks(own, 0)
+        if "uncorrected" in p.arrays:
+            p.uncorrected[:n] = 0
+        rows = np.arange(n)
+        while True:
+            sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)
+            capped = self.limited(p, sim.nlist, rows, 0)
+            changed = comm.sum(int(np.count_nonzero(capped != p.tick_end[:n])))
+            p.tick_end[:n] = capped
+            if not changed:                   # the ghosts hold these already
+                break
+
+    def end_early(self, sim):
+        """End the top step at the next substep: every step cut to end there (opening kicks corrected, as the
+        wake-up does), so that a checkpoint or a signal's stop falls on a synchronised state."""
+        p, comm = sim.p, sim.comm
+        n = p.n_local
+        end = int(comm.min(int(p.tick_end[:n].min()) if n else self.end))
+        self.cut_steps(sim, np.flatnonzero(p.tick_end[:n] > end), end)
+        self.end = end
+
+    def cut_steps(self, sim, cut, end):
+        """Steps of slots `cut` end at tick `end` (or, an array over the local slots, at theirs) instead: the
+        excess of their opening half kicks taken back (the drift they made with it is not redone)."""
+        p = sim.p
+        ends = end[cut] if np.ndim(end) else np.full(len(cut), end, dtype=np.int64)
+        shorten = 0.5 * (ends - p.tick_end[cut]) * self.tick_dt       # < 0: the opening kick's excess
+        p.vel_half[cut] += shorten[:, None] * p.acc[cut]
+        p.u_half[cut] += shorten * p.dudt[cut]
+        sim.count_viscous_loss(shorten, cut)
+        p.tick_end[cut] = ends
+
+    def substep(self, sim, tick, tick_next):
+        """Advance every particle from `tick` to `tick_next`; compute and kick those whose step ends there."""
+        p, cosmo = sim.p, sim.cosmology
+        n = p.n_local
+        t_now = self.t0 + tick * self.tick_dt
+        dt = (tick_next - tick) * self.tick_dt
+        self.last_dt = dt
+        p.pos[:n] += cosmo.drift(t_now, dt) * p.vel_half[:n]
+        # walls flip the half-step velocity of reflected particles; on N ranks x wraps at the list builds
+        sim.boundaries.apply(p.pos[:n], p.vel_half[:n], keep_x=sim.decomposition is not None)
+        self.rate = cosmo.rate_dt(t_now, dt)        # int dt / a: the step of comoving shape changes
+        begin, end = self.bounds(p)
+        if self.binned:
+            sim.smoothing.predict(p, self.rate, self.row_rates(sim, begin, np.full(n, tick_next)))
+            p.rho[:n] *= np.exp(-p.divv[:n] * self.rate)      # the inactive particles keep it
+        else:
+            sim.smoothing.predict(p, self.rate, self.rate)
+        t_new = self.t0 + tick_next * self.tick_dt
+        lag = (tick_next - 0.5 * (begin + end)) * self.tick_dt   # t - t_mid of each step
+        np.add(p.vel_half[:n], column(lag) * p.acc[:n], out=p.vel[:n])
+        if self.long_range:
+            p.vel[:n] += (t_new - self.t0 - 0.5 * self.end * self.tick_dt) * p.acc_long[:n]
+        cosmo.to_peculiar(p.vel[:n], cosmo.a(t_new))
+        np.add(p.u_half[:n], lag * p.dudt[:n], out=p.u[:n])
+        sim.t = t_new
+        self.tick_next = tick_next
+        try:
+            sim.compute_forces()              # active rows only; may migrate particles between ranks
+            rows = self.active_rows(p)
+        finally:
+            self.tick_next = None
+        sel = slice(0, p.n_local) if rows is None else rows
+        half = 0.5 * self.row_steps(p, rows)
+        momentum = p.vel_half[sel] + column(half) * p.acc[sel]      # canonical, the hydro kicks closed
+        p.u[sel] = p.u_half[sel] + half * p.dudt[sel]
+        sim.count_viscous_loss(half, rows)
+        sim.smoothing.finish(p, rows, self.rate if rows is None else
+                             self.row_rates(sim, p.tick_begin[rows], p.tick_end[rows]))
+        self.counts["substeps"] += 1
+        self.counts["particle_updates"] += p.n_local if rows is None else len(rows)
+        if tick_next < self.end:              # at the top step's end the next top step sets every step
+            self.set_velocities(sim, rows, momentum, t_new - self.t0 - 0.5 * self.end * self.tick_dt)
+            self.next_steps(sim, rows, tick_next, momentum)
+        else:
+            self.close_top_step(sim, momentum)
+        for module in sim.modules:
+            module.after_step(sim)
+        sim.close_step(dt)
+
+    def set_velocities(self, sim, rows, momentum, lag_long):
+        """The peculiar velocities of slots `rows` from their canonical momenta, the long-range kick's
+        share at `lag_long` from the top step's middle added."""
+        p, cosmo = sim.p, sim.cosmology
+        velocity = momentum + lag_long * p.acc_long[rows] if self.long_range else momentum.copy()
+        cosmo.to_peculiar(velocity, cosmo.a(sim.t))
+        p.vel[rows] = velocity
+
+    def close_top_step(self, sim, momentum):
+        """Every particle synchronised at the top step's end: the modules' forces there (block steps) and the
+        closing half kick of their own particles; acc holds the whole acceleration again."""
+        p, cosmo = sim.p, sim.cosmology
+        n = p.n_local
+        half = 0.5 * self.end * self.tick_dt
+        if self.long_range:
+            sim.long_range_accelerations()
+            self.long_current = True          # the next top step starts from these
+            momentum += half * p.acc_long[:n]
+            p.acc[:n] += p.acc_long[:n]
+        for module in sim.modules:
+            module.closing_kick(sim, cosmo.a(sim.t), half)
+        cosmo.to_peculiar(momentum, cosmo.a(sim.t))
+        p.vel[:n] = momentum
+
+    def next_steps(self, sim, rows, tick, momentum):
+        """The next step of the particles in `rows` (their own limits, then the bin limiter), the wake-up of
+        their neighbours in mid-step, and the opening kicks from their canonical `momentum`."""
+        p, comm = sim.p, sim.comm
+        n = p.n_local
+        own = self.own_steps(sim)[rows]
+        self.check_step(sim, comm.min(float(own.min()) if len(rows) else math.inf))
+        p.tick_begin[rows] = tick
+        p.tick_end[rows] = tick + self.bin_ticks(own, tick)
+        sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)
+        p.tick_end[rows] = self.limited(p, sim.nlist, rows, tick)
+        sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)
+        ends = np.empty(n, dtype=np.int64)
+        woken = wake_ends(n, sim.nlist.offsets, sim.nlist.neighbours, p.tick_begin, p.tick_end, tick, self.factor,
+                          ends)
+        cut = np.flatnonzero(ends != p.tick_end[:n])
+        if len(cut):
+            self.cut_steps(sim, cut, ends)
+            self.counts["woken"] += woken
+        self.opening_kick(sim, rows, momentum)
+
+    def opening_kick(self, sim, rows, momentum):
+        """The first half kick of the steps that start now (slots `rows`, None: every local one; canonical
+        `momentum` before it)."""
+        p = sim.p
+        sel = slice(0, p.n_local) if rows is None else rows
+        half = 0.5 * self.row_steps(p, rows)
+        p.vel_half[sel] = momentum + column(half) * p.acc[sel]
+        p.u_half[sel] = p.u[sel] + half * p.dudt[sel]
+        sim.count_viscous_loss(half, rows)
+        sim.smoothing.begin_steps(p, rows)
+        if rows is not None and len(rows):
+            steps = p.tick_end[rows] - p.tick_begin[rows]
+            self.counts["deepest_bin"] = max(self.counts["deepest_bin"],
+                                             int(round(math.log2(self.ticks / int(steps.min())))))
+
+    # ---- bins ------------------------------------------------------------------------------
+    def bin_ticks(self, own, tick):
+        """The longest power-of-two number of ticks within each limit `own` that starts on a multiple of
+        itself at `tick` and ends by the top step's end (at least one tick: a limit below one tick is
+        counted in `below_own_limit`)."""
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            ratio = np.minimum(own * (1.0 + BIN_SLACK) / self.tick_dt, float(self.ticks))
+        _, exponent = np.frexp(ratio)              # ratio = m 2^e with m in [0.5, 1): floor(log2) = e - 1
+        steps = np.left_shift(np.int64(1), np.clip(exponent - 1, 0, 62).astype(np.int64))
+        steps = np.where(ratio >= 1.0, steps, 1)
+        self.counts["below_own_limit"] += int(np.count_nonzero(ratio < 1.0))
+        if tick:
+            aligned = tick & -tick                   # the largest power of two that divides tick
+            steps = np.minimum(steps, aligned)
+        return np.minimum(steps, self.end - tick)
+
+    def limited(self, p, nlist, rows, tick):
+        """tick_end of slots `rows` after the bin limiter: no step over 2^bin_limiter times a neighbour's
+        (kept a power of two, so it still nests)."""
+        cap = np.empty(len(rows), dtype=np.int64)
+        neighbour_step_cap(rows, nlist.offsets, nlist.neighbours, p.tick_begin, p.tick_end, self.factor, cap)
+        steps = p.tick_end[rows] - p.tick_begin[rows]
+        return tick + np.minimum(steps, power_of_two_floor(cap))
+
+    def summary(self, comm):
+        """summary.json `time_stepping`: the scheme and, for block steps, what it did (collective)."""
+        if not self.binned:
+            return {"scheme": "global"}
+        counts = self.counts
+        return {"scheme": "block", "top_steps": counts["top_steps"], "substeps": counts["substeps"],
+                "particle_updates": comm.sum(counts["particle_updates"]),
+                "woken": comm.sum(counts["woken"]), "deepest_bin": comm.max(counts["deepest_bin"]),
+                "below_own_limit": comm.sum(counts["below_own_limit"])}
+
+
+def column(values):
+    """A per-row array as a column (to scale a row's vector), a number as it is."""
+    return values[:, None] if np.ndim(values) else values
+
+
+def power_of_two_floor(x):
+    """The largest power of two <= x, elementwise, for integers x >= 1 (exact: frexp of a rounded-up float
+    can overshoot by one power, which is taken back)."""
+    _, exponent = np.frexp(x.astype(np.float64))
+    steps = np.left_shift(np.int64(1), (exponent - 1).astype(np.int64))
+    return np.where(steps > x, steps >> 1, steps)

@@ -35,7 +35,7 @@ sys.path.insert(0, ROOT)
 
 from pasph.core.config import build_schema, resolve  # noqa: E402
 from pasph.core.particles import GHOST_FIELDS, Particles  # noqa: E402
-from pasph.core.simulation import run_gas_fields  # noqa: E402
+from pasph.core.start import run_gas_fields  # noqa: E402
 from pasph.kernels.sph_kernel import KAPPA, kernel_id  # noqa: E402
 from pasph.io.snapshot import read_snapshot  # noqa: E402
 from pasph.scenes import get_scene  # noqa: E402

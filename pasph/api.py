@@ -17,6 +17,7 @@ from .cli import check_no_clobber, overrides_from_sets, run_directory
 from .core.config import ConfigError
 from .core.config import build_schema, check_cross_fields, merge, resolve
 from .core.kinematic import KinematicRun
+from .core.preflight import check_run
 from .core.simulation import Simulation as _Driver
 from .io.snapshot import read_snapshot
 from .parallel.comm import Comm
@@ -114,7 +115,7 @@ class Simulation:
         self._ran = True
         self._driver.cfg.values["output"]["progress"] = False
         if not isinstance(self._driver, KinematicRun):
-            self._driver.preflight()
+            check_run(self._driver)
         with run_directory(out, self.comm, force, self._snapshot):
             return self._driver.run(out)
 

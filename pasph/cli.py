@@ -26,7 +26,7 @@ from .core.config import (ConfigError, build_schema, check_cross_fields, merge, 
                           schema_table, toml_template)
 from .core import stop
 from .core.kinematic import KinematicRun
-from .core.preflight import user_scene_frame
+from .core.preflight import check_run, user_scene_frame
 from .core.stop import Interrupted
 from .core.simulation import Simulation, SimulationError
 from .io.hygiene import not_a_regular_file, process_alive
@@ -118,7 +118,7 @@ def cmd_run(args, comm):
                 run.run(out)
             return 0
         sim = Simulation.from_scene(scene, cfg, comm)
-    sim.preflight()         # an impossible first timestep or end time fails before any file exists
+    check_run(sim)          # an impossible first timestep or end time fails before any file exists
     with run_directory(out, comm, args.force, args.scene):
         sim.run(out)
     return 0

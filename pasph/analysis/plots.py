@@ -63,7 +63,7 @@ def plot_run(run_dir, output=None, compare=(), snapshot=None, kind="figure", use
     """Draw the scene's figure from a run directory or one snapshot file (`snapshot`: its index in the run;
     default the last), with the last snapshots of the `compare` runs of the same scene overlaid where the
     figure supports it; kind "map" draws 2D maps instead, "log" the run.log time series.  Returns the PNG."""
-    from ..core.simulation import scene_config_from_values
+    from ..core.start import scene_config_from_values
     from ..scenes import snapshot_scene
 
     paths, run_dir = run_snapshots(run_dir, None if kind == "log" else snapshot)

@@ -72,7 +72,7 @@ def power_run(run_dir, output=None, snapshot=None, mesh=64):
     import json
 
     from ..core.config import ConfigError
-    from ..core.simulation import scene_config_from_values
+    from ..core.start import scene_config_from_values
     from ..physics.cosmology import make_cosmology
     from ..scenes import snapshot_scene
     from .plots import plotted_scene, plt, run_snapshots

@@ -1,4 +1,6 @@
 """Box boundaries per dimension: periodic wrap, reflecting walls (mirror ghosts), or open."""
+from dataclasses import dataclass
+
 import numpy as np
 
 from .config import ConfigError
@@ -68,3 +70,24 @@ class Boundaries:
                 offset = np.zeros((len(src), dim))
                 offset[:, d] = 2.0 * wall
                 particles.add_ghosts(src, sign, offset)
+
+
+@dataclass
+class Geometry:
+    """The box the neighbour search and force passes see: lower corner, sides, and the axes they wrap (on N
+    ranks not x, whose periodic images come as shifted ghosts)."""
+    lo: np.ndarray
+    box: np.ndarray
+    periodic: np.ndarray
+
+    @property
+    def box3(self):
+        b = np.ones(3)
+        b[: len(self.box)] = self.box
+        return b
+
+    @property
+    def periodic3(self):
+        p = np.zeros(3, dtype=np.bool_)
+        p[: len(self.periodic)] = self.periodic
+        return p

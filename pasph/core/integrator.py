@@ -1,32 +1,20 @@
 """The time-bin integrator (`Simulation.integrator`): kick-drift-kick leapfrog in the canonical momentum
-p = a v (docs/method.md), each particle on a power-of-two bin of the top step.  Global steps
-(`time.stepping = global`) are its one-bin case: every particle active at every substep, the rows of each
-stage `None` (all local slots), and the same arithmetic, bit for bit, as a loop written for them alone.
+p = a v, each particle on a power-of-two bin of the top step; global steps (`time.stepping = global`) are
+its one-bin case, every particle active at the one substep, the rows of each stage None (every local slot).
 
-A top step starts with every particle synchronised and ends synchronised (at an output time, or after
-the longest step any particle may take).  It is cut into 2^max_bins ticks (one on global steps); each
-particle takes steps of a power of two of ticks, the largest within its own Courant, acceleration and
-energy-rate limits, that starts on a multiple of itself (so steps nest: a particle can lengthen its step
-only where the longer step's boundary falls).  Each substep advances to the next tick at which some
-particle's step ends:
+A top step starts and ends with every particle synchronised; it is cut into 2^max_bins ticks (one on global
+steps), each particle's step a power of two of them within its own limits that starts on a multiple of
+itself, so steps nest.  Each substep goes to the next tick at which some particle's step ends:
 
-  drift every particle with its half-step velocity -> predict h and rho of every particle (from div v),
-  ASPH's H (from its step's start) and v, u (v_half + a (t - t_mid)) -> density, EOS, switch, forces of
-  the particles whose step ends (the others' values stay; pairs with them update the active member only)
-  -> closing half kick of those and the end of their H's step -> their next step (own limits, then the
-  bin limiter) -> wake-up -> their opening half kick.
+  drift every particle with its half-step momentum -> predict h and rho of every particle (from div v),
+  H (from its step's start), v and u (p_half + a (t - t_mid)) -> density, EOS, switch, forces of the
+  particles whose step ends -> their closing half kick and the end of their H's step -> their next step
+  (own limits, then the bin limiter of Saitoh & Makino 2009, which wakes neighbours in mid-step) -> their
+  opening half kick.
 
-The bin limiter (Saitoh & Makino 2009; SWIFT's time-step limiter): a particle's step is at most
-2^bin_limiter times its neighbours', and a particle in mid-step whose neighbour starts a step more
-than that many times shorter ends its own within 2^bin_limiter of the neighbour's, its opening kick
-corrected to the shorter step (its drift so far is not redone).  This is what lets a blast wave reach
-cold gas on long steps.  Momentum and energy are conserved only to the integration error: a pair
-with one member inactive acts on the active member only.  The per-tick state lives in the particle
-fields `tick_begin` and `tick_end`, which travel with a particle across ranks; snapshots fall on top
-step ends, so a restart needs nothing more.  On block steps the physics modules' long-range forces (PM
-and external gravity) kick on the top step: half at its start, half at its end (`acc_long`); their own
-particles (dark matter) are kicked and drifted once per top step on either scheme.  Local sources
-(cooling) act in the force pass on the rows it computes, at the rate of their own steps (`row_steps`).
+Long-range forces (PM, external gravity) kick on the top step on block steps (`acc_long`); the modules'
+own particles (dark matter) are kicked and drifted once per top step; local sources (cooling) act in the
+force pass on the rows it computes, at their own steps (`row_steps`).  docs/method.md, "Time integration".
 """
 import math
 
@@ -34,19 +22,10 @@ import numpy as np
 
 from ..kernels.steps import neighbour_step_cap, own_steps, wake_ends
 from . import stop
-from .config import ConfigError
+from .health import SimulationError, check_state
 
 HEADROOM_BINS = 2       # bins kept below the shortest step at a top step's start, for limits that shrink in it
 BIN_SLACK = 1e-9        # a limit within this of a bin's length takes that bin: round-off never picks the bin
-BUDGET_MARGIN = 4       # check_step_budget: how far a run's estimated step count may exceed time.max_steps
-
-
-class SimulationError(Exception):
-    """The run cannot go on (timestep underflow, non-finite state); `field` names the cause."""
-
-    def __init__(self, field_name, message):
-        super().__init__(f"{field_name}: {message}")
-        self.field = field_name
 
 
 class TimeBins:
@@ -160,6 +139,8 @@ class TimeBins:
     def check_step(self, sim, dt):
         """A step (the global one, or block steps' shortest) must be finite and at least dt_min of the run."""
         span = sim.t_end - sim.t_start
+        if dt != dt:              # a NaN limit comes from a broken state: reported as the health check does
+            check_state(sim)
         if not math.isfinite(dt) or dt < sim.cfg.time.dt_min * span:
             raise SimulationError("time.dt_min", f"timestep {dt:.3e} at t = {sim.t:.6g} (step {sim.step}) "
                                   f"fell below dt_min * (run length) = {sim.cfg.time.dt_min * span:.3e}")
@@ -168,28 +149,6 @@ class TimeBins:
         """time.max_steps ends the run."""
         if sim.step >= self.cfg.time.max_steps:
             raise SimulationError("time.max_steps", f"reached {self.cfg.time.max_steps} steps at t = {sim.t:.6g}")
-
-    def check_step_budget(self, sim, dt):
-        """A run that cannot reach its end within time.max_steps is refused before it starts, unless it writes
-        a checkpoint before that guard ends it (a run in parts). Its steps are estimated from the first one
-        held to the end (comoving: the fewer of that count in t and in ln a, as the step grows with the
-        expansion), at least one per output still to write; the first step is often the shortest (a blast
-        starts hot), so only an estimate above BUDGET_MARGIN times what time.max_steps leaves is refused."""
-        cfg, cosmo = self.cfg, sim.cosmology
-        left = cfg.time.max_steps - sim.step
-        if 0 < cfg.output.checkpoint_every <= left:
-            return
-        steps = (sim.t_end - sim.t) / dt
-        if cosmo.clock_unit == "a":
-            dlna = cosmo.hubble(sim.t) * dt
-            if dlna > 0:
-                steps = min(steps, math.log(cosmo.clock(sim.t_end) / cosmo.clock(sim.t)) / dlna)
-        steps = max(steps, cfg.output.snapshots - max(sim.next_output, 1))
-        if steps > BUDGET_MARGIN * left:
-            raise ConfigError("time.max_steps", f"this run needs about {steps:.3g} steps (its first, dt = {dt:.3g}, "
-                              f"held to the end), more than {BUDGET_MARGIN} x the {left} time.max_steps leaves: "
-                              "raise it, set output.checkpoint_every to run in parts, or check what makes the "
-                              "first step short (resolution, smoothing.h_max, time.courant)")
 
     def sync_due(self, sim, steps_before):
         """Block steps, collective: must the top step end early, a signal or a checkpoint being due (`run`

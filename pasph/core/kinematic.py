@@ -31,7 +31,8 @@ from .config import ConfigError
 from .neighbour_list import find_neighbours
 from .particles import Particles
 from .preflight import check_memory
-from .simulation import Geometry, write_json_atomic
+from .boundaries import Geometry
+from .output import write_json_atomic
 from .units import UnitSystem
 
 for _name, _desc in (("DensitySPH", "smoothed density, SPH"), ("DensityASPH", "smoothed density, ASPH"),

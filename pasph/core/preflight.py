@@ -11,6 +11,9 @@ from ..io.snapshot_writer import WRITTEN_GROUPS
 from ..physics.modules import PHYSICS_MODULES
 from .config import ConfigError
 from .fields import restart_checks
+from .health import SimulationError
+
+BUDGET_MARGIN = 4     # check_step_budget: how far a run's estimated step count may exceed time.max_steps
 
 
 def check_restart_geometry(path, snap, scene, cfg):
@@ -269,3 +272,42 @@ def check_initial_state(state, dimension):
             raise ConfigError(label, "particle ids must be distinct")
     if state.dark_matter is not None and np.intersect1d(state.ids, state.dark_matter.ids).size:
         raise ConfigError("initial", "gas and dark-matter ids must be distinct")
+
+
+def check_run(sim):
+    """Before any file is written: the first timestep must be possible and the scene's exact solution
+    must hold at the end time (the summary compares with it there); either failure is bad input."""
+    try:
+        dt = sim.integrator.shortest_step(sim)
+    except SimulationError as exc:
+        raise ConfigError(exc.field, str(exc).split(": ", 1)[1]) from None
+    check_step_budget(sim, dt)
+    try:
+        sim.scene.reference(sim.cfg, sim.t_end, sim.p.pos[: min(sim.p.n_local, 1)])
+    except (ValueError, RuntimeError) as exc:
+        raise ConfigError(sim.cosmology.end_key, f"the exact solution does not hold at the end "
+                          f"({sim.cosmology.clock_unit} = {sim.cosmology.clock(sim.t_end):g}): "
+                          f"{exc}") from None
+
+
+def check_step_budget(sim, dt):
+    """A run that cannot reach its end within time.max_steps is refused before it starts, unless it writes
+    a checkpoint before that guard ends it (a run in parts). Its steps are estimated from the first one
+    held to the end (comoving: the fewer of that count in t and in ln a, as the step grows with the
+    expansion), at least one per output still to write; the first step is often the shortest (a blast
+    starts hot), so only an estimate above BUDGET_MARGIN times what time.max_steps leaves is refused."""
+    cfg, cosmo = sim.cfg, sim.cosmology
+    left = cfg.time.max_steps - sim.step
+    if 0 < cfg.output.checkpoint_every <= left:
+        return
+    steps = (sim.t_end - sim.t) / dt
+    if cosmo.clock_unit == "a":
+        dlna = cosmo.hubble(sim.t) * dt
+        if dlna > 0:
+            steps = min(steps, math.log(cosmo.clock(sim.t_end) / cosmo.clock(sim.t)) / dlna)
+    steps = max(steps, cfg.output.snapshots - max(sim.next_output, 1))
+    if steps > BUDGET_MARGIN * left:
+        raise ConfigError("time.max_steps", f"this run needs about {steps:.3g} steps (its first, dt = {dt:.3g}, "
+                          f"held to the end), more than {BUDGET_MARGIN} x the {left} time.max_steps leaves: "
+                          "raise it, set output.checkpoint_every to run in parts, or check what makes the "
+                          "first step short (resolution, smoothing.h_max, time.courant)")

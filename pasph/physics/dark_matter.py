@@ -11,6 +11,7 @@ import numpy as np
 
 from ..analysis.norms import totals
 from ..core.config import ConfigError
+from ..core.output import gathered
 from ..core.ownership import owned
 from ..core.particles import COLLISIONLESS_FIELDS, Particles
 from .modules import PhysicsModule, physics_module
@@ -100,7 +101,7 @@ class DarkMatter(PhysicsModule):
         return {"PartType1": {ds: dm.arrays[name][: dm.n_local] for ds, name in DARK_MATTER_FIELDS.items()}}
 
     def diagnostic_inputs(self, sim):
-        cold = sim.gathered(list(self.collisionless.arrays), self.collisionless)
+        cold = gathered(sim.comm, self.collisionless, list(self.collisionless.arrays))
         if cold is None:
             return {}
         dark = Particles(self.dimension, len(cold["ids"]), fields=COLLISIONLESS_FIELDS)

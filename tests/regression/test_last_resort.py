@@ -12,9 +12,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 RUN = ["run", "sod1d", "--quiet", "--set", "time.t_end=0.01", "--set", "output.snapshots=3"]
 PHASES = {
     "setup": "pasph.core.simulation:Simulation.from_scene",
-    "step": "pasph.core.simulation:Simulation.advance",
-    "snapshot": "pasph.core.simulation:Simulation.write_snapshot",
-    "summary": "pasph.core.simulation:Simulation.summary",
+    "step": "pasph.core.integrator:TimeBins.advance",
+    "snapshot": "pasph.core.output:Output.write_snapshot",
+    "summary": "pasph.core.output:Output.summary",
     "diagnostics": "pasph.scenes.sod1d:Sod1D.diagnostics",
 }
 

@@ -1,6 +1,6 @@
 """The ideal-H shape estimators (smoothing.ideal_shape, smoothing.ideal_average) at their fixed point.
 
-The driver's own ASPHSmoothing steps (predict, density, finish with no flow, so H moves only toward
+The driver's own ASPHSmoothing steps (begin_steps, predict, density, finish with no flow, so H moves only toward
 its ideal) are iterated on periodic particle sets:
 - a relaxed 2D (and 3D) glass, generated here from a seed: uniform random points moved apart by the
   repulsion dx_i = alpha h sum_j w(r_ij / h) r_hat_ij (cubic spline shape, h = eta dx), alpha falling
@@ -98,7 +98,8 @@ class LatticeCentre:
 
     def step(self):
         p = self.p
-        self.smoothing.predict(p, 1.0)
+        self.smoothing.begin_steps(p, None)
+        self.smoothing.predict(p, 1.0, 1.0)
         reach = KAPPA[KID] * np.linalg.eigvalsh(p.H[0])[-1] * 1.1
         counts = [int(reach / s) + 1 for s in self.spacing]
         grids = np.meshgrid(*[np.arange(-c, c + 1) * s for c, s in zip(counts, self.spacing)], indexing="ij")
@@ -113,7 +114,7 @@ class LatticeCentre:
         box3, per3 = np.ones(3), np.zeros(3, dtype=np.bool_)
         self.smoothing.density(SimpleNamespace(p=p, nlist=nlist, step=0, geometry3=(box3, per3),
                                                refresh_ghosts=self.refresh, threads=1, active_rows=lambda: None))
-        self.smoothing.finish(p, 1.0)
+        self.smoothing.finish(p, None, 1.0)
 
     def iterate(self, steps):
         for _ in range(steps):
@@ -163,10 +164,11 @@ class Box:
 
     def step(self):
         """One step of a static gas: H moves `weight` of the way to its ideal H."""
-        self.smoothing.predict(self.p, 1.0)
+        self.smoothing.begin_steps(self.p, None)
+        self.smoothing.predict(self.p, 1.0, 1.0)
         self.neighbours()
         self.smoothing.density(self.sim)
-        self.smoothing.finish(self.p, 1.0)
+        self.smoothing.finish(self.p, None, 1.0)
         self.sim.step += 1
 
     def iterate(self, steps):
@@ -328,14 +330,15 @@ def test_original_step_is_unchanged(glass2d):
     from pasph.kernels.tensors import ideal_correction
     b = Box(glass2d, np.ones(2), "normalised_moment", "none", weight=0.3)
     assert not b.smoothing.shape_estimate
-    b.smoothing.predict(b.p, 1.0)
+    b.smoothing.begin_steps(b.p, None)
+    b.smoothing.predict(b.p, 1.0, 1.0)
     b.neighbours()
     b.smoothing.density(b.sim)
     p, n = b.p, b.n
     expected = np.empty((n, 2, 2))
     h_before = p.H[:n].copy()
     ideal_correction(h_before, p.moment, p.mass, p.rho, n, 2, b.smoothing.eta_k, 0.3, expected)
-    b.smoothing.finish(p, 1.0)
+    b.smoothing.finish(p, None, 1.0)
     g = np.linalg.inv(p.H[:n])
     assert np.allclose(g @ g, expected, rtol=1e-10)
 

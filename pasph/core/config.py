@@ -224,8 +224,8 @@ BASE_SCHEMA = {
                     "and PySPH write it; the same for the cubic spline; the support for Wendland)",
                     choices=("support", "kernel")),
         "conductivity": nonneg_float(0.0, "artificial conductivity alpha_u (Price 2008); 0 is off", high=10.0),
-        "alpha_min": nonneg_float(0.1, "floor of the time-dependent alpha (morris_monaghan, cullen_dehnen)",
-                                  high=10.0),
+        "alpha_min": nonneg_float(0.1, "floor of the time-dependent alpha (morris_monaghan, "
+                                  "morris_monaghan_balsara, cullen_dehnen)", high=10.0),
         "decay": pos_float(0.1, "decay constant of the time-dependent alpha: tau = h / (decay c) "
                            "(Cullen-Dehnen: h / (2 decay v_sig))", low=1e-4, high=100.0),
         "caustic_steps": pos_float(100.0, "caustic switch: flag a particle whose H axis would collapse "

@@ -165,7 +165,8 @@ declare(
           description="div v of the step before (Cullen-Dehnen; comoving gradient)"),
     # the caustic switch: 1/tau of the fastest-collapsing H axis (0 when none collapses), its flag, and the
     # viscous heating rate per unit mass its gate drops (pairs with no heated member)
-    Field("inversion", ghost=True, owner="viscosity"),
+    Field("inversion", "CausticInversionRates", units=RATE, ghost=True, restart="optional", owner="viscosity",
+          description="1/tau of the fastest-collapsing H axis, 0 where none collapses (the caustic prediction)"),
     Field("caustic", "CausticFlag", dtype=np.int8, owner="viscosity",
           description="1 where the particle is flagged as being in a caustic, else 0"),
     Field("dudt_lost", "ViscousHeatLossRates", units=SPECIFIC_POWER, restart="optional", owner="viscosity",

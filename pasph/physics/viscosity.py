@@ -3,8 +3,8 @@
 Every switch fills the per-particle arrays the force kernel reads: `alpha`, `balsara` (a multiplier, 1
 when unused) and `heat` (1 where viscous heating enters the energy equation).  The momentum equation
 always keeps the viscosity.  A switch is a `Switch` class registered under its name with
-`viscosity_switch` (monaghan, balsara, morris_monaghan, cullen_dehnen, caustic below); the names are the
-choices of `viscosity.switch`.
+`viscosity_switch` (monaghan, balsara, morris_monaghan, morris_monaghan_balsara, cullen_dehnen, caustic
+below); the names are the choices of `viscosity.switch`.
 
 The caustic switch is the ASPH shock tracking of Shapiro et al. (1996).  With S the symmetric part of
 the velocity gradient, the axis k of H shrinks at the rate r_k = e_k . S . e_k (SPH: the smallest
@@ -89,6 +89,13 @@ class MorrisMonaghan(Switch):
         rate = v.decay * cs / h_eff + source
         target = (v.decay * cs / h_eff * v.alpha_min + source * v.alpha) / rate
         p.alpha[sel] = target + (alpha - target) * np.exp(-rate * dt)
+
+
+@viscosity_switch("morris_monaghan_balsara")
+class MorrisMonaghanBalsara(MorrisMonaghan):
+    """Morris & Monaghan's decaying alpha, times Balsara's shear limiter: alpha falls away from shocks and
+    what is left is cut where the flow shears (the combination Gadget-2-era codes use)."""
+    before_forces = Balsara.before_forces
 
 
 @viscosity_switch("cullen_dehnen")

@@ -28,7 +28,7 @@ def test_example_scene_files_validate(path):
 def test_the_snapshot_format_doc_holds_the_declared_fields_table():
     """docs/snapshot-format.md's table of the fields a run writes is the one the declarations give
     (regenerate it with pasph.core.fields.docs_table() when a field changes)."""
-    import pasph.physics.shock_heating  # noqa: F401  (declares the shock-tracking fields)
+    import pasph.scenes  # noqa: F401  (imports the modules that declare fields: cooling, shock tracking)
     from pasph.core.fields import FIELDS, docs_table
 
     text = open(os.path.join(ROOT, "docs", "snapshot-format.md")).read()

@@ -17,8 +17,8 @@ def check_state(sim):
     """The per-step health check (collective): any broken particle on any rank ends the run."""
     p = sim.p
     tensors = sim.smoothing.method == "asph"
-    bad = count_broken(p.u, p.rho, p.h, p.vel, p.pos, p.n_local, p.dim, p.optional("h_lo"), p.optional("H"),
-                       tensors)
+    bad = count_broken(p.u, p.rho, p.h, p.vel, p.pos, p.acc, p.dudt, p.vsig, p.n_local, p.dim, p.optional("h_lo"),
+                       p.optional("H"), tensors)
     total = int(sim.comm.sum(bad))
     if total:
         fields = sorted({name for name, mask in unhealthy(sim).items() if mask.any()})
@@ -29,14 +29,18 @@ def check_state(sim):
 
 def unhealthy(sim):
     """{field: mask} of the local particles whose state is broken: u, rho and h not finite and > 0,
-    v or x not finite, and (ASPH) H not positive definite (its smallest axis)."""
+    v, x, a, du/dt or v_sig not finite (the last three set the step), and (ASPH) H not positive definite
+    (its smallest axis)."""
     p = sim.p
     n = p.n_local
     checks = {"u": ~(np.isfinite(p.u[:n]) & (p.u[:n] > 0)),
               "rho": ~(np.isfinite(p.rho[:n]) & (p.rho[:n] > 0)),
               "h": ~(np.isfinite(p.h[:n]) & (p.h[:n] > 0)),
               "vel": ~np.isfinite(p.vel[:n]).all(axis=1),
-              "pos": ~np.isfinite(p.pos[:n]).all(axis=1)}
+              "pos": ~np.isfinite(p.pos[:n]).all(axis=1),
+              "acc": ~np.isfinite(p.acc[:n]).all(axis=1),
+              "dudt": ~np.isfinite(p.dudt[:n]),
+              "vsig": ~np.isfinite(p.vsig[:n])}
     if sim.smoothing.method == "asph":
         checks["H"] = ~(np.isfinite(p.h_lo[:n]) & (p.h_lo[:n] > 0) & np.isfinite(p.H[:n]).all(axis=(1, 2)))
     return checks

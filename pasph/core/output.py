@@ -180,7 +180,8 @@ class Output:
             **{m.summary_key: m.summary(sim) for m in sim.modules if m.summary_key},
             "diagnostics": dict(self.final_diagnostics(sim), **sim.step_max),
             "snapshots": [os.path.basename(s) for s in self.snapshots_written],
-            "failed": {} if self.diagnostics_failure is None else {"diagnostics": failure_text(self.diagnostics_failure)},
+            "failed": ({} if self.diagnostics_failure is None
+                       else {"diagnostics": failure_text(self.diagnostics_failure)}),
         }
 
     def finish(self, sim, out_dir, n_global, steps, wall):

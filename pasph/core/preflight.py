@@ -28,7 +28,7 @@ def check_restart_geometry(path, snap, scene, cfg):
 
 def check_restart(path, snap, scene, cfg):
     """What a restart reads, checked against the scene before the first step: the time and step finite and
-    valid (`Simulation.check_schedule` then checks them against the run's clock), the metadata's totals,
+    valid (`start.check_schedule` then checks them against the run's clock), the metadata's totals,
     and each restart field's length, finiteness and sign, ids distinct."""
     meta = snap.metadata
     time, step, next_output = meta.get("time"), meta.get("step"), meta.get("next_output")

@@ -267,19 +267,3 @@ class Simulation:
         self.log.info("%s: %d steps, t = %.4g, %.2f s wall, %.3g particle updates/s",
                       self.scene.name, steps, self.t, wall, summary["particle_updates_per_s"])
         return summary
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-

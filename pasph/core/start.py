@@ -22,8 +22,8 @@ LONG_RANGE_PHYSICS = {"gravity", "external_gravity"}
 
 
 def fresh(cls, scene, cfg, comm):
-    """A fresh start of a run of `cls` (Simulation): every rank builds its share of the initial conditions (by global index), and the
-    particles then move to the ranks whose slabs hold them."""
+    """A fresh start of a run of `cls` (Simulation): every rank builds its share of the initial conditions
+    (by global index), and the particles then move to the ranks whose slabs hold them."""
     check_memory(scene, cfg, comm)
     state = agreed(comm, scene.initial_part, cfg, comm.rank, comm.size)
     check_initial_parts(comm, state, scene.dimension)
@@ -54,9 +54,9 @@ def fresh(cls, scene, cfg, comm):
 
 
 def restart(cls, path, comm, overrides=None, user_scene=None):
-    """A restart of a run of `cls` (Simulation) from any snapshot: configuration and full particle state come from the file.  A user
-    scene's snapshot needs that scene registered (`user_scene`: the class the caller loaded from a file
-    the user named); the file the snapshot's metadata names is never imported."""
+    """A restart of a run of `cls` (Simulation) from any snapshot: configuration and full particle state
+    come from the file.  A user scene's snapshot needs that scene registered (`user_scene`: the class the
+    caller loaded from a file the user named); the file the snapshot's metadata names is never imported."""
     from ..scenes import snapshot_scene
 
     rows = OwnRows(comm)

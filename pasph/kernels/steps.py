@@ -6,15 +6,15 @@ from numba import njit
 
 
 @njit(cache=True)
-def count_broken(u, rho, h, vel, pos, n, dim, h_lo, hten, tensors):
-    """How many of slots [0, n) have u, rho or h not finite and > 0, v or x not finite, or (`tensors`:
-    ASPH) a smallest axis not finite and > 0 or H not finite."""
+def count_broken(u, rho, h, vel, pos, acc, dudt, vsig, n, dim, h_lo, hten, tensors):
+    """How many of slots [0, n) have u, rho or h not finite and > 0, v, x, a, du/dt or v_sig not finite, or
+    (`tensors`: ASPH) a smallest axis not finite and > 0 or H not finite."""
     bad = 0
     for i in range(n):
         broken = not (u[i] > 0.0 and math.isfinite(u[i]) and rho[i] > 0.0 and math.isfinite(rho[i])
-                      and h[i] > 0.0 and math.isfinite(h[i]))
+                      and h[i] > 0.0 and math.isfinite(h[i]) and math.isfinite(dudt[i]) and math.isfinite(vsig[i]))
         for d in range(dim):
-            if not (math.isfinite(vel[i, d]) and math.isfinite(pos[i, d])):
+            if not (math.isfinite(vel[i, d]) and math.isfinite(pos[i, d]) and math.isfinite(acc[i, d])):
                 broken = True
         if tensors:
             if not (h_lo[i] > 0.0 and math.isfinite(h_lo[i])):

@@ -5,6 +5,7 @@ by an MPI launcher (mpiexec / mpirun / srun), and a serial no-op otherwise, so
 a plain `pasph run` never initialises MPI.  Physics code calls only the
 reductions below; it never imports mpi4py (only pasph/parallel/ does).
 """
+import math
 import os
 
 import numpy as np
@@ -47,7 +48,9 @@ class Comm:
     def _reduce(self, value, op_name):
         """Allreduce of a scalar or an array, through buffers (a pickled scalar costs ~3x the time of a
         one-element buffer here, and a step makes about ten of them); a scalar comes back as a Python
-        int or float."""
+        int or float.  A float's min or max is NaN on every rank when it is NaN on any (MPI's MIN and MAX
+        answer each rank differently then: a NaN step limit left one rank in the health check's collective
+        and the other in the next step's), through a flag reduced in the same call."""
         if self._mpi is None:
             return value
         from mpi4py import MPI
@@ -55,10 +58,18 @@ class Comm:
         op = getattr(MPI, op_name)
         if np.ndim(value) == 0:
             integral = isinstance(value, (int, np.integer, np.bool_))      # bools count as integers
-            arr = np.array([value], dtype=np.int64 if integral else np.float64)
+            if integral:
+                arr = np.array([value], dtype=np.int64)
+            elif op_name in ("MIN", "MAX"):
+                sign = 1.0 if op_name == "MAX" else -1.0             # the flag wins the reduction when set
+                arr = np.array([-sign * math.inf if value != value else value, sign * float(value != value)])
+            else:
+                arr = np.array([value], dtype=np.float64)
             out = np.empty_like(arr)
             self._mpi.Allreduce(arr, out, op=op)
-            return int(out[0]) if integral else float(out[0])
+            if integral:
+                return int(out[0])
+            return math.nan if len(out) > 1 and out[1] != 0.0 else float(out[0])
         arr = np.ascontiguousarray(value)
         out = np.empty_like(arr)
         self._mpi.Allreduce(arr, out, op=op)

@@ -52,10 +52,12 @@ class PhysicsModule:
         before the forces (the density pass's own rebuilds, while h settles, do not call it)."""
 
     def first_kick_drift(self, sim, a0, half, drift):
-        """The opening half kick and the drift of the module's own particles (canonical p = a v)."""
+        """The opening half kick and the drift of the module's own particles (canonical p = a v), once per
+        top step (global steps: per step), at its start, before the gas's opening kick: `half` is half the
+        top step and `drift` its whole drift factor."""
 
     def closing_kick(self, sim, a1, half):
-        """The closing half kick of the module's own particles."""
+        """The closing half kick of the module's own particles, at the top step's end, after the gas's."""
 
     def totals(self, sim):
         """This rank's mass, momentum and kinetic energy of the module's own particles, or None."""

@@ -47,6 +47,19 @@ def test_conservative_caustic_variants_conserve_energy_on_noh(run_scene, energy)
     assert 0.0 < s["diagnostics"]["origin_density_deficit"] < 0.6
 
 
+def test_morris_monaghan_balsara_has_both_parts(run_scene):
+    """The combined switch evolves Morris & Monaghan's alpha (from alpha_min, up in the shock) and applies
+    Balsara's limiter (below 1 where the flow is not a pure compression), conserving energy on Noh."""
+    s, out = run_scene("noh2d", "initial.n_side=16", "time.t_end=0.1", "output.snapshots=2",
+                       "viscosity.switch='morris_monaghan_balsara'")
+    gas = h5py.File(out / "snapshot_0001.h5")["PartType0"]
+    alpha, limiter = gas["ViscosityAlpha"][()], gas["BalsaraFactors"][()]
+    assert alpha.min() >= 0.1 - 1e-12 and np.median(alpha) < 0.5 < alpha.max()     # measured 0.14 / 0.21 / 0.67
+    assert limiter.max() <= 1.0 and limiter.min() < 0.9                              # measured 0.84
+    assert s["conservation"]["energy"] < 1e-3
+
+
+@pytest.mark.slow
 def test_morris_monaghan_balsara_beats_either_alone_in_the_gresho_vortex(run_scene):
     """Morris & Monaghan's decaying alpha times Balsara's shear limiter (docs/method.md's worked example of
     a new switch): its v_phi error in the Gresho vortex is below each switch's alone at two resolutions and

@@ -128,7 +128,7 @@ class TimeBins:
         checked against time.dt_min (collective)."""
         shortest = sim.comm.min(float(own.min()) if len(own) else math.inf)
         common = self.common_limit(sim)
-        self.check_step(sim, min(shortest, common))
+        self.check_step(sim, math.nan if math.isnan(shortest) or math.isnan(common) else min(shortest, common))
         return shortest, common
 
     def shortest_step(self, sim):

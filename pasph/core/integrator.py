@@ -190,7 +190,7 @@ class TimeBins:
         rows = None
         if self.binned:
             rows = np.arange(n)
-            self.first_bins(sim, own)
+            self.first_bins(sim, own, rows)
         a0 = cosmo.a(self.t0)
         momentum = p.vel[:n] * a0                           # canonical p = a v
         if self.long_range:
@@ -210,16 +210,15 @@ class TimeBins:
                 self.end_early(sim)
         return tick * self.tick_dt
 
-    def first_bins(self, sim, own):
-        """Every particle's first step of the top step: its own bin, then the bin limiter over the whole set
-        until no step shortens."""
+    def first_bins(self, sim, own, rows):
+        """Every particle's first step of the top step (`rows`: every local slot): its own bin, then the bin
+        limiter over the whole set until no step shortens."""
         p, comm = sim.p, sim.comm
         n = p.n_local
         p.tick_begin[:n] = 0
         p.tick_end[:n] = self.bin_ticks(own, 0)
         if "uncorrected" in p.arrays:
             p.uncorrected[:n] = 0
-        rows = np.arange(n)
         while True:
             sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)
             capped = self.limited(p, sim.nlist, rows, 0)
@@ -260,11 +259,11 @@ class TimeBins:
         sim.boundaries.apply(p.pos[:n], p.vel_half[:n], keep_x=sim.decomposition is not None)
         self.rate = cosmo.rate_dt(t_now, dt)        # int dt / a: the step of comoving shape changes
         begin, end = self.bounds(p)
+        elapsed = self.rate                         # since each particle's step began
         if self.binned:
-            sim.smoothing.predict(p, self.rate, self.row_rates(sim, begin, np.full(n, tick_next)))
+            elapsed = self.row_rates(sim, begin, np.full(n, tick_next))
             p.rho[:n] *= np.exp(-p.divv[:n] * self.rate)      # the inactive particles keep it
-        else:
-            sim.smoothing.predict(p, self.rate, self.rate)
+        sim.smoothing.predict(p, self.rate, elapsed)
         t_new = self.t0 + tick_next * self.tick_dt
         lag = (tick_next - 0.5 * (begin + end)) * self.tick_dt   # t - t_mid of each step
         np.add(p.vel_half[:n], column(lag) * p.acc[:n], out=p.vel[:n])

@@ -241,8 +241,9 @@ class Cooling(PhysicsModule):
         integration takes off the step's predicted end value."""
         p = sim.p
         n = p.n_local
-        steps = np.broadcast_to(sim.integrator.row_steps(p, rows), (n if rows is None else len(rows),))
+        steps = sim.integrator.row_steps(p, rows)          # one number for every slot on global steps
         rows = np.arange(n) if rows is None else rows
+        steps = np.broadcast_to(steps, (len(rows),))
         if not len(rows) or not np.any(steps > 0.0):
             return
         a = sim.cosmology.a(sim.t)

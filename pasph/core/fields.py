@@ -196,6 +196,7 @@ declare(
     # ASPH's steps since the last ideal-H correction, the modules' (gravity's) share of acc on the top step
     Field("tick_begin", dtype=np.int64, optional=True, owner="block"),
     Field("tick_end", dtype=np.int64, optional=True, owner="block"),
-    Field("uncorrected", dtype=np.int64, optional=True, owner="block"),
+    Field("uncorrected", "UncorrectedSteps", dtype=np.int64, restart="optional", optional=True, owner="block",
+          description="ASPH on block steps: the particle's own steps since its last ideal-H correction"),
     Field("acc_long", shape="vector", optional=True, owner="block"),
 )

@@ -45,6 +45,7 @@ class TimeBins:
         self.tick_next = None                # the tick the current substep advances to (None between)
         self.rate = 0.0                      # int dt / a of the current substep (0 before the first)
         self.last_dt = 0.0                   # the current (or last) substep's length
+        self.pass_rates = None               # block steps: the rate steps of the force pass's rows (`rates`)
         self.long_range = False              # whether modules' forces kick on the top step (acc_long)
         self.long_current = False            # whether acc_long holds them at the particles' positions
         self.counts = {"top_steps": 0, "substeps": 0, "particle_updates": 0, "woken": 0, "deepest_bin": 0,
@@ -69,7 +70,8 @@ class TimeBins:
         the switches advance by, and the step the caustic switch's horizon counts (None: the substep's)."""
         if rows is None:
             return self.rate, self.rate
-        return self.row_rates(sim, sim.p.tick_begin[rows], sim.p.tick_end[rows]), self.shortest_rate(sim)
+        self.pass_rates = self.row_rates(sim, sim.p.tick_begin[rows], sim.p.tick_end[rows])
+        return self.pass_rates, self.shortest_rate(sim)
 
     def row_rates(self, sim, begin, end):
         """int dt / a over each [begin, end) of ticks (the comoving rate step of H, h and the switches; the
@@ -217,8 +219,6 @@ class TimeBins:
         n = p.n_local
         p.tick_begin[:n] = 0
         p.tick_end[:n] = self.bin_ticks(own, 0)
-        if "uncorrected" in p.arrays:
-            p.uncorrected[:n] = 0
         while True:
             sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)
             capped = self.limited(p, sim.nlist, rows, 0)
@@ -283,8 +283,7 @@ class TimeBins:
         momentum = p.vel_half[sel] + column(half) * p.acc[sel]      # canonical, the hydro kicks closed
         p.u[sel] = p.u_half[sel] + half * p.dudt[sel]
         sim.count_viscous_loss(half, rows)
-        sim.smoothing.finish(p, rows, self.rate if rows is None else
-                             self.row_rates(sim, p.tick_begin[rows], p.tick_end[rows]))
+        sim.smoothing.finish(p, rows, self.rate if rows is None else self.pass_rates)
         self.counts["substeps"] += 1
         self.counts["particle_updates"] += p.n_local if rows is None else len(rows)
         if tick_next < self.end:              # at the top step's end the next top step sets every step

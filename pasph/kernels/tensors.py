@@ -172,12 +172,12 @@ def _cayley_inverse_2d(l00, l01, l10, l11, dt):
 
 
 @njit(cache=True)
-def advect_metric(metric, lgrad, n, dim, dt, out):
-    """M -> F^-T M F^-1 per particle (F the Cayley deformation of constant L over dt)."""
+def advect_metric(metric, lgrad, n, dim, dts, out):
+    """M -> F^-T M F^-1 per particle (F the Cayley deformation of constant L over its own step dts[i])."""
     if dim == 2:
         for i in range(n):
             f00, f01, f10, f11 = _cayley_inverse_2d(lgrad[i, 0, 0], lgrad[i, 0, 1], lgrad[i, 1, 0],
-                                                    lgrad[i, 1, 1], dt)
+                                                    lgrad[i, 1, 1], dts[i])
             m00, m01, m10, m11 = metric[i, 0, 0], metric[i, 0, 1], metric[i, 1, 0], metric[i, 1, 1]
             t00 = m00 * f00 + m01 * f10
             t01 = m00 * f01 + m01 * f11
@@ -193,7 +193,7 @@ def advect_metric(metric, lgrad, n, dim, dt, out):
     lhs = np.empty((3, 3))
     rhs = np.empty((3, 3))
     for i in range(n):
-        _cayley_inverse(lgrad[i], dim, dt, finv, lhs, rhs)
+        _cayley_inverse(lgrad[i], dim, dts[i], finv, lhs, rhs)
         for a in range(dim):
             for b in range(dim):
                 s = 0.0

@@ -206,15 +206,21 @@ class ASPHSmoothing(SPHSmoothing):
         """Block steps: the active slots whose ideal-H correction falls at the end of this step.  Corrections
         come at the ticks that are multiples of `ideal_every` times the shortest active step (every
         `ideal_every`-th step of the deepest bin; a particle on a step at least that long, at each of its
-        ends) and at the top step's end (every particle, so that a snapshot holds no count and a restart
-        continues bit for bit); each is weighted by the steps it stands for.  The shape estimate is then
-        computed once per correction tick, as the global scheme computes it once per `ideal_every` steps."""
+        ends) and, at the top step's end, to the particles `ideal_every` of whose own steps have gone
+        uncorrected (a top step of one or two bins: every `ideal_every`-th, as on the global step); each is
+        weighted by the steps it stands for, the count kept across top steps and in snapshots
+        (`UncorrectedSteps`).  The shape estimate is computed once per correction tick, as the global scheme
+        computes it once per `ideal_every` steps."""
         p, block = sim.p, sim.integrator
         if self.ideal_weight <= 0:
             return rows[:0]
         steps = p.tick_end[rows] - p.tick_begin[rows]
         stride = self.ideal_every * int(sim.comm.min(int(steps.min()) if len(rows) else block.ticks))
-        return rows if block.tick_next % stride == 0 or block.tick_next == block.end else rows[:0]
+        if block.tick_next % stride == 0:
+            return rows
+        if block.tick_next == block.end:
+            return rows[p.uncorrected[rows] + 1 >= self.ideal_every]
+        return rows[:0]
 
     def shape_targets(self, sim):
         """`self.shape_target` of the local particles, the log of each one's unit-determinant ideal H,
@@ -281,8 +287,11 @@ class ASPHSmoothing(SPHSmoothing):
         field[:n] = mean.reshape((n,) + field.shape[1:])
 
     def advect(self, metric, vgrad, dt):
+        """M advected with constant L over dt: one step for all rows, or one per row (block steps)."""
         out = np.empty_like(metric)
-        advect_metric(metric, np.ascontiguousarray(vgrad), len(metric), self.dim, dt, out)
+        dts = np.broadcast_to(np.asarray(dt, dtype=np.float64), (len(metric),))
+        advect_metric(np.ascontiguousarray(metric), np.ascontiguousarray(vgrad), len(metric), self.dim,
+                      np.ascontiguousarray(dts), out)
         return out
 
     def begin_steps(self, p, rows):
@@ -306,7 +315,7 @@ class ASPHSmoothing(SPHSmoothing):
         if self.mode == "ideal":
             return
         n = p.n_local
-        self.set_metric(p, self.advect_each(p.M0[:n], p.L0[:n], elapsed), limit=False)
+        self.set_metric(p, self.advect(p.M0[:n], p.L0[:n], elapsed), limit=False)
 
     def finish(self, p, rows, dt):
         """The end of the steps of slots `rows` (None: every local one), their own steps dt: M over the step
@@ -340,7 +349,7 @@ class ASPHSmoothing(SPHSmoothing):
         (`block_corrections`), each by the weight of the steps it stands for."""
         due = np.isin(rows, self.due)
         if self.mode != "ideal":
-            metric = self.advect_each(self.advect_each(p.M0[rows], p.L0[rows], 0.5 * dt),
+            metric = self.advect(self.advect(p.M0[rows], p.L0[rows], 0.5 * dt),
                                       self.velocity_gradient(p, p.n_local)[rows], 0.5 * dt)
             self.set_metric_rows(p, rows[~due], metric[~due], limit=True)
             self.set_metric_rows(p, rows[due], metric[due], limit=False)
@@ -358,17 +367,6 @@ class ASPHSmoothing(SPHSmoothing):
             self.set_metric_rows(p, group, metric, limit=True)
         p.uncorrected[rows] += 1
         p.uncorrected[self.due] = 0
-
-    def advect_each(self, metric, vgrad, dts):
-        """`advect` with a step per row (block steps: few distinct values, one call each), or one for all."""
-        if np.ndim(dts) == 0:
-            return self.advect(metric, vgrad, float(dts))
-        dts = np.broadcast_to(dts, (len(metric),))
-        out = np.empty_like(metric)
-        for dt in np.unique(dts):
-            sel = np.flatnonzero(dts == dt)
-            out[sel] = self.advect(metric[sel], vgrad[sel], float(dt))
-        return out
 
     def set_metric_rows(self, p, rows, metric, limit):
         """`set_metric` for the slots `rows` only."""

@@ -29,7 +29,7 @@ def test_metric_advection_follows_the_deformation(dim):
     out = np.empty_like(m)
     steps, t = 400, 0.5
     for _ in range(steps):
-        advect_metric(m, lgrad, 1, dim, t / steps, out)
+        advect_metric(m, lgrad, 1, dim, np.full(1, t / steps), out)
         m = out.copy()
     finv = np.linalg.inv(expm(lgrad[0] * t))
     ref = finv.T @ m0[0] @ finv

@@ -25,6 +25,7 @@ from . import stop
 from .health import SimulationError, check_state
 
 HEADROOM_BINS = 2       # bins kept below the shortest step at a top step's start, for limits that shrink in it
+CLIPPED_HEADROOM = 0.9   # a top step clipped by the common limit: its shortest step's share of its limit
 BIN_SLACK = 1e-9        # a limit within this of a bin's length takes that bin: round-off never picks the bin
 
 
@@ -163,7 +164,8 @@ class TimeBins:
         """One top step of `sim` (every particle synchronised at both ends); returns its length.  It spans
         2^k of the shortest step, k up to max_bins - 2 (two bins kept for limits that shrink within it) or the
         range of the particles' limits (global steps: k = 0), clipped to the next output and to the steps
-        every particle must take (the expansion's, the modules', and the long-range acceleration's); a signal
+        every particle must take (the expansion's, the modules', and the long-range acceleration's;
+        `set_ticks`); a signal
         or a due checkpoint ends it early, at the next substep (`end_early`; with long-range forces, at its
         end).  On block steps the modules' forces (PM gravity, external gravity) kick on the top step: half
         at its start, half at its end, between them the gas's hydro kicks on its own bins."""
@@ -179,14 +181,12 @@ class TimeBins:
         n = p.n_local
         own = self.own_steps(sim)
         shortest, common = self.shortest_steps(sim, own)
-        span = 1.0
-        if self.binned:
-            longest = comm.max(float(own.max()) if n else 0.0)
-            spread = math.ceil(math.log2(longest / shortest)) if longest < math.inf else self.ticks
-            span = 2.0 ** min(spread, self.ticks.bit_length() - 1 - self.headroom)
-        top = min(shortest * span, sim.output_time(sim.next_output) - sim.t, common)
-        self.tick_dt = top / self.ticks
+        to_output = sim.output_time(sim.next_output) - sim.t
+        top = min(shortest, to_output, common)
+        self.tick_dt = top
         self.end = self.ticks
+        if self.binned:
+            top = self.set_ticks(comm, own, shortest, to_output, common)
         self.t0 = sim.t
         steps_before = sim.step
         rows = None
@@ -211,6 +211,30 @@ class TimeBins:
             if tick < self.end and not self.long_range and self.sync_due(sim, steps_before):
                 self.end_early(sim)
         return tick * self.tick_dt
+
+    def set_ticks(self, comm, own, shortest, to_output, common):
+        """The tick and the end (in ticks) of a block top step; returns its length.  It spans 2^k of the
+        shortest limit, k up to max_bins - 2 or the range of the limits, on 2^max_bins ticks, and ends at the
+        next output if that comes first.  Clipped by the common limit (the expansion's, the modules', the
+        long-range acceleration's) it keeps the tick of a top step of 2^k times CLIPPED_HEADROOM of the
+        shortest limit and ends at the last tick within the common limit: the shortest particle's step is
+        then that share of its limit, where cutting 2^max_bins ticks into the clipped length rounded it
+        down by up to 2x (1.3x more substeps than global steps on the tilted pancake)."""
+        n = len(own)
+        longest = comm.max(float(own.max()) if n else 0.0)
+        spread = math.ceil(math.log2(longest / shortest)) if longest < math.inf else self.ticks
+        span = 2.0 ** min(spread, self.ticks.bit_length() - 1 - self.headroom)
+        top = min(shortest * span, to_output)
+        self.tick_dt = top / self.ticks
+        if common < top:
+            self.tick_dt = CLIPPED_HEADROOM * shortest * span / self.ticks
+            self.end = int(common / self.tick_dt)
+            while self.end and self.end * self.tick_dt > common:
+                self.end -= 1
+            if self.end < 1:              # a common limit below one tick: the old cut
+                self.end, self.tick_dt = self.ticks, common / self.ticks
+            return self.end * self.tick_dt
+        return top
 
     def first_bins(self, sim, own, rows):
         """Every particle's first step of the top step (`rows`: every local slot): its own bin, then the bin

@@ -21,7 +21,6 @@ import math
 import numpy as np
 
 from ..kernels.steps import neighbour_step_cap, own_steps, wake_ends
-from . import stop
 from .health import SimulationError, check_state
 
 HEADROOM_BINS = 2       # bins kept below the shortest step at a top step's start, for limits that shrink in it
@@ -47,6 +46,8 @@ class TimeBins:
         self.rate = 0.0                      # int dt / a of the current substep (0 before the first)
         self.last_dt = 0.0                   # the current (or last) substep's length
         self.pass_rates = None               # block steps: the rate steps of the force pass's rows (`rates`)
+        self.plan = None                     # block steps: what the next substep needs of every rank (`read_plan`)
+        self.own_min = math.inf              # block steps: the shortest limit of the steps set at this substep
         self.long_range = False              # whether modules' forces kick on the top step (acc_long)
         self.long_current = False            # whether acc_long holds them at the particles' positions
         self.counts = {"top_steps": 0, "substeps": 0, "particle_updates": 0, "woken": 0, "deepest_bin": 0,
@@ -86,11 +87,39 @@ class TimeBins:
 
     def shortest_rate(self, sim):
         """The rate step (int dt / a) of the shortest step any particle takes now, ending at this substep:
-        the step the global scheme would take, which the caustic switch's horizon counts (collective)."""
+        the step the global scheme would take, which the caustic switch's horizon counts (`plan`)."""
+        shortest = self.plan["shortest"]
+        return float(self.row_rates(sim, np.array([self.tick_next - shortest]), np.array([self.tick_next]))[0])
+
+    # ---- the plan of the next substep: one collective at each substep's end --------------------------------
+    def plan_entries(self, sim):
+        """This rank's entries of the next substep's plan (`read_plan`): its earliest step end, the shortest
+        of its steps ending then, its shortest step, whether ASPH's corrections fall due at the top step's
+        end."""
         p = sim.p
         n = p.n_local
-        shortest = int(sim.comm.min(int((p.tick_end[:n] - p.tick_begin[:n]).min()) if n else self.ticks))
-        return float(self.row_rates(sim, np.array([self.tick_next - shortest]), np.array([self.tick_next]))[0])
+        due = float(sim.smoothing.corrections_due(p))
+        if not n:
+            return [self.end, self.ticks, self.ticks, due]
+        ends = p.tick_end[:n]
+        steps = ends - p.tick_begin[:n]
+        first = int(ends.min())
+        return [first, int(steps[ends == first].min()), int(steps.min()), due]
+
+    def read_plan(self, columns, stopping=False):
+        """The plan from every rank's entries (a row each): the next substep's tick, the shortest step
+        ending there (the unit of ASPH's correction stride), the shortest step of all (the caustic switch's
+        horizon), whether corrections are due at the top step's end; and whether a rank received a signal
+        (the step's end found it, `step_ledger`)."""
+        first = columns[:, 0]
+        tick_next = first.min()
+        self.plan = {"tick_next": int(tick_next), "stride_step": int(columns[first == tick_next, 1].min()),
+                     "shortest": int(columns[:, 2].min()), "corrections_due": bool(columns[:, 3].max()),
+                     "stop": stopping}
+
+    def replan(self, sim):
+        """`read_plan` by a collective of its own (after steps were cut)."""
+        self.read_plan(sim.comm.allgather_row(self.plan_entries(sim)))
 
     def bounds(self, p):
         """(tick_begin, tick_end) of every local slot (global steps: the one bin's, as numbers)."""
@@ -154,10 +183,10 @@ class TimeBins:
             raise SimulationError("time.max_steps", f"reached {self.cfg.time.max_steps} steps at t = {sim.t:.6g}")
 
     def sync_due(self, sim, steps_before):
-        """Block steps, collective: must the top step end early, a signal or a checkpoint being due (`run`
-        acts on either once every particle is synchronised)?"""
+        """Block steps: must the top step end early, a signal (on any rank, `plan`) or a checkpoint being
+        due (`run` acts on either once every particle is synchronised)?"""
         every = self.cfg.output.checkpoint_every
-        return bool(sim.comm.max(stop.requested())) or bool(every and sim.step // every > steps_before // every)
+        return self.plan["stop"] or bool(every and sim.step // every > steps_before // every)
 
     # ---- one top step ----------------------------------------------------------------------
     def advance(self, sim):
@@ -204,8 +233,7 @@ class TimeBins:
         tick = 0
         while tick < self.end:
             self.check_step_count(sim)
-            n = p.n_local
-            tick_next = int(comm.min(int(p.tick_end[:n].min()) if n else self.end)) if self.binned else self.end
+            tick_next = self.plan["tick_next"] if self.binned else self.end
             self.substep(sim, tick, tick_next)
             tick = tick_next
             if tick < self.end and not self.long_range and self.sync_due(sim, steps_before):
@@ -239,26 +267,28 @@ class TimeBins:
     def first_bins(self, sim, own, rows):
         """Every particle's first step of the top step (`rows`: every local slot): its own bin, then the bin
         limiter over the whole set until no step shortens."""
-        p, comm = sim.p, sim.comm
+        p = sim.p
         n = p.n_local
         p.tick_begin[:n] = 0
         p.tick_end[:n] = self.bin_ticks(own, 0)
         while True:
             sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)
             capped = self.limited(p, sim.nlist, rows, 0)
-            changed = comm.sum(int(np.count_nonzero(capped != p.tick_end[:n])))
+            changed = int(np.count_nonzero(capped != p.tick_end[:n]))
             p.tick_end[:n] = capped
-            if not changed:                   # the ghosts hold these already
+            columns = sim.comm.allgather_row([changed] + self.plan_entries(sim))
+            if not columns[:, 0].sum():       # the ghosts hold these already, and the plan is the first substep's
+                self.read_plan(columns[:, 1:])
                 break
 
     def end_early(self, sim):
         """End the top step at the next substep: every step cut to end there (opening kicks corrected, as the
         wake-up does), so that a checkpoint or a signal's stop falls on a synchronised state."""
-        p, comm = sim.p, sim.comm
-        n = p.n_local
-        end = int(comm.min(int(p.tick_end[:n].min()) if n else self.end))
-        self.cut_steps(sim, np.flatnonzero(p.tick_end[:n] > end), end)
+        p = sim.p
+        end = self.plan["tick_next"]
+        self.cut_steps(sim, np.flatnonzero(p.tick_end[: p.n_local] > end), end)
         self.end = end
+        self.replan(sim)
 
     def cut_steps(self, sim, cut, end):
         """Steps of slots `cut` end at tick `end` (or, an array over the local slots, at theirs) instead: the
@@ -317,7 +347,11 @@ class TimeBins:
             self.close_top_step(sim, momentum)
         for module in sim.modules:
             module.after_step(sim)
-        sim.close_step(dt)
+        entries = [self.own_min] + self.plan_entries(sim) if tick_next < self.end else []
+        columns, stopping = sim.close_step(dt, entries)
+        if entries:                           # the next substep's plan, and the steps just set checked
+            self.read_plan(columns[:, 1:], stopping)
+            self.check_step(sim, float(np.min(columns[:, 0])))
 
     def set_velocities(self, sim, rows, momentum, lag_long):
         """The peculiar velocities of slots `rows` from their canonical momenta, the long-range kick's
@@ -346,10 +380,10 @@ class TimeBins:
     def next_steps(self, sim, rows, tick, momentum):
         """The next step of the particles in `rows` (their own limits, then the bin limiter), the wake-up of
         their neighbours in mid-step, and the opening kicks from their canonical `momentum`."""
-        p, comm = sim.p, sim.comm
+        p = sim.p
         n = p.n_local
         own = self.own_steps(sim)[rows]
-        self.check_step(sim, comm.min(float(own.min()) if len(rows) else math.inf))
+        self.own_min = float(own.min()) if len(rows) else math.inf     # checked at the substep's end
         p.tick_begin[rows] = tick
         p.tick_end[rows] = tick + self.bin_ticks(own, tick)
         sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)

@@ -8,13 +8,13 @@ import resource
 import numpy as np
 
 from .. import __version__
-from ..analysis.norms import l1_errors, relative_change, totals
+from ..analysis.norms import l1_errors, relative_change
 from ..io.hygiene import remove_stale_temporaries
 from ..io.snapshot_layouts import rank_file, snapshot_layout
 from ..physics.cosmology import background as cosmology_background
 from .config import ConfigError
 from .fields import field_of, snapshot_datasets
-from .health import unhealthy
+from .health import local_totals, totals_of, unhealthy
 from .particles import Particles
 
 CHECKPOINT_NAME = re.compile(r"checkpoint_\d{8}\.h5")
@@ -207,17 +207,7 @@ class Output:
 
 def global_totals(sim):
     """Mass, energy (thermal, kinetic, potential, radiated) and momentum of every species (collective)."""
-    p = sim.p
-    n = p.n_local
-    tot = totals(p.mass[:n], p.vel[:n], p.u[:n])
-    for module in sim.modules:
-        other = module.totals(sim)
-        if other is not None:
-            tot = {k: tot[k] + other[k] for k in tot}
-    tot["energy"] += sum(module.potential_energy(sim) for module in sim.modules)
-    keys = ("mass", "energy", "momentum_scale")
-    summed = sim.comm.sum(np.concatenate(([tot[k] for k in keys], tot["momentum"])))   # one collective
-    return dict({k: float(v) for k, v in zip(keys, summed)}, momentum=summed[3:])
+    return totals_of(sim.comm.sum(local_totals(sim)))     # one collective
 
 
 def background(sim):

@@ -22,10 +22,10 @@ from ..physics.viscosity import Viscosity
 from . import start, stop
 from .boundaries import Boundaries, Geometry
 from .config import ConfigError
-from .health import SimulationError, check_particle_set, check_state, step_statistics
+from .health import SimulationError, check_particle_set, step_ledger
 from .integrator import TimeBins
 from .neighbour_list import NeighbourList
-from .output import Output, global_totals
+from .output import Output
 from .ownership import make_decomposition
 from .particles import GHOST_SCALARS, GHOST_TENSORS
 
@@ -187,22 +187,22 @@ class Simulation:
         self.decomposition.refresh(self.p, names)
         self.p.refresh_ghosts(names, start=max(self.decomposition.ghost_stop, self.p.n_local), mirrored=mirrored)
 
-    def close_step(self, dt):
-        """The end of a step (block steps: of a substep) of length dt: health checks, the step's log line."""
-        p = self.p
+    def close_step(self, dt, entries=()):
+        """The end of a step (block steps: of a substep) of length dt in one collective (`step_ledger`):
+        health checks, the step's log line, and the integrator's `entries` for the next substep; returns
+        their columns over the ranks and whether a rank received a signal."""
         self.step += 1
-        check_state(self)
+        flags, imbalance, tot, counts, stopping, columns = step_ledger(self, entries)
         if self.cfg.output.check_ids:
             check_particle_set(self)
-        flags, imbalance = step_statistics(self)
         self.step_log.append((self.step, self.t, dt, flags, int(self.nlist.rebuilds), imbalance))
-        if self.run_log is not None:
-            tot = global_totals(self)
+        if tot is not None:
             self.run_log.write((self.step, self.t, self.cosmology.a(self.t), dt, flags, int(self.nlist.rebuilds),
                                 f"{imbalance:.4f}", tot["mass"], float(np.linalg.norm(tot["momentum"])),
                                 tot["energy"]))
-        for key, value in self.scene.step_counts(self.cfg, p).items():
-            self.step_max[key] = max(self.step_max.get(key, 0), self.comm.sum(value))
+        for key, value in counts.items():
+            self.step_max[key] = max(self.step_max.get(key, 0), value)
+        return columns, stopping
 
     def count_viscous_loss(self, half, rows=None):
         """The heat a half kick would have added had the caustic gate let every pair heat (block steps:

@@ -98,6 +98,16 @@ class Comm:
     def allgather(self, obj):
         return [obj] if self._mpi is None else self._mpi.allgather(obj)
 
+    def allgather_row(self, values):
+        """Every rank's row of floats by one buffer Allgather: a (ranks, k) array, rank by rank (what a step's
+        end reduces in one collective: its health check, its statistics and the next substep's plan)."""
+        row = np.ascontiguousarray(values, dtype=np.float64).ravel()
+        if self._mpi is None:
+            return row[None, :].copy()
+        out = np.empty((self.size, len(row)))
+        self._mpi.Allgather(row, out)
+        return out
+
     def alltoallv(self, blocks, recv_sizes):
         """blocks[r] (1D float64) goes to rank r; recv_sizes[r] values come from rank r.
 

@@ -112,6 +112,10 @@ class SPHSmoothing:
     def finish(self, p, rows, dt):
         """Nothing: h is already consistent with the density."""
 
+    def corrections_due(self, p):
+        """Whether a local particle's correction falls due at the top step's end: SPH has none."""
+        return False
+
 
 IDEAL_MODES = {"evolve": 0.0, "ideal": 0.5}   # ideal: a half step of the fixed-point iteration per step
 
@@ -192,8 +196,7 @@ class ASPHSmoothing(SPHSmoothing):
             # the correction comes every `ideal_every` steps, by the step count (a restart keeps the schedule)
             self.correcting = self.ideal_weight > 0 and (sim.step + 1) % self.ideal_every == 0
         else:
-            self.due = self.block_corrections(sim, rows)
-            self.correcting = sim.comm.max(len(self.due)) > 0      # the shape estimate is collective
+            self.due, self.correcting = self.block_corrections(sim, rows)     # the shape estimate is collective
         want_moment = self.correcting and not self.shape_estimate      # the original step reads the pass's moment
         chunks = row_chunks(sim.nlist.offsets, p.n_local, sim.threads, rows)
         pairs = PairList(sim.nlist.offsets, sim.nlist.neighbours)
@@ -210,17 +213,23 @@ class ASPHSmoothing(SPHSmoothing):
         uncorrected (a top step of one or two bins: every `ideal_every`-th, as on the global step); each is
         weighted by the steps it stands for, the count kept across top steps and in snapshots
         (`UncorrectedSteps`).  The shape estimate is computed once per correction tick, as the global scheme
-        computes it once per `ideal_every` steps."""
+        computes it once per `ideal_every` steps.  Returns (those slots, whether any rank corrects: the
+        integrator's `plan` knows, from the shortest step ending now and the counts)."""
         p, block = sim.p, sim.integrator
         if self.ideal_weight <= 0:
-            return rows[:0]
-        steps = p.tick_end[rows] - p.tick_begin[rows]
-        stride = self.ideal_every * int(sim.comm.min(int(steps.min()) if len(rows) else block.ticks))
-        if block.tick_next % stride == 0:
-            return rows
+            return rows[:0], False
+        if block.tick_next % (self.ideal_every * block.plan["stride_step"]) == 0:
+            return rows, True                    # every rank's active rows (some rank has some)
         if block.tick_next == block.end:
-            return rows[p.uncorrected[rows] + 1 >= self.ideal_every]
-        return rows[:0]
+            return rows[p.uncorrected[rows] + 1 >= self.ideal_every], block.plan["corrections_due"]
+        return rows[:0], False
+
+    def corrections_due(self, p):
+        """Block steps: whether a local particle has gone `ideal_every` own steps without the ideal-H correction
+        (it comes at the top step's end, `block_corrections`)."""
+        n = p.n_local
+        return self.ideal_weight > 0 and "uncorrected" in p.arrays and bool(np.any(p.uncorrected[:n] + 1 >=
+                                                                                   self.ideal_every))
 
     def shape_targets(self, sim):
         """`self.shape_target` of the local particles, the log of each one's unit-determinant ideal H,

@@ -68,8 +68,9 @@ def test_a_checkpoint_ends_the_top_step_and_resumes_bit_for_bit(run_scene, tmp_p
 
 
 def test_a_signal_stops_a_block_run_at_the_next_substep(tmp_path):
-    """A signal in the middle of a long top step (recorded at substep 20 of the first): the top step ends at
-    the next substep and the run stops there with its checkpoint, not at the top step's end."""
+    """A signal in the middle of a long top step (received during substep 20 of the first, found by its
+    end's collective): the top step ends at the next substep and the run stops there with its checkpoint,
+    not at the top step's end."""
     import signal
 
     from pasph.cli import load_scene
@@ -83,10 +84,10 @@ def test_a_signal_stops_a_block_run_at_the_next_substep(tmp_path):
     sim = Simulation.from_scene(scene, cfg, Comm())
     close_step = sim.close_step
 
-    def signalled(dt):
-        close_step(dt)
-        if sim.step == 20:
+    def signalled(dt, entries=()):
+        if sim.step == 19:
             stop._received.append(signal.SIGTERM)
+        return close_step(dt, entries)
 
     sim.close_step = signalled
     stop._received.clear()

@@ -20,8 +20,8 @@ import math
 
 import numpy as np
 
-from ..kernels.steps import neighbour_step_cap, own_steps, wake_ends
-from .health import SimulationError, check_state
+from ..kernels.steps import bin_steps, limited_ends, wake_ends
+from . import step_limits as limits
 
 HEADROOM_BINS = 2       # bins kept below the shortest step at a top step's start, for limits that shrink in it
 CLIPPED_HEADROOM = 0.9   # a top step clipped by the common limit: its shortest step's share of its limit
@@ -127,61 +127,6 @@ class TimeBins:
             return 0, self.end
         return p.tick_begin[: p.n_local], p.tick_end[: p.n_local]
 
-    # ---- limits ----------------------------------------------------------------------------
-    def own_steps(self, sim):
-        """Each local particle's own step limit (time): Courant h a / v_sig, sqrt(h a^2 / |F|) of the canonical
-        force F and u / |du/dt| of cooling gas, times their factors (block steps with long-range forces: of
-        the hydro acceleration; the long-range one bounds the top step, `common_limit`)."""
-        p, tc = sim.p, sim.cfg.time
-        n = p.n_local
-        out = np.empty(n)
-        own_steps(sim.cosmology.physical_length(sim.smoothing.smallest_h(p, n), sim.t), p.vsig, p.acc, p.u, p.dudt,
-                  n, p.dim, tc.courant, tc.accel_factor, tc.energy_factor, out)
-        return out
-
-    def common_limit(self, sim):
-        """The step every particle must keep to: the expansion's (d ln a <= cosmology.max_dlna), the modules'
-        (the dark matter's mesh limit), and accel_factor sqrt(h / |a_long|) of the long-range acceleration
-        (collective)."""
-        p, tc, cosmo = sim.p, sim.cfg.time, sim.cosmology
-        n = p.n_local
-        dt = cosmo.dt_limit(sim.t)
-        for module in sim.modules:
-            dt = min(dt, module.dt_limit(sim))
-        if self.long_range and n:
-            length = cosmo.physical_length(sim.smoothing.smallest_h(p, n), sim.t)
-            a_long = np.sqrt((p.acc_long[:n] ** 2).sum(axis=1))
-            with np.errstate(divide="ignore"):
-                dt = min(dt, float(np.min(tc.accel_factor * np.sqrt(length / a_long))))
-        return sim.comm.min(dt)
-
-    def shortest_steps(self, sim, own):
-        """(the shortest of the particles' own limits `own`, the common limit) over every rank, their minimum
-        checked against time.dt_min (collective)."""
-        shortest = sim.comm.min(float(own.min()) if len(own) else math.inf)
-        common = self.common_limit(sim)
-        self.check_step(sim, math.nan if math.isnan(shortest) or math.isnan(common) else min(shortest, common))
-        return shortest, common
-
-    def shortest_step(self, sim):
-        """The shortest step any particle must take now: the global step, before the clip to the next output
-        (collective)."""
-        return min(self.shortest_steps(sim, self.own_steps(sim)))
-
-    def check_step(self, sim, dt):
-        """A step (the global one, or block steps' shortest) must be finite and at least dt_min of the run."""
-        span = sim.t_end - sim.t_start
-        if dt != dt:              # a NaN limit comes from a broken state: reported as the health check does
-            check_state(sim)
-        if not math.isfinite(dt) or dt < sim.cfg.time.dt_min * span:
-            raise SimulationError("time.dt_min", f"timestep {dt:.3e} at t = {sim.t:.6g} (step {sim.step}) "
-                                  f"fell below dt_min * (run length) = {sim.cfg.time.dt_min * span:.3e}")
-
-    def check_step_count(self, sim):
-        """time.max_steps ends the run."""
-        if sim.step >= self.cfg.time.max_steps:
-            raise SimulationError("time.max_steps", f"reached {self.cfg.time.max_steps} steps at t = {sim.t:.6g}")
-
     def sync_due(self, sim, steps_before):
         """Block steps: must the top step end early, a signal (on any rank, `plan`) or a checkpoint being
         due (`run` acts on either once every particle is synchronised)?"""
@@ -208,14 +153,14 @@ class TimeBins:
         if self.binned and nlist.is_stale(p, sim.geometry, comm):      # the limiter reads the neighbours
             sim.rebuild_list()
         n = p.n_local
-        own = self.own_steps(sim)
-        shortest, common = self.shortest_steps(sim, own)
+        own = limits.own_steps(sim)
+        shortest, common, longest = limits.shortest_steps(sim, own, self.long_range)
         to_output = sim.output_time(sim.next_output) - sim.t
         top = min(shortest, to_output, common)
         self.tick_dt = top
         self.end = self.ticks
         if self.binned:
-            top = self.set_ticks(comm, own, shortest, to_output, common)
+            top = self.set_ticks(longest, shortest, to_output, common)
         self.t0 = sim.t
         steps_before = sim.step
         rows = None
@@ -232,7 +177,7 @@ class TimeBins:
         self.counts["top_steps"] += 1
         tick = 0
         while tick < self.end:
-            self.check_step_count(sim)
+            limits.check_step_count(sim)
             tick_next = self.plan["tick_next"] if self.binned else self.end
             self.substep(sim, tick, tick_next)
             tick = tick_next
@@ -240,7 +185,7 @@ class TimeBins:
                 self.end_early(sim)
         return tick * self.tick_dt
 
-    def set_ticks(self, comm, own, shortest, to_output, common):
+    def set_ticks(self, longest, shortest, to_output, common):
         """The tick and the end (in ticks) of a block top step; returns its length.  It spans 2^k of the
         shortest limit, k up to max_bins - 2 or the range of the limits, on 2^max_bins ticks, and ends at the
         next output if that comes first.  Clipped by the common limit (the expansion's, the modules', the
@@ -248,8 +193,6 @@ class TimeBins:
         shortest limit and ends at the last tick within the common limit: the shortest particle's step is
         then that share of its limit, where cutting 2^max_bins ticks into the clipped length rounded it
         down by up to 2x (1.3x more substeps than global steps on the tilted pancake)."""
-        n = len(own)
-        longest = comm.max(float(own.max()) if n else 0.0)
         spread = math.ceil(math.log2(longest / shortest)) if longest < math.inf else self.ticks
         span = 2.0 ** min(spread, self.ticks.bit_length() - 1 - self.headroom)
         top = min(shortest * span, to_output)
@@ -351,7 +294,7 @@ class TimeBins:
         columns, stopping = sim.close_step(dt, entries)
         if entries:                           # the next substep's plan, and the steps just set checked
             self.read_plan(columns[:, 1:], stopping)
-            self.check_step(sim, float(np.min(columns[:, 0])))
+            limits.check_step(sim, float(np.min(columns[:, 0])))
 
     def set_velocities(self, sim, rows, momentum, lag_long):
         """The peculiar velocities of slots `rows` from their canonical momenta, the long-range kick's
@@ -382,7 +325,7 @@ class TimeBins:
         their neighbours in mid-step, and the opening kicks from their canonical `momentum`."""
         p = sim.p
         n = p.n_local
-        own = self.own_steps(sim)[rows]
+        own = limits.own_steps(sim)[rows]
         self.own_min = float(own.min()) if len(rows) else math.inf     # checked at the substep's end
         p.tick_begin[rows] = tick
         p.tick_end[rows] = tick + self.bin_ticks(own, tick)
@@ -418,24 +361,17 @@ class TimeBins:
         """The longest power-of-two number of ticks within each limit `own` that starts on a multiple of
         itself at `tick` and ends by the top step's end (at least one tick: a limit below one tick is
         counted in `below_own_limit`)."""
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            ratio = np.minimum(own * (1.0 + BIN_SLACK) / self.tick_dt, float(self.ticks))
-        _, exponent = np.frexp(ratio)              # ratio = m 2^e with m in [0.5, 1): floor(log2) = e - 1
-        steps = np.left_shift(np.int64(1), np.clip(exponent - 1, 0, 62).astype(np.int64))
-        steps = np.where(ratio >= 1.0, steps, 1)
-        self.counts["below_own_limit"] += int(np.count_nonzero(ratio < 1.0))
-        if tick:
-            aligned = tick & -tick                   # the largest power of two that divides tick
-            steps = np.minimum(steps, aligned)
-        return np.minimum(steps, self.end - tick)
+        steps = np.empty(len(own), dtype=np.int64)
+        self.counts["below_own_limit"] += bin_steps(np.ascontiguousarray(own, dtype=np.float64), tick, self.tick_dt,
+                                                    self.ticks, self.end, BIN_SLACK, steps)
+        return steps
 
     def limited(self, p, nlist, rows, tick):
         """tick_end of slots `rows` after the bin limiter: no step over 2^bin_limiter times a neighbour's
         (kept a power of two, so it still nests)."""
-        cap = np.empty(len(rows), dtype=np.int64)
-        neighbour_step_cap(rows, nlist.offsets, nlist.neighbours, p.tick_begin, p.tick_end, self.factor, cap)
-        steps = p.tick_end[rows] - p.tick_begin[rows]
-        return tick + np.minimum(steps, power_of_two_floor(cap))
+        ends = np.empty(len(rows), dtype=np.int64)
+        limited_ends(rows, nlist.offsets, nlist.neighbours, p.tick_begin, p.tick_end, self.factor, tick, ends)
+        return ends
 
     def summary(self, comm):
         """summary.json `time_stepping`: the scheme and, for block steps, what it did (collective)."""
@@ -451,11 +387,3 @@ class TimeBins:
 def column(values):
     """A per-row array as a column (to scale a row's vector), a number as it is."""
     return values[:, None] if np.ndim(values) else values
-
-
-def power_of_two_floor(x):
-    """The largest power of two <= x, elementwise, for integers x >= 1 (exact: frexp of a rounded-up float
-    can overshoot by one power, which is taken back)."""
-    _, exponent = np.frexp(x.astype(np.float64))
-    steps = np.left_shift(np.int64(1), (exponent - 1).astype(np.int64))
-    return np.where(steps > x, steps >> 1, steps)

@@ -12,6 +12,7 @@ from ..physics.modules import PHYSICS_MODULES
 from .config import ConfigError
 from .fields import restart_checks
 from .health import SimulationError
+from .step_limits import shortest_step
 
 BUDGET_MARGIN = 4     # check_step_budget: how far a run's estimated step count may exceed time.max_steps
 
@@ -278,7 +279,7 @@ def check_run(sim):
     """Before any file is written: the first timestep must be possible and the scene's exact solution
     must hold at the end time (the summary compares with it there); either failure is bad input."""
     try:
-        dt = sim.integrator.shortest_step(sim)
+        dt = shortest_step(sim)
     except SimulationError as exc:
         raise ConfigError(exc.field, str(exc).split(": ", 1)[1]) from None
     check_step_budget(sim, dt)

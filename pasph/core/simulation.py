@@ -28,6 +28,7 @@ from .neighbour_list import NeighbourList
 from .output import Output
 from .ownership import make_decomposition
 from .particles import GHOST_SCALARS, GHOST_TENSORS
+from .step_limits import check_step_count
 
 # What a scene may declare in `Scene.physics` besides the physics modules (physics/modules.py).
 IMPLEMENTED_PHYSICS = {"hydro", "cosmology"}
@@ -236,7 +237,7 @@ class Simulation:
         every = self.cfg.output.checkpoint_every
         try:
             while self.next_output < self.cfg.output.snapshots:
-                self.integrator.check_step_count(self)
+                check_step_count(self)
                 try:
                     stop.check(self.comm)
                 except stop.Interrupted as exc:

@@ -71,9 +71,31 @@ def own_steps(length, vsig, acc, u, dudt, n, dim, courant, accel_factor, energy_
 
 
 @njit(cache=True)
-def neighbour_step_cap(rows, offsets, neighbours, tick_begin, tick_end, factor, out):
-    """out[k] = factor x the shortest step (tick_end - tick_begin) among the neighbours of slot rows[k]
-    (2^62 where it has none): the longest step the bin limiter lets it take."""
+def bin_steps(own, tick, tick_dt, ticks, end, slack, out):
+    """out[k]: the longest power-of-two number of ticks within the limit own[k] (times 1 + slack: a limit
+    within round-off of a bin takes it) that starts on a multiple of itself at `tick` and ends by `end`;
+    at least one tick (a NaN limit too).  Returns how many limits were below one tick."""
+    below = 0
+    for k in range(own.shape[0]):
+        ratio = own[k] * (1.0 + slack) / tick_dt
+        if ratio > ticks:
+            ratio = float(ticks)
+        step = 1
+        if ratio >= 1.0:
+            step = 1 << (math.frexp(ratio)[1] - 1)     # ratio = m 2^e, m in [0.5, 1): floor(log2) = e - 1
+        elif ratio < 1.0:
+            below += 1
+        if tick:
+            step = min(step, tick & -tick)             # the largest power of two that divides tick
+        out[k] = min(step, end - tick)
+    return below
+
+
+@njit(cache=True)
+def limited_ends(rows, offsets, neighbours, tick_begin, tick_end, factor, tick, out):
+    """out[k]: the end of the step of slot rows[k] (begun at `tick`) after the bin limiter: at most the
+    largest power of two within `factor` times the shortest step (tick_end - tick_begin) of its neighbours,
+    so that steps still nest."""
     for k in range(rows.shape[0]):
         i = rows[k]
         cap = 1 << 62
@@ -82,7 +104,10 @@ def neighbour_step_cap(rows, offsets, neighbours, tick_begin, tick_end, factor, 
             step = tick_end[j] - tick_begin[j]
             if step > 0 and factor * step < cap:
                 cap = factor * step
-        out[k] = cap
+        largest = 1
+        while largest <= cap >> 1:
+            largest <<= 1
+        out[k] = tick + min(tick_end[i] - tick_begin[i], largest)
 
 
 @njit(cache=True)

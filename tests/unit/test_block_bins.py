@@ -3,15 +3,21 @@ import numpy as np
 import pytest
 
 from pasph.cli import load_scene
-from pasph.core.integrator import BIN_SLACK, TimeBins, power_of_two_floor
-from pasph.kernels.steps import neighbour_step_cap, wake_ends
+from pasph.core.integrator import BIN_SLACK, TimeBins
+from pasph.kernels.steps import limited_ends, wake_ends
 
 
-def test_power_of_two_floor_is_exact_up_to_2_to_the_62():
-    xs = np.array([1, 2, 3, 5, 7, 8, 9, 1023, 1024, 1025, 2**50 - 1, 2**50, 2**53 + 1, 2**62 - 1, 2**62],
-                  dtype=np.int64)
-    expected = np.array([1 << (int(x).bit_length() - 1) for x in xs], dtype=np.int64)
-    assert np.array_equal(power_of_two_floor(xs), expected)
+def test_the_limiter_keeps_the_largest_power_of_two_within_its_cap_up_to_2_to_the_61():
+    """A step as long as the top step next to one neighbour of step s (factor 1): it is cut to the largest
+    power of two <= s, exactly (a float's frexp would round 2^53 + 1 up)."""
+    caps = [1, 2, 3, 5, 7, 8, 9, 1023, 1024, 1025, 2**50 - 1, 2**50, 2**53 + 1, 2**61 - 1, 2**61]
+    for cap in caps:
+        offsets, neighbours = chain_list([(0, 1)], 2)
+        begin = np.zeros(2, dtype=np.int64)
+        end = np.array([2**62, cap], dtype=np.int64)
+        out = np.empty(1, dtype=np.int64)
+        limited_ends(np.array([0]), offsets, neighbours, begin, end, 1, 0, out)
+        assert out[0] == 1 << (cap.bit_length() - 1), cap
 
 
 def block_steps(max_bins=10, limiter=2):
@@ -55,9 +61,9 @@ def test_limiter_caps_a_new_step_at_four_times_the_shortest_neighbour():
     offsets, neighbours = chain_list([(0, 1), (1, 2), (2, 3)], 4)
     begin = np.array([0, 0, 0, 0], dtype=np.int64)
     end = np.array([64, 2, 64, 64], dtype=np.int64)
-    cap = np.empty(4, dtype=np.int64)
-    neighbour_step_cap(np.arange(4), offsets, neighbours, begin, end, 4, cap)
-    assert cap.tolist() == [8, 256, 8, 256]
+    ends = np.empty(4, dtype=np.int64)
+    limited_ends(np.arange(4), offsets, neighbours, begin, end, 4, 0, ends)
+    assert ends.tolist() == [8, 2, 8, 64]          # caps 8, 256, 8, 256 (4 x the shortest neighbour's step)
 
 
 def test_wake_up_cuts_short_a_long_step_next_to_a_short_new_one():

@@ -133,7 +133,7 @@ class ASPHSmoothing(SPHSmoothing):
         self.correcting = self.ideal_weight > 0      # whether this step ends with the ideal-H correction
         self.corrected_gradient = sm.velocity_gradient == "corrected"
         self.limiter = Limiter(sm.h_min, h_max, sm.min_axis_ratio)
-        self.due = None              # block steps: the active slots corrected at this step's end
+        self.due = None              # block steps: which of the active slots are corrected at this step's end
         # the ideal H's shape: the original normalised-moment step (ideal_correction), or a shape
         # estimate per particle (smoothing.ideal_shape), optionally averaged over its neighbours
         self.shape_estimate = self.ideal_weight > 0 and sm.ideal_shape != "normalised_moment"
@@ -213,16 +213,14 @@ class ASPHSmoothing(SPHSmoothing):
         uncorrected (a top step of one or two bins: every `ideal_every`-th, as on the global step); each is
         weighted by the steps it stands for, the count kept across top steps and in snapshots
         (`UncorrectedSteps`).  The shape estimate is computed once per correction tick, as the global scheme
-        computes it once per `ideal_every` steps.  Returns (those slots, whether any rank corrects: the
+        computes it once per `ideal_every` steps.  Returns (a mask over `rows`, whether any rank corrects: the
         integrator's `plan` knows, from the shortest step ending now and the counts)."""
         p, block = sim.p, sim.integrator
-        if self.ideal_weight <= 0:
-            return rows[:0], False
-        if block.tick_next % (self.ideal_every * block.plan["stride_step"]) == 0:
-            return rows, True                    # every rank's active rows (some rank has some)
-        if block.tick_next == block.end:
-            return rows[p.uncorrected[rows] + 1 >= self.ideal_every], block.plan["corrections_due"]
-        return rows[:0], False
+        if self.ideal_weight > 0 and block.tick_next % (self.ideal_every * block.plan["stride_step"]) == 0:
+            return np.ones(len(rows), dtype=bool), True       # every rank's active rows (some rank has some)
+        if self.ideal_weight > 0 and block.tick_next == block.end:
+            return p.uncorrected[rows] + 1 >= self.ideal_every, block.plan["corrections_due"]
+        return np.zeros(len(rows), dtype=bool), False
 
     def corrections_due(self, p):
         """Block steps: whether a local particle has gone `ideal_every` own steps without the ideal-H correction
@@ -356,15 +354,16 @@ class ASPHSmoothing(SPHSmoothing):
     def finish_rows(self, p, rows, dt):
         """`finish` of the slots `rows` on block steps: the ideal-H correction of those due
         (`block_corrections`), each by the weight of the steps it stands for."""
-        due = np.isin(rows, self.due)
+        due = self.due
         if self.mode != "ideal":
             metric = self.advect(self.advect(p.M0[rows], p.L0[rows], 0.5 * dt),
-                                      self.velocity_gradient(p, p.n_local)[rows], 0.5 * dt)
+                                 self.velocity_gradient(p, p.n_local)[rows], 0.5 * dt)
             self.set_metric_rows(p, rows[~due], metric[~due], limit=True)
             self.set_metric_rows(p, rows[due], metric[due], limit=False)
-        counts = p.uncorrected[self.due] + 1
+        corrected = rows[due]
+        counts = p.uncorrected[corrected] + 1
         for count in np.unique(counts):
-            group = self.due[counts == count]
+            group = corrected[counts == count]
             weight = 1.0 - (1.0 - self.ideal_weight) ** int(count)
             metric = np.empty((len(group), self.dim, self.dim))
             hten, mass, rho = p.H[group], p.mass[group], p.rho[group]
@@ -375,7 +374,7 @@ class ASPHSmoothing(SPHSmoothing):
                 ideal_correction(hten, p.moment[group], mass, rho, len(group), self.dim, self.eta_k, weight, metric)
             self.set_metric_rows(p, group, metric, limit=True)
         p.uncorrected[rows] += 1
-        p.uncorrected[self.due] = 0
+        p.uncorrected[corrected] = 0
 
     def set_metric_rows(self, p, rows, metric, limit):
         """`set_metric` for the slots `rows` only."""

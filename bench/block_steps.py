@@ -4,12 +4,19 @@ Each case runs with `time.stepping = global` and `= block` in turn, twice (inter
 pair compiles), one core; the table gives the best wall time of each, the gas particle updates (global:
 particles x steps; block: the active particles summed over substeps), what judges the run (L1 of rho
 against the scene's exact solution; the pancake's shock positions and heated preshock gas; the HDM
-universe's shocked fraction) and the wall-time ratio global / block.  Writes bench/block_steps.json and .md.
-Arguments: scene names, to run only their cases.
+universe's shocked fraction) and the wall-time ratio global / block.  Then the tilted pancake at its
+defaults (to a/a_c = 1.5 with its 26 snapshots) on 1 and 2 ranks on the real command line (`mpiexec`),
+block and global in RANK_PAIRS interleaved pairs: the median over the pairs of global / block wall time
+(summary.json `wall_s`, the run loop: steps and snapshots) with its range, so that a busy moment of the
+machine (this one is shared) falls on both runs of a pair.  Writes bench/block_steps.json and .md.
+Arguments: scene names, to run only their cases ("ranks": only the pancake on 1 and 2 ranks).
 """
 import json
 import os
 import platform
+import shutil
+import statistics
+import subprocess
 import sys
 import tempfile
 
@@ -30,6 +37,9 @@ CASES = (
     ("hdm2d", []),
 )
 REPEATS = 2
+RANK_PAIRS = 7
+MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
+ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
 
 
 def run(scene_name, sets, stepping):
@@ -58,8 +68,60 @@ def judged(r):
     return f"shocked {r['shocked_fraction']:.4f}"
 
 
+def pancake_run(ranks, stepping):
+    """summary.json of the default tilted pancake on `ranks` ranks (`mpiexec ... pasph run`)."""
+    with tempfile.TemporaryDirectory() as out:
+        subprocess.run([MPIEXEC, "-n", str(ranks), sys.executable, "-m", "pasph", "run", "pancake2d_tilted",
+                        "--out", out, "--quiet", "--set", f"time.stepping={stepping}"], check=True,
+                       capture_output=True, env=ENV, timeout=1800)
+        with open(os.path.join(out, "summary.json")) as fh:
+            return json.load(fh)
+
+
+def pancake_ranks(ranks=(1, 2), pairs=RANK_PAIRS):
+    """Block against global steps on the default tilted pancake on each rank count, in interleaved pairs
+    (after one pair not counted, which compiles): per pair the wall ratio global / block; the median,
+    the range, each scheme's median wall time, and the shocks and updates of the last pair."""
+    rows = []
+    for n in ranks:
+        pancake_run(n, "block"), pancake_run(n, "global")
+        ratios, walls = [], {"global": [], "block": []}
+        for _ in range(pairs):
+            got = {stepping: pancake_run(n, stepping) for stepping in ("block", "global")}
+            for stepping, s in got.items():
+                walls[stepping].append(s["wall_s"])
+            ratios.append(got["global"]["wall_s"] / got["block"]["wall_s"])
+        shocks = {k: [got[k]["diagnostics"]["shock"][side]["x_shock"] for side in ("left", "right")] for k in got}
+        rows.append({"ranks": n, "pairs": pairs, "ratio_median": statistics.median(ratios), "ratios": ratios,
+                     "wall_global_s": statistics.median(walls["global"]),
+                     "wall_block_s": statistics.median(walls["block"]), "steps": got["global"]["n_steps"],
+                     "substeps": got["block"]["time_stepping"]["substeps"],
+                     "top_steps": got["block"]["time_stepping"]["top_steps"],
+                     "update_ratio": got["global"]["n_particles"] * got["global"]["n_steps"]
+                     / got["block"]["time_stepping"]["particle_updates"],
+                     "x_shock": shocks, "preshock_heated": {k: got[k]["diagnostics"]["shock"]["preshock_heated"]
+                                                            for k in got}})
+        r = rows[-1]
+        print(f"pancake2d_tilted on {n} rank(s): global / block {r['ratio_median']:.3f} "
+              f"({min(ratios):.3f}-{max(ratios):.3f})", flush=True)
+    return rows
+
+
+def ranks_table(rows):
+    lines = ["\n| pancake2d_tilted (defaults) | global steps | top steps / substeps | update ratio | median wall "
+             "global / block s | global / block: median (range) over pairs | x_shock global / block |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        xs = r["x_shock"]
+        lines.append(f"| {r['ranks']} rank(s), {r['pairs']} pairs | {r['steps']} | {r['top_steps']} / "
+                     f"{r['substeps']} | {r['update_ratio']:.2f} | {r['wall_global_s']:.2f} / {r['wall_block_s']:.2f} | "
+                     f"**{r['ratio_median']:.2f}** ({min(r['ratios']):.2f}-{max(r['ratios']):.2f}) | "
+                     f"{xs['global'][0]:.4f}, {xs['global'][1]:.4f} / {xs['block'][0]:.4f}, {xs['block'][1]:.4f} |")
+    return lines
+
+
 def main():
-    chosen = sys.argv[1:]                  # scene names: only those cases
+    chosen = sys.argv[1:]                  # scene names: only those cases ("ranks": the pancake on 1 and 2 ranks)
     rows = []
     for scene, sets in [c for c in CASES if not chosen or c[0] in chosen]:
         best = {}
@@ -72,9 +134,10 @@ def main():
                      "wall_ratio": best["global"]["wall_s"] / best["block"]["wall_s"],
                      "update_ratio": best["global"]["updates"] / best["block"]["updates"]})
         print(scene, sets, f"wall {rows[-1]['wall_ratio']:.2f}x updates {rows[-1]['update_ratio']:.2f}x", flush=True)
+    ranks = pancake_ranks() if not chosen or "ranks" in chosen else []
     meta = {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(), "repeats": REPEATS}
     with open(os.path.join(HERE, "block_steps.json"), "w") as fh:
-        json.dump({"meta": meta, "rows": rows}, fh, indent=1)
+        json.dump({"meta": meta, "rows": rows, "ranks": ranks}, fh, indent=1)
     lines = [f"{meta['cpu']}, {meta['cores']} cores, one thread, best of {REPEATS} interleaved\n",
              "| scene | N | global steps | substeps | deepest bin | woken | update ratio | wall global / block s "
              "| wall ratio | judged global / block | energy change global / block |",
@@ -85,6 +148,7 @@ def main():
                      f"{b['time_stepping']['deepest_bin']} | {b['time_stepping']['woken']} | {r['update_ratio']:.2f} | "
                      f"{g['wall_s']:.2f} / {b['wall_s']:.2f} | {r['wall_ratio']:.2f} | {judged(g)} / {judged(b)} | "
                      f"{g['energy']:.1e} / {b['energy']:.1e} |")
+    lines += ranks_table(ranks) if ranks else []
     with open(os.path.join(HERE, "block_steps.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -8,8 +8,9 @@ universe's shocked fraction) and the wall-time ratio global / block.  Then the t
 defaults (to a/a_c = 1.5 with its 26 snapshots) on 1 and 2 ranks on the real command line (`mpiexec`),
 block and global in RANK_PAIRS interleaved pairs: the median over the pairs of global / block wall time
 (summary.json `wall_s`, the run loop: steps and snapshots) with its range, so that a busy moment of the
-machine (this one is shared) falls on both runs of a pair.  Writes bench/block_steps.json and .md.
-Arguments: scene names, to run only their cases ("ranks": only the pancake on 1 and 2 ranks).
+machine (this one is shared) falls on both runs of a pair.  Writes bench/block_steps.json and .md, and
+bench/block_ranks.json and .md.  Arguments: scene names, to run only their cases ("ranks": only the
+pancake on 1 and 2 ranks).
 """
 import json
 import os
@@ -108,7 +109,7 @@ def pancake_ranks(ranks=(1, 2), pairs=RANK_PAIRS):
 
 
 def ranks_table(rows):
-    lines = ["\n| pancake2d_tilted (defaults) | global steps | top steps / substeps | update ratio | median wall "
+    lines = ["| pancake2d_tilted (defaults) | global steps | top steps / substeps | update ratio | median wall "
              "global / block s | global / block: median (range) over pairs | x_shock global / block |",
              "|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -134,10 +135,17 @@ def main():
                      "wall_ratio": best["global"]["wall_s"] / best["block"]["wall_s"],
                      "update_ratio": best["global"]["updates"] / best["block"]["updates"]})
         print(scene, sets, f"wall {rows[-1]['wall_ratio']:.2f}x updates {rows[-1]['update_ratio']:.2f}x", flush=True)
-    ranks = pancake_ranks() if not chosen or "ranks" in chosen else []
     meta = {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(), "repeats": REPEATS}
+    if not chosen or "ranks" in chosen:
+        ranks = pancake_ranks()
+        with open(os.path.join(HERE, "block_ranks.json"), "w") as fh:
+            json.dump({"meta": meta, "rows": ranks}, fh, indent=1)
+        with open(os.path.join(HERE, "block_ranks.md"), "w") as fh:
+            fh.write("\n".join(ranks_table(ranks)) + "\n")
+    if not rows:
+        return
     with open(os.path.join(HERE, "block_steps.json"), "w") as fh:
-        json.dump({"meta": meta, "rows": rows, "ranks": ranks}, fh, indent=1)
+        json.dump({"meta": meta, "rows": rows}, fh, indent=1)
     lines = [f"{meta['cpu']}, {meta['cores']} cores, one thread, best of {REPEATS} interleaved\n",
              "| scene | N | global steps | substeps | deepest bin | woken | update ratio | wall global / block s "
              "| wall ratio | judged global / block | energy change global / block |",
@@ -148,7 +156,6 @@ def main():
                      f"{b['time_stepping']['deepest_bin']} | {b['time_stepping']['woken']} | {r['update_ratio']:.2f} | "
                      f"{g['wall_s']:.2f} / {b['wall_s']:.2f} | {r['wall_ratio']:.2f} | {judged(g)} / {judged(b)} | "
                      f"{g['energy']:.1e} / {b['energy']:.1e} |")
-    lines += ranks_table(ranks) if ranks else []
     with open(os.path.join(HERE, "block_steps.md"), "w") as fh:
         fh.write("\n".join(lines) + "\n")
     print("\n".join(lines))

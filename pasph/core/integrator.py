@@ -189,22 +189,24 @@ class TimeBins:
         """The tick and the end (in ticks) of a block top step; returns its length.  It spans 2^k of the
         shortest limit, k up to max_bins - 2 or the range of the limits, on 2^max_bins ticks, and ends at the
         next output if that comes first.  Clipped by the common limit (the expansion's, the modules', the
-        long-range acceleration's) it keeps the tick of a top step of 2^k times CLIPPED_HEADROOM of the
-        shortest limit and ends at the last tick within the common limit: the shortest particle's step is
-        then that share of its limit, where cutting 2^max_bins ticks into the clipped length rounded it
-        down by up to 2x (1.3x more substeps than global steps on the tilted pancake)."""
+        long-range acceleration's) to a length that still holds the shortest particle's bin, it keeps the
+        tick of a top step of 2^k times CLIPPED_HEADROOM of the shortest limit and ends at the last tick
+        within the common limit: the shortest particle's step is then that share of its limit, where cutting
+        2^max_bins ticks into the clipped length rounded it down by up to 2x (1.3x more substeps than global
+        steps on the tilted pancake).  Clipped shorter than that bin (every particle in one bin) or by less
+        than the headroom, it is cut into 2^max_bins ticks as it is."""
         spread = math.ceil(math.log2(longest / shortest)) if longest < math.inf else self.ticks
         span = 2.0 ** min(spread, self.ticks.bit_length() - 1 - self.headroom)
-        top = min(shortest * span, to_output)
+        top = min(shortest * span, to_output, common)
         self.tick_dt = top / self.ticks
-        if common < top:
-            self.tick_dt = CLIPPED_HEADROOM * shortest * span / self.ticks
-            self.end = int(common / self.tick_dt)
-            while self.end and self.end * self.tick_dt > common:
-                self.end -= 1
-            if self.end < 1:              # a common limit below one tick: the old cut
-                self.end, self.tick_dt = self.ticks, common / self.ticks
-            return self.end * self.tick_dt
+        if common < min(shortest * span, to_output):
+            tick = CLIPPED_HEADROOM * shortest * span / self.ticks
+            end = int(common / tick)
+            while end and end * tick > common:
+                end -= 1
+            if self.ticks / span <= end < self.ticks:          # the shortest bin fits, and the tick is shorter
+                self.tick_dt, self.end = tick, end
+                return end * tick
         return top
 
     def first_bins(self, sim, own, rows):
@@ -359,8 +361,8 @@ class TimeBins:
     # ---- bins ------------------------------------------------------------------------------
     def bin_ticks(self, own, tick):
         """The longest power-of-two number of ticks within each limit `own` that starts on a multiple of
-        itself at `tick` and ends by the top step's end (at least one tick: a limit below one tick is
-        counted in `below_own_limit`)."""
+        itself at `tick`, cut to end by the top step's end (which a clipped top step puts on no power of
+        two); at least one tick: a limit below one tick is counted in `below_own_limit`."""
         steps = np.empty(len(own), dtype=np.int64)
         self.counts["below_own_limit"] += bin_steps(np.ascontiguousarray(own, dtype=np.float64), tick, self.tick_dt,
                                                     self.ticks, self.end, BIN_SLACK, steps)
@@ -368,7 +370,7 @@ class TimeBins:
 
     def limited(self, p, nlist, rows, tick):
         """tick_end of slots `rows` after the bin limiter: no step over 2^bin_limiter times a neighbour's
-        (kept a power of two, so it still nests)."""
+        (cut to a power of two, so that it still nests)."""
         ends = np.empty(len(rows), dtype=np.int64)
         limited_ends(rows, nlist.offsets, nlist.neighbours, p.tick_begin, p.tick_end, self.factor, tick, ends)
         return ends

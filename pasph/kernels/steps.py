@@ -70,7 +70,7 @@ def own_steps(length, vsig, acc, u, dudt, n, dim, courant, accel_factor, energy_
         out[i] = dt
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bin_steps(own, tick, tick_dt, ticks, end, slack, out):
     """out[k]: the longest power-of-two number of ticks within the limit own[k] (times 1 + slack: a limit
     within round-off of a bin takes it) that starts on a multiple of itself at `tick` and ends by `end`;

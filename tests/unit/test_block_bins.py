@@ -76,3 +76,24 @@ def test_wake_up_cuts_short_a_long_step_next_to_a_short_new_one():
     woken = wake_ends(4, offsets, neighbours, begin, end, 8, 4, out)
     assert woken == 1
     assert out.tolist() == [9, 12, 64, 12]
+
+
+@pytest.mark.parametrize("common", [0.05, 0.3, 0.44, 0.8, 0.95, 0.999])
+def test_a_top_step_clipped_by_the_common_limit_keeps_the_shortest_step_and_its_ticks(common):
+    """The common limit clips a top step of 2^k shortest limits (limits over 2000x: k = max_bins - 2):
+    it never exceeds the limit, its end stays within 2^max_bins ticks (row_rates packs tick pairs on that
+    base), and the shortest particle's bin is 0.9 of its limit where the clipped length holds it; a
+    limit shorter than that bin, or within the headroom, cuts 2^max_bins ticks into the limit as before."""
+    from pasph.core.integrator import CLIPPED_HEADROOM
+
+    steps = block_steps(max_bins=12)
+    span = 2.0 ** 10
+    top = steps.set_ticks(2000.0, 1.0, 1e9, common * span)
+    assert top <= common * span and 1 <= steps.end <= steps.ticks
+    assert top == pytest.approx(steps.end * steps.tick_dt, rel=1e-15)
+    shortest = steps.bin_ticks(np.array([1.0]), 0)[0] * steps.tick_dt
+    if steps.end < steps.ticks:                         # clipped: the shortest bin at 0.9 of its limit
+        assert shortest == pytest.approx(CLIPPED_HEADROOM) and top > common * span - steps.tick_dt
+    else:                                               # the old cut: the top step is the limit itself
+        assert top == common * span and shortest <= 1.0
+    assert (steps.end < steps.ticks) == (CLIPPED_HEADROOM * 1.0 <= common * span < CLIPPED_HEADROOM * span)

@@ -47,7 +47,6 @@ class TimeBins:
         self.last_dt = 0.0                   # the current (or last) substep's length
         self.pass_rates = None               # block steps: the rate steps of the force pass's rows (`rates`)
         self.plan = None                     # block steps: what the next substep needs of every rank (`read_plan`)
-        self.own_min = math.inf              # block steps: the shortest limit of the steps set at this substep
         self.long_range = False              # whether modules' forces kick on the top step (acc_long)
         self.long_current = False            # whether acc_long holds them at the particles' positions
         self.counts = {"top_steps": 0, "substeps": 0, "particle_updates": 0, "woken": 0, "deepest_bin": 0,
@@ -95,15 +94,15 @@ class TimeBins:
     def plan_entries(self, sim):
         """This rank's entries of the next substep's plan (`read_plan`): its earliest step end, the shortest
         of its steps ending then, its shortest step, whether ASPH's corrections fall due at the top step's
-        end."""
+        end (asked only when its steps all end there: otherwise the next substep comes earlier)."""
         p = sim.p
         n = p.n_local
-        due = float(sim.smoothing.corrections_due(p))
         if not n:
-            return [self.end, self.ticks, self.ticks, due]
+            return [self.end, self.ticks, self.ticks, float(sim.smoothing.corrections_due(p))]
         ends = p.tick_end[:n]
         steps = ends - p.tick_begin[:n]
         first = int(ends.min())
+        due = float(first == self.end and sim.smoothing.corrections_due(p))
         return [first, int(steps[ends == first].min()), int(steps.min()), due]
 
     def read_plan(self, columns, stopping=False):
@@ -155,12 +154,8 @@ class TimeBins:
         n = p.n_local
         own = limits.own_steps(sim)
         shortest, common, longest = limits.shortest_steps(sim, own, self.long_range)
-        to_output = sim.output_time(sim.next_output) - sim.t
-        top = min(shortest, to_output, common)
-        self.tick_dt = top
         self.end = self.ticks
-        if self.binned:
-            top = self.set_ticks(longest, shortest, to_output, common)
+        top = self.set_ticks(longest, shortest, sim.output_time(sim.next_output) - sim.t, common)
         self.t0 = sim.t
         steps_before = sim.step
         rows = None
@@ -186,9 +181,9 @@ class TimeBins:
         return tick * self.tick_dt
 
     def set_ticks(self, longest, shortest, to_output, common):
-        """The tick and the end (in ticks) of a block top step; returns its length.  It spans 2^k of the
-        shortest limit, k up to max_bins - 2 or the range of the limits, on 2^max_bins ticks, and ends at the
-        next output if that comes first.  Clipped by the common limit (the expansion's, the modules', the
+        """The tick and the end (in ticks) of a top step; returns its length.  It spans 2^k of the shortest
+        limit, k up to max_bins - 2 or the range of the limits (global steps: k = 0, one tick), on 2^max_bins
+        ticks, and ends at the next output if that comes first.  Clipped by the common limit (the expansion's, the modules', the
         long-range acceleration's) to a length that still holds the shortest particle's bin, it keeps the
         tick of a top step of 2^k times CLIPPED_HEADROOM of the shortest limit and ends at the last tick
         within the common limit: the shortest particle's step is then that share of its limit, where cutting
@@ -287,12 +282,12 @@ class TimeBins:
         self.counts["particle_updates"] += p.n_local if rows is None else len(rows)
         if tick_next < self.end:              # at the top step's end the next top step sets every step
             self.set_velocities(sim, rows, momentum, t_new - self.t0 - 0.5 * self.end * self.tick_dt)
-            self.next_steps(sim, rows, tick_next, momentum)
+            own_min = self.next_steps(sim, rows, tick_next, momentum)
         else:
             self.close_top_step(sim, momentum)
         for module in sim.modules:
             module.after_step(sim)
-        entries = [self.own_min] + self.plan_entries(sim) if tick_next < self.end else []
+        entries = [own_min] + self.plan_entries(sim) if tick_next < self.end else []
         columns, stopping = sim.close_step(dt, entries)
         if entries:                           # the next substep's plan, and the steps just set checked
             self.read_plan(columns[:, 1:], stopping)
@@ -324,11 +319,11 @@ class TimeBins:
 
     def next_steps(self, sim, rows, tick, momentum):
         """The next step of the particles in `rows` (their own limits, then the bin limiter), the wake-up of
-        their neighbours in mid-step, and the opening kicks from their canonical `momentum`."""
+        their neighbours in mid-step, and the opening kicks from their canonical `momentum`; returns the
+        shortest of their own limits (checked against dt_min at the substep's end)."""
         p = sim.p
         n = p.n_local
         own = limits.own_steps(sim)[rows]
-        self.own_min = float(own.min()) if len(rows) else math.inf     # checked at the substep's end
         p.tick_begin[rows] = tick
         p.tick_end[rows] = tick + self.bin_ticks(own, tick)
         sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)
@@ -342,6 +337,7 @@ class TimeBins:
             self.cut_steps(sim, cut, ends)
             self.counts["woken"] += woken
         self.opening_kick(sim, rows, momentum)
+        return float(own.min()) if len(rows) else math.inf
 
     def opening_kick(self, sim, rows, momentum):
         """The first half kick of the steps that start now (slots `rows`, None: every local one; canonical

@@ -21,7 +21,9 @@ KINDS = {np.float64: "float", np.int64: "int", np.int8: "int8"}
 class Field:
     """A particle field.  `dataset` "" is never written; `units` are `register_field`'s exponents;
     `restart` "optional": a snapshot may lack it (zeros, or what the run derives); `check` "finite" or
-    "positive": a restart refuses other values; `optional`: carried only by runs that read it."""
+    "positive": a restart refuses other values; `optional`: carried only by runs that read it; `fixed`: set at
+    the start and never changed, so that a ghost copies it when it is made (at a list build) and no pass
+    refreshes it."""
     name: str
     dataset: str = ""
     shape: str = "scalar"
@@ -34,6 +36,7 @@ class Field:
     optional: bool = False
     owner: str = "core"
     physical: bool = False
+    fixed: bool = False
 
     def trailing_shape(self, dim):
         return SHAPES[self.shape](dim)
@@ -89,6 +92,11 @@ def ghost_fields(shape):
     return tuple(name for name, f in FIELDS.items() if f.ghost and f.shape == shape and name != "pos")
 
 
+def fixed_fields():
+    """The ghost fields no pass changes (`Field.fixed`): ghosts take them when they are made."""
+    return {name for name, f in FIELDS.items() if f.fixed}
+
+
 def snapshot_datasets(carried):
     """Dataset <- field of every field with a dataset that the store `carried` holds."""
     return {f.dataset: name for name, f in FIELDS.items() if f.dataset and name in carried}
@@ -132,7 +140,8 @@ declare(
     Field("acc", "Accelerations", "vector", units={"length": 1, "time": -2, "a_scale": -1}, check="finite",
           description="Accelerations of the particles (zero in unused dimensions); comoving runs store "
                       "d(a v)/dt, a^-1 of which is the physical force per unit mass"),
-    Field("mass", "Masses", units={"mass": 1}, ghost=True, check="positive", description="Masses of the particles"),
+    Field("mass", "Masses", units={"mass": 1}, ghost=True, check="positive", fixed=True,
+          description="Masses of the particles"),
     Field("u", "InternalEnergies", units=SPECIFIC_ENERGY, ghost=True, check="positive",
           description="Thermal energies per unit mass of the particles (physical)"),
     Field("dudt", "InternalEnergyRates", units=SPECIFIC_POWER,
@@ -149,7 +158,7 @@ declare(
     Field("curlv", "VelocityCurls", units=RATE, description="SPH estimate of |curl v| (comoving gradient)"),
     Field("vsig", "SignalVelocities", units={"length": 1, "time": -1},
           description="Largest pairwise signal speed (Courant limit)"),
-    Field("ids", "ParticleIDs", dtype=np.int64, ghost=True, description="Unique IDs of the particles"),
+    Field("ids", "ParticleIDs", dtype=np.int64, ghost=True, fixed=True, description="Unique IDs of the particles"),
     # the step's state that travels with a particle that migrates mid-step: the kick's half-step velocity
     # and energy
     Field("vel_half", shape="vector"),

@@ -330,8 +330,9 @@ class TimeBins:
         p.tick_end[rows] = self.limited(p, sim.nlist, rows, tick)
         sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)
         ends = np.empty(n, dtype=np.int64)
-        woken = wake_ends(n, sim.nlist.offsets, sim.nlist.neighbours, p.tick_begin, p.tick_end, tick, self.factor,
-                          ends)
+        nlist = sim.nlist
+        woken = wake_ends(n, p.n_total, nlist.offsets, nlist.neighbours, nlist.ghost_offsets, nlist.ghost_rows,
+                          p.tick_begin, p.tick_end, tick, self.factor, ends)
         cut = np.flatnonzero(ends != p.tick_end[:n])
         if len(cut):
             self.cut_steps(sim, cut, ends)

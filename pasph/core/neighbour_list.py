@@ -7,12 +7,16 @@ then no pair that interacts now can be missing.  It is also rebuilt every
 `rebuild_every` steps if asked, and after a snapshot (so a restart rebuilds
 the same list and continues bit for bit).
 """
+import math
+
 import numpy as np
 
-from ..kernels.neighbours import PairBuffers, neighbour_pairs
+from ..kernels.neighbours import PairBuffers, ghost_rows, neighbour_pairs
 from ..kernels.steps import slot_displacements
 from .particles import release_freed_memory
 from .config import ConfigError
+
+ROUND_OFF = 1e-12   # of the radii: past this the one-gather staleness decision is the exact one
 
 
 def find_neighbours(pos, n_local, radius, dim, geometry, hint=0, threads=1, buffers=None):
@@ -38,6 +42,8 @@ class NeighbourList:
         self.imbalance = 1.0
         self.offsets = None
         self.neighbours = None
+        self.ghost_offsets = None   # the list from the ghosts' side (`ghost_rows`): the rows holding each ghost
+        self.ghost_rows = None
         self.radius = None
         self.usable = None       # the largest support each slot may have now (set by is_stale / build)
         self.pos_at_build = None
@@ -72,6 +78,7 @@ class NeighbourList:
         release_freed_memory()
         self.offsets, self.neighbours = find_neighbours(particles.pos[:n], n_loc, self.radius, particles.dim,
                                                         geometry, hint, self.threads, self.pair_buffers)
+        self.ghost_offsets, self.ghost_rows = ghost_rows(self.offsets, self.neighbours, n_loc, n)
         self.pos_at_build = particles.pos[:n].copy()
         self.usable = self.radius.copy()
         self.steps_since_build = 0
@@ -95,23 +102,32 @@ class NeighbourList:
         self.imbalance = self.decomposition.rebalance(particles, weights, self.balance_threshold)
         self.decomposition.migrate(particles)
 
-    def usable_radius(self, particles, geometry, comm):
-        """Largest support each slot may reach with the list still complete: R_i - d_i - d_max (R the build
-        radii, d the displacements since the build, d_max the largest of all).  A pair the list lacks was
-        at least max(R_i, R_j) apart at the build and has closed in by at most d_i + d_j since; so with
-        s_i <= R_i - d_i - d_max for every slot, max(s_i, s_j) is still short of their distance."""
-        n = particles.n_total
-        disp = np.empty(n)
-        largest = slot_displacements(particles.pos, self.pos_at_build, n, particles.dim,
-                                     np.asarray(geometry.box, dtype=float), np.asarray(geometry.periodic), disp)
-        return self.radius - disp - comm.max(largest)
-
     def is_stale(self, particles, geometry, comm):
-        """Collective decision: must the list be rebuilt before the next density pass?
-        Also refreshes `usable` for the density pass when the list is kept."""
+        """Collective decision: must the list be rebuilt before the next density pass?  Also refreshes
+        `usable` for the density pass.  The list stays complete while every slot's support s_i is within
+        R_i - d_i - d_max (R the build radii, d the displacements since the build, d_max the largest of all
+        ranks'): a pair the list lacks was at least max(R_i, R_j) apart at the build and has closed in by at
+        most d_i + d_j since.  One gather of each rank's d_max and margin min(R_i - d_i - s_i) decides it
+        unless d_max is within round-off of the margin; then a second collective decides it exactly."""
         if self.force_rebuild or self.offsets is None:
             return True
         if self.rebuild_every > 0 and self.steps_since_build >= self.rebuild_every:
             return True
-        self.usable = self.usable_radius(particles, geometry, comm)
-        return not comm.all(not np.any(self.support(particles, particles.n_total) > self.usable))
+        n = particles.n_total
+        disp = np.empty(n)
+        largest = slot_displacements(particles.pos, self.pos_at_build, n, particles.dim,
+                                     np.asarray(geometry.box, dtype=float), np.asarray(geometry.periodic), disp)
+        room = self.radius - disp
+        support = self.support(particles, n)
+        margin = float(np.min(room - support)) if n else math.inf
+        scale = float(self.radius.max()) if n else 0.0
+        columns = comm.allgather_row([largest, margin, scale])
+        d_max = columns[:, 0].max()
+        self.usable = room - d_max
+        margin = columns[:, 1].min()
+        slack = ROUND_OFF * max(columns[:, 2].max(), abs(d_max), abs(margin))
+        if d_max < margin - slack:
+            return False
+        if d_max > margin + slack:
+            return True
+        return not comm.all(not np.any(support > self.usable))

@@ -27,6 +27,7 @@ from .integrator import TimeBins
 from .neighbour_list import NeighbourList
 from .output import Output
 from .ownership import make_decomposition
+from .fields import fixed_fields
 from .particles import GHOST_SCALARS, GHOST_TENSORS
 from .step_limits import check_step_count
 
@@ -72,6 +73,7 @@ class Simulation:
         self.kid = kernel_id(cfg.kernel.name)
         self.kappa = float(KAPPA[self.kid])
         self.smoothing = make_smoothing(cfg, self.dim, self.kid, self._h_max())
+        self.ghost_passes = self._ghost_passes()
         self.viscosity = Viscosity(cfg, self.dim)
         # the full velocity gradient costs ~1.5x in the SPH force loop: only where something reads it
         self.needs_gradient = start.gradient_level(cfg, self.viscosity)
@@ -106,6 +108,16 @@ class Simulation:
         """A restart from any snapshot (core/start.py); a user scene's needs its class (`user_scene`)."""
         return start.restart(cls, path, comm, overrides, user_scene)
 
+    def _ghost_passes(self):
+        """What the ghosts take before the density pass (the predicted positions and smoothing) and before the
+        force pass (the rest that changed: the density pass's fields, the predicted v and u, the switches);
+        the fixed fields only when they are made."""
+        geometry = ("pos",) + GHOST_TENSORS + ("h", "det_g", "h_lo", "h_hi")
+        fixed = fixed_fields()
+        rest = tuple(name for name in GHOST_SCALARS + GHOST_TENSORS if name not in fixed
+                     and (name not in geometry or name in self.smoothing.density_changes))
+        return list(geometry), ["vel", *rest]
+
     def _h_max(self):
         h_max = self.cfg.smoothing.h_max or math.inf
         for d in range(self.dim):
@@ -133,7 +145,8 @@ class Simulation:
         """Everything between two kicks: list, density (and h), EOS, switch, forces (block steps: of the
         active particles, with their own steps; EOS of every particle, from its predicted u and rho)."""
         p, comm, nlist = self.p, self.comm, self.nlist
-        self.refresh_ghosts(["pos"] + list(GHOST_TENSORS) + ["h", "det_g", "h_lo", "h_hi"])
+        before_density, before_forces = self.ghost_passes
+        self.refresh_ghosts(before_density)
         if nlist.is_stale(p, self.geometry, comm):
             self.rebuild_list()
         self.smoothing.density(self)
@@ -145,7 +158,7 @@ class Simulation:
         dt, horizon = self.integrator.rates(self, rows)   # the caustic switch counts the global scheme's steps
         equation_of_state(self.cfg.hydro.gamma, p.rho[:n], p.u[:n], p.pressure[:n], p.cs[:n])
         self.viscosity.update(p, self.smoothing, horizon, rows)
-        self.refresh_ghosts(["vel"] + list(GHOST_SCALARS + GHOST_TENSORS))
+        self.refresh_ghosts(before_forces)
         box3, per3 = self.geometry3
         compute_forces(p, nlist, box3, per3, self.kid, self.smoothing.method == "asph",
                        self.cfg.smoothing.pair_average == "tensor", self.viscosity,

@@ -151,6 +151,30 @@ def pairs_to_csr(owner, other, count, n_local):
     return offsets, neighbours
 
 
+@njit(cache=True)
+def ghost_rows(offsets, neighbours, n_local, n_total):
+    """The list read from the ghosts' side: (offsets[n_total - n_local + 1], rows), the local rows whose
+    list holds ghost slot n_local + g at rows[offsets[g]:offsets[g + 1]] (a ghost has no row of its own;
+    local pairs are symmetric already)."""
+    n_ghost = n_total - n_local
+    counts = np.zeros(n_ghost + 1, dtype=np.int64)
+    for k in range(offsets[n_local]):
+        j = neighbours[k]
+        if j >= n_local:
+            counts[j - n_local + 1] += 1
+    for g in range(n_ghost):
+        counts[g + 1] += counts[g]
+    fill = counts[:-1].copy()
+    rows = np.empty(counts[n_ghost], dtype=np.int32)
+    for i in range(n_local):
+        for k in range(offsets[i], offsets[i + 1]):
+            j = neighbours[k]
+            if j >= n_local:
+                rows[fill[j - n_local]] = i
+                fill[j - n_local] += 1
+    return counts, rows
+
+
 class CellGrid:
     """Cell geometry for a search: origin, cell size and count per dimension (padded to 3)."""
 

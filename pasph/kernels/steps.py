@@ -2,6 +2,7 @@
 temporary per field: ~10% of a 2D SPH step at 3.5e4 particles)."""
 import math
 
+import numpy as np
 from numba import njit
 
 
@@ -111,24 +112,37 @@ def limited_ends(rows, offsets, neighbours, tick_begin, tick_end, factor, tick, 
 
 
 @njit(cache=True)
-def wake_ends(n, offsets, neighbours, tick_begin, tick_end, tick_now, factor, out):
+def wake_ends(n, n_total, offsets, neighbours, ghost_offsets, ghost_rows, tick_begin, tick_end, tick_now, factor,
+              out):
     """The bin limiter's wake-up: for each of slots [0, n) in mid-step (tick_end > tick_now), the tick its
     step must end by, tick_now + factor x the shortest step of a neighbour starting one at tick_now, when
     that is earlier than its own end; else its own end.  Returns how many in mid-step were cut short (a
-    step starting at tick_now may be cut too: the bin limiter's one pass over its neighbours' new steps)."""
+    step starting at tick_now may be cut too: the bin limiter's one pass over its neighbours' new steps).
+    Read from the starting slots' side (local ones by the list's symmetry, ghosts by `ghost_rows`), so
+    that a substep visits the neighbours of the steps just set, not every particle's."""
+    never = 1 << 62
+    shortest = np.full(n, never, dtype=np.int64)
+    for j in range(n_total):
+        if tick_begin[j] != tick_now:
+            continue
+        step = tick_end[j] - tick_begin[j]
+        if j < n:
+            for m in range(offsets[j], offsets[j + 1]):
+                k = neighbours[m]
+                if k < n and step < shortest[k]:
+                    shortest[k] = step
+        else:
+            for m in range(ghost_offsets[j - n], ghost_offsets[j - n + 1]):
+                k = ghost_rows[m]
+                if step < shortest[k]:
+                    shortest[k] = step
     woken = 0
     for i in range(n):
         out[i] = tick_end[i]
-        if tick_end[i] <= tick_now:
+        if tick_end[i] <= tick_now or shortest[i] == never:
             continue
-        shortest = 1 << 62
-        for m in range(offsets[i], offsets[i + 1]):
-            j = neighbours[m]
-            if tick_begin[j] == tick_now:
-                shortest = min(shortest, tick_end[j] - tick_begin[j])
-        own = tick_end[i] - tick_begin[i]
-        if shortest < (1 << 62) and own > factor * shortest:
-            end = tick_now + factor * shortest
+        if tick_end[i] - tick_begin[i] > factor * shortest[i]:
+            end = tick_now + factor * shortest[i]
             if end < tick_end[i]:
                 out[i] = end
                 if tick_begin[i] < tick_now:

@@ -38,6 +38,7 @@ class SPHSmoothing:
     """Scalar h from the density: rho_i h_i^D = m_i eta_k^D, solved by safeguarded Newton."""
     method = "sph"
     MAX_ROUNDS = 40     # list rebuilds one density pass may ask for (h grows 1.3x per round)
+    density_changes = ("h",)      # the ghost fields of the smoothing that the density pass sets
 
     def __init__(self, cfg, dim, kid, h_max):
         self.dim = dim
@@ -123,6 +124,7 @@ IDEAL_MODES = {"evolve": 0.0, "ideal": 0.5}   # ideal: a half step of the fixed-
 class ASPHSmoothing(SPHSmoothing):
     """Tensor H evolved with the flow, optionally corrected toward the ideal H, then limited."""
     method = "asph"
+    density_changes = ()          # H and its axes change at a step's ends only
 
     def __init__(self, cfg, dim, kid, h_max):
         super().__init__(cfg, dim, kid, h_max)

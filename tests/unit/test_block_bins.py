@@ -4,6 +4,7 @@ import pytest
 
 from pasph.cli import load_scene
 from pasph.core.integrator import BIN_SLACK, TimeBins
+from pasph.kernels.neighbours import ghost_rows
 from pasph.kernels.steps import limited_ends, wake_ends
 
 
@@ -73,9 +74,48 @@ def test_wake_up_cuts_short_a_long_step_next_to_a_short_new_one():
     begin = np.array([8, 0, 0, 8], dtype=np.int64)
     end = np.array([9, 64, 64, 12], dtype=np.int64)
     out = np.empty(4, dtype=np.int64)
-    woken = wake_ends(4, offsets, neighbours, begin, end, 8, 4, out)
+    woken = wake_ends(4, 4, offsets, neighbours, *ghost_rows(offsets, neighbours, 4, 4), begin, end, 8, 4, out)
     assert woken == 1
     assert out.tolist() == [9, 12, 64, 12]
+
+
+def row_side_wake(n, offsets, neighbours, begin, end, now, factor):
+    """The wake-up as its definition reads, row by row: each local slot in mid-step against the shortest new
+    step among the slots of its list."""
+    out = end[:n].copy()
+    for i in range(n):
+        starting = [end[j] - begin[j] for j in neighbours[offsets[i]:offsets[i + 1]] if begin[j] == now]
+        if end[i] > now and starting and end[i] - begin[i] > factor * min(starting):
+            out[i] = min(end[i], now + factor * min(starting))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_wake_up_read_from_the_new_steps_side_equals_the_row_by_row_one(seed):
+    """The kernel visits the neighbours of the steps starting now (local ones through the symmetric list,
+    ghosts through `ghost_rows`): on random lists with ghosts it wakes exactly what a row-by-row reading of
+    the rule wakes."""
+    rng = np.random.default_rng(seed)
+    n, n_ghost, now, factor = 40, 15, 16, 4
+    local = {(a, b) for a, b in rng.integers(0, n, (120, 2)) if a != b}
+    rows = [[] for _ in range(n)]
+    for a, b in local:
+        rows[a].append(b)
+        rows[b].append(a)
+    for a, g in zip(rng.integers(0, n, 50), rng.integers(n, n + n_ghost, 50)):
+        rows[a].append(g)
+    offsets = np.concatenate(([0], np.cumsum([len(r) for r in rows]))).astype(np.int64)
+    neighbours = np.array([j for r in rows for j in r], dtype=np.int32)
+    step = 2 ** rng.integers(0, 6, n + n_ghost)
+    begin = np.where(rng.random(n + n_ghost) < 0.3, now, now - step // 2 * (rng.random(n + n_ghost) < 0.5))
+    end = (begin + step).astype(np.int64)
+    begin = begin.astype(np.int64)
+    out = np.empty(n, dtype=np.int64)
+    wake_ends(n, n + n_ghost, offsets, neighbours, *ghost_rows(offsets, neighbours, n, n + n_ghost), begin, end,
+              now, factor, out)
+    expected = row_side_wake(n, offsets, neighbours, begin, end, now, factor)
+    assert out.tolist() == expected.tolist()
+    assert (expected != end[:n]).any()
 
 
 @pytest.mark.parametrize("common", [0.05, 0.3, 0.44, 0.8, 0.95, 0.999])

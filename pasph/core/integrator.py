@@ -17,6 +17,7 @@ own particles (dark matter) are kicked and drifted once per top step; local sour
 force pass on the rows it computes, at their own steps (`row_steps`).  docs/method.md, "Time integration".
 """
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -26,6 +27,17 @@ from . import step_limits as limits
 HEADROOM_BINS = 2       # bins kept below the shortest step at a top step's start, for limits that shrink in it
 CLIPPED_HEADROOM = 0.9   # a top step clipped by the common limit: its shortest step's share of its limit
 BIN_SLACK = 1e-9        # a limit within this of a bin's length takes that bin: round-off never picks the bin
+
+
+class PassClock(NamedTuple):
+    """Where a force pass falls in ASPH's ideal-H correction schedule (physics/smoothing.py): the step count,
+    and on block steps the tick the pass ends at (None: every particle's step ends), the shortest step ending
+    there, the top step's end and whether some rank's corrections fall due at that end (`plan`)."""
+    step: int
+    tick: int = None
+    stride_step: int = 1
+    top_end: int = 0
+    due_at_top_end: bool = False
 
 
 class TimeBins:
@@ -59,6 +71,13 @@ class TimeBins:
         if self.tick_next is None or not self.binned:
             return None
         return np.flatnonzero(p.tick_end[: p.n_local] == self.tick_next)
+
+    def pass_clock(self, step):
+        """The current pass's `PassClock` (`step`: the run's step count)."""
+        if self.tick_next is None or not self.binned:
+            return PassClock(step)
+        plan = self.plan
+        return PassClock(step, self.tick_next, plan["stride_step"], self.end, plan["corrections_due"])
 
     def row_steps(self, p, rows):
         """The step lengths (time) of slots `rows` (None: the one bin's step, a number)."""

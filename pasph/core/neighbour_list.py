@@ -8,6 +8,7 @@ then no pair that interacts now can be missing.  It is also rebuilt every
 the same list and continues bit for bit).
 """
 import math
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -26,6 +27,25 @@ def find_neighbours(pos, n_local, radius, dim, geometry, hint=0, threads=1, buff
                                threads, buffers)
     except ValueError as exc:
         raise ConfigError("kernel.eta", f"{exc} (or lower kernel.eta)") from None
+
+
+class PassView(NamedTuple):
+    """What a pass over the particles reads besides the particles themselves: their neighbour list, the box
+    (`geometry`, the walls of `boundaries`), the communicator, the threads a pass may use and the driver's
+    ghost refresh, `refresh(names, mirrored=True)` (remote ghosts first, then the wall mirrors)."""
+    p: object
+    nlist: "NeighbourList"
+    geometry: object
+    boundaries: object
+    comm: object
+    threads: int
+    refresh: Callable
+    active_rows: Callable
+
+    @property
+    def geometry3(self):
+        """(box, periodic) padded to three axes, as the kernels take them."""
+        return self.geometry.box3, self.geometry.periodic3
 
 
 class NeighbourList:

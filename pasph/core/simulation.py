@@ -15,7 +15,7 @@ from ..io.hygiene import remove_stale_temporaries
 from ..io.log import RunLog, get_logger, progress_bar
 from ..kernels.sph_kernel import KAPPA, kernel_id
 from ..physics.cosmology import make_cosmology
-from ..physics.hydro import compute_forces, equation_of_state
+from ..physics.hydro import Hydro
 from ..physics.modules import PHYSICS_MODULES
 from ..physics.smoothing import SPHSmoothing, make_smoothing
 from ..physics.viscosity import Viscosity
@@ -24,7 +24,7 @@ from .boundaries import Boundaries, Geometry
 from .config import ConfigError
 from .health import SimulationError, check_particle_set, step_ledger
 from .integrator import TimeBins
-from .neighbour_list import NeighbourList
+from .neighbour_list import NeighbourList, PassView
 from .output import Output
 from .ownership import make_decomposition
 from .fields import fixed_fields
@@ -69,7 +69,6 @@ class Simulation:
             self.decomposition = make_decomposition(comm, self.boundaries, x_range)
             periodic[0] = False
         self.geometry = Geometry(self.boundaries.lo, self.boundaries.box, periodic)
-        self.geometry3 = (self.geometry.box3, self.geometry.periodic3)
         self.kid = kernel_id(cfg.kernel.name)
         self.kappa = float(KAPPA[self.kid])
         self.smoothing = make_smoothing(cfg, self.dim, self.kid, self._h_max())
@@ -77,9 +76,12 @@ class Simulation:
         self.viscosity = Viscosity(cfg, self.dim)
         # the full velocity gradient costs ~1.5x in the SPH force loop: only where something reads it
         self.needs_gradient = start.gradient_level(cfg, self.viscosity)
+        self.hydro = Hydro(cfg, self.dim, self.kid, self.smoothing, self.viscosity, self.needs_gradient)
         self.threads = cfg.parallel.threads
         self.nlist = NeighbourList(cfg.neighbours.skin, cfg.neighbours.rebuild_every, self.smoothing.support,
                                    self.decomposition, cfg.parallel.balance_threshold, cfg.parallel.threads)
+        self.view = PassView(self.p, self.nlist, self.geometry, self.boundaries, comm, self.threads,
+                             self.refresh_ghosts, self.active_rows)
         self.units = scene.unit_system(cfg)
         self.initial_totals = initial_totals
         self.output = Output(comm, cfg)
@@ -132,7 +134,7 @@ class Simulation:
         sph = SPHSmoothing(self.cfg, self.dim, self.kid, self.smoothing.h_max)
         self.nlist.support = sph.support
         self.nlist.build(self.p, self.geometry, self.boundaries, self.comm)
-        sph.density(self)
+        sph.density(self.view)
         self.smoothing.initialise(self.p, self.scene.initial_shape(self.cfg, self.p.ids[: self.p.n_local]))
         self.nlist.support = self.smoothing.support
         self.nlist.force_rebuild = True
@@ -149,21 +151,17 @@ class Simulation:
         self.refresh_ghosts(before_density)
         if nlist.is_stale(p, self.geometry, comm):
             self.rebuild_list()
-        self.smoothing.density(self)
+        self.smoothing.density(self.view, self.integrator.pass_clock(self.step))
         n = p.n_local
         rows, flags = self.active_rows(), None
         if rows is not None:
             flags = np.zeros(p.n_total, dtype=np.int8)
             flags[rows] = 1
         dt, horizon = self.integrator.rates(self, rows)   # the caustic switch counts the global scheme's steps
-        equation_of_state(self.cfg.hydro.gamma, p.rho[:n], p.u[:n], p.pressure[:n], p.cs[:n])
+        self.hydro.pressures(p)
         self.viscosity.update(p, self.smoothing, horizon, rows)
         self.refresh_ghosts(before_forces)
-        box3, per3 = self.geometry3
-        compute_forces(p, nlist, box3, per3, self.kid, self.smoothing.method == "asph",
-                       self.cfg.smoothing.pair_average == "tensor", self.viscosity,
-                       self.cfg.hydro.energy_equation == "symmetric", self.needs_gradient,
-                       self.cosmology.viscous_hubble(self.t), self.threads, rows, flags)
+        self.hydro.forces(self.view, rows, flags, self.cosmology.viscous_hubble(self.t))
         self.cosmology.expansion_rates(p, n, self.t, self.cfg.hydro.gamma, rows)
         for module in self.modules:
             module.sources(self, rows)

@@ -1,4 +1,4 @@
-"""The [hydro] section: ideal-gas equation of state and the SPH force pass."""
+"""The [hydro] section: ideal-gas equation of state and the SPH force pass (`Hydro`)."""
 import numpy as np
 
 from ..kernels.hydro import (ForceSums, PairList, Particles, ScalarSmoothing, TensorSmoothing, force_settings,
@@ -11,18 +11,38 @@ def equation_of_state(gamma, rho, u, pressure, cs):
     np.sqrt(gamma * pressure / rho, out=cs)
 
 
-def compute_forces(p, nlist, box3, periodic3, kid, aniso, tensor_average, viscosity, symmetric_energy,
-                   want_gradient, hubble=0.0, threads=1, rows=None, active=None):
-    """Accelerations, du/dt, velocity gradient (`want_gradient` 1; 2 adds its correction matrix), div v,
-    |curl v| and signal speeds of the local particles,
-    and the rate at which the caustic switch's gate drops viscous heat (`dudt_lost`); comoving runs:
-    `hubble` = a H adds the Hubble flow to the viscosity's velocity differences; `threads` row ranges at once;
-    block steps: only the slots `rows` (ascending), flagged in `active`."""
-    hydro_forces(smoothing_group(p, aniso), particle_group(p), force_sums(p), force_settings(
-                     p.dim, box3, periodic3, kid, tensor_average, viscosity.beta_over_alpha, viscosity.eps2,
-                     symmetric_energy, viscosity.conductivity, want_gradient, hubble, viscosity.unheated,
-                     viscosity.length),
-                 PairList(nlist.offsets, nlist.neighbours), p.n_local, threads, rows, active)
+class Hydro:
+    """The [hydro] section as the driver runs it: the ideal-gas equation of state and the SPH force pass, SPH
+    or ASPH by the smoothing's method, with the pair averages, energy equation and velocity-gradient level
+    the run asked for (`want_gradient` 1; 2 adds its correction matrix)."""
+
+    def __init__(self, cfg, dim, kid, smoothing, viscosity, want_gradient):
+        self.gamma = cfg.hydro.gamma
+        self.dim = dim
+        self.kid = kid
+        self.aniso = smoothing.method == "asph"
+        self.tensor_average = cfg.smoothing.pair_average == "tensor"
+        self.symmetric_energy = cfg.hydro.energy_equation == "symmetric"
+        self.viscosity = viscosity
+        self.want_gradient = want_gradient
+
+    def pressures(self, p):
+        """P and c of every local particle from its rho and u."""
+        n = p.n_local
+        equation_of_state(self.gamma, p.rho[:n], p.u[:n], p.pressure[:n], p.cs[:n])
+
+    def forces(self, view, rows=None, active=None, hubble=0.0):
+        """Accelerations, du/dt, velocity gradient, div v, |curl v| and signal speeds of the local particles,
+        and the rate at which the caustic switch's gate drops viscous heat (`dudt_lost`); comoving runs:
+        `hubble` = a H adds the Hubble flow to the viscosity's velocity differences; block steps: only the
+        slots `rows` (ascending), flagged in `active`."""
+        p, visc = view.p, self.viscosity
+        box3, per3 = view.geometry3
+        hydro_forces(smoothing_group(p, self.aniso), particle_group(p), force_sums(p), force_settings(
+                         self.dim, box3, per3, self.kid, self.tensor_average, visc.beta_over_alpha, visc.eps2,
+                         self.symmetric_energy, visc.conductivity, self.want_gradient, hubble, visc.unheated,
+                         visc.length),
+                     PairList(view.nlist.offsets, view.nlist.neighbours), p.n_local, view.threads, rows, active)
 
 
 def smoothing_group(p, aniso):

@@ -71,32 +71,33 @@ class SPHSmoothing:
         """h in support-2h units for the Courant condition."""
         return 0.5 * self.kappa * p.h[:n]
 
-    def density(self, sim):
-        """Density and h of the local particles; rebuilds the list while some h outgrows it."""
-        p, nlist, comm = sim.p, sim.nlist, sim.comm
-        box3, per3 = sim.geometry3
+    def density(self, view, clock=None):
+        """Density and h of the local particles (block steps: of the active ones; `clock` is ASPH's); rebuilds
+        the list while some h outgrows it."""
+        p, nlist, comm = view.p, view.nlist, view.comm
+        box3, per3 = view.geometry3
         for _round in range(self.MAX_ROUNDS):
             n = p.n_local
             outside = np.zeros(n, dtype=np.int8)
             usable = nlist.usable
-            active = sim.active_rows()        # None: every row (block steps: those whose step ends)
-            chunks = row_chunks(nlist.offsets, n, sim.threads, active)
+            active = view.active_rows()       # again after a build: it may have migrated particles
+            chunks = row_chunks(nlist.offsets, n, view.threads, active)
             results = [None] * len(chunks)
             pairs = PairList(nlist.offsets, nlist.neighbours)
             solve = h_solve(self.eta_k, self.tol, self.max_iter, self.h_min, self.h_max)
 
-            def rows(c):
+            def chunk(c):
                 results[c] = density_h(p.pos, p.mass, p.h, p.rho, n, pairs, usable, self.dim, box3, per3, self.kid,
                                        solve, outside, *chunks[c], active)
 
-            run_chunks(rows, len(chunks))
+            run_chunks(chunk, len(chunks))
             n_out = sum(r[0] for r in results)
             iters = max(r[1] for r in results)
             self.iterations = max(self.iterations, iters)
             if comm.sum(n_out) == 0:
                 return
             p.h[:n][outside == 1] *= 1.3        # their root lies beyond the list: search further
-            nlist.build(p, sim.geometry, sim.boundaries, comm)
+            nlist.build(p, view.geometry, view.boundaries, comm)
         raise ConfigError("smoothing.h_max", f"h did not settle after {self.MAX_ROUNDS} neighbour searches "
                                              "(a particle without neighbours?): set smoothing.h_max")
 
@@ -190,24 +191,27 @@ class ASPHSmoothing(SPHSmoothing):
         out[ok] = np.swapaxes(np.linalg.solve(np.swapaxes(c[ok], 1, 2), np.swapaxes(out[ok], 1, 2)), 1, 2)
         return out
 
-    def density(self, sim):
-        p = sim.p
-        box3, per3 = sim.geometry3
-        rows = sim.active_rows()
+    def density(self, view, clock=None):
+        """Density (and the neighbours' moment or the shape estimate, where the ideal-H correction falls at the
+        end of this step) of the local particles; block steps: of the active ones.  `clock` (the integrator's
+        `PassClock`) says where the pass falls in the correction schedule."""
+        p = view.p
+        box3, per3 = view.geometry3
+        rows = view.active_rows()
         if rows is None:
             # the correction comes every `ideal_every` steps, by the step count (a restart keeps the schedule)
-            self.correcting = self.ideal_weight > 0 and (sim.step + 1) % self.ideal_every == 0
+            self.correcting = self.ideal_weight > 0 and (clock.step + 1) % self.ideal_every == 0
         else:
-            self.due, self.correcting = self.block_corrections(sim, rows)     # the shape estimate is collective
+            self.due, self.correcting = self.block_corrections(p, rows, clock)    # the shape estimate is collective
         want_moment = self.correcting and not self.shape_estimate      # the original step reads the pass's moment
-        chunks = row_chunks(sim.nlist.offsets, p.n_local, sim.threads, rows)
-        pairs = PairList(sim.nlist.offsets, sim.nlist.neighbours)
+        chunks = row_chunks(view.nlist.offsets, p.n_local, view.threads, rows)
+        pairs = PairList(view.nlist.offsets, view.nlist.neighbours)
         run_chunks(lambda c: aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, p.n_local, pairs, self.dim,
                                            box3, per3, self.kid, want_moment, *chunks[c], rows), len(chunks))
         if self.shape_estimate and self.correcting:
-            self.shape_targets(sim)
+            self.shape_targets(view)
 
-    def block_corrections(self, sim, rows):
+    def block_corrections(self, p, rows, clock):
         """Block steps: the active slots whose ideal-H correction falls at the end of this step.  Corrections
         come at the ticks that are multiples of `ideal_every` times the shortest active step (every
         `ideal_every`-th step of the deepest bin; a particle on a step at least that long, at each of its
@@ -217,11 +221,10 @@ class ASPHSmoothing(SPHSmoothing):
         (`UncorrectedSteps`).  The shape estimate is computed once per correction tick, as the global scheme
         computes it once per `ideal_every` steps.  Returns (a mask over `rows`, whether any rank corrects: the
         integrator's `plan` knows, from the shortest step ending now and the counts)."""
-        p, block = sim.p, sim.integrator
-        if self.ideal_weight > 0 and block.tick_next % (self.ideal_every * block.plan["stride_step"]) == 0:
+        if self.ideal_weight > 0 and clock.tick % (self.ideal_every * clock.stride_step) == 0:
             return np.ones(len(rows), dtype=bool), True       # every rank's active rows (some rank has some)
-        if self.ideal_weight > 0 and block.tick_next == block.end:
-            return p.uncorrected[rows] + 1 >= self.ideal_every, block.plan["corrections_due"]
+        if self.ideal_weight > 0 and clock.tick == clock.top_end:
+            return p.uncorrected[rows] + 1 >= self.ideal_every, clock.due_at_top_end
         return np.zeros(len(rows), dtype=bool), False
 
     def corrections_due(self, p):
@@ -231,7 +234,7 @@ class ASPHSmoothing(SPHSmoothing):
         return self.ideal_weight > 0 and "uncorrected" in p.arrays and bool(np.any(p.uncorrected[:n] + 1 >=
                                                                                    self.ideal_every))
 
-    def shape_targets(self, sim):
+    def shape_targets(self, view):
         """`self.shape_target` of the local particles, the log of each one's unit-determinant ideal H,
         from the moment of `smoothing.ideal_shape`: real_moment's calibrated estimate, or the
         normalised-frame kinds' Newton step on y = dev ln P with y's response A to H (on the traceless
@@ -240,24 +243,24 @@ class ASPHSmoothing(SPHSmoothing):
         the estimates are.  With `smoothing.vortical_shape` the shape is blended by the vorticity fraction
         (`vorticity_fraction`) toward a circle (round) or toward a second estimator's shape.  The arrays
         live from here to `finish` (no particle moves between)."""
-        n = sim.p.n_local
-        targets = [self.shape_of_kind(sim, kind, calibration) for kind, calibration in self.shape_kinds]
+        n = view.p.n_local
+        targets = [self.shape_of_kind(view, kind, calibration) for kind, calibration in self.shape_kinds]
         if len(targets) == 1 and not self.round_in_shear:
             self.shape_target = targets[0]
         else:
-            p = sim.p
+            p = view.p
             f = vorticity_fraction(self.velocity_gradient(p, n), 1e-4 * p.cs[:n] / p.h[:n])[:, None, None]
             vortical = targets[1] if len(targets) > 1 else 0.0      # round: the log shape of a circle
             self.shape_target = (1.0 - f) * targets[0] + f * vortical
 
-    def shape_of_kind(self, sim, kind, calibration):
+    def shape_of_kind(self, view, kind, calibration):
         """The log unit-determinant ideal H of the local particles from the estimator `kind`."""
-        p, nlist = sim.p, sim.nlist
-        box3, per3 = sim.geometry3
+        p, nlist = view.p, view.nlist
+        box3, per3 = view.geometry3
         n, total, dim = p.n_local, p.n_total, self.dim
         moment, quartic = moment_buffers(kind, n, dim)
         inside = np.empty(len(nlist.neighbours), dtype=np.bool_)
-        chunks = row_chunks(nlist.offsets, n, sim.threads)
+        chunks = row_chunks(nlist.offsets, n, view.threads)
         run_chunks(lambda c: shape_moment(p.pos, p.G, n, nlist.offsets, nlist.neighbours, dim, box3, per3, self.kid,
                                           kind, moment, quartic, inside, *chunks[c]), len(chunks))
         target = np.zeros((total, dim, dim))        # ghost slots too, for the neighbour means
@@ -267,30 +270,30 @@ class ASPHSmoothing(SPHSmoothing):
             response = response_buffer(total, dim)
             shape_response(moment, quartic, n, dim, target, response)
             if self.shape_average:
-                self.neighbour_mean(sim, response, inside, mirror_response)
+                self.neighbour_mean(view, response, inside, mirror_response)
             newton_shape(p.G, target, response, n, dim, target)
         if self.shape_average:
-            self.neighbour_mean(sim, target, inside)
+            self.neighbour_mean(view, target, inside)
         return target[:n]
 
-    def neighbour_mean(self, sim, field, inside, mirror=None):
+    def neighbour_mean(self, view, field, inside, mirror=None):
         """Replace the local rows of `field` (one per slot, ghosts included) by their means over each
         particle's neighbours inside its support (`inside`, per list entry, from the moment pass).
         The ghosts' rows are refreshed first by the driver's ghost refresh, the field lent to the
         particle store for it: a D x D tensor is mapped to wall mirrors by the refresh, any other field
         (the response A) is copied and then mapped by `mirror`."""
-        p, nlist = sim.p, sim.nlist
+        p, nlist = view.p, view.nlist
         n, total = p.n_local, p.n_total
         p.arrays["_shape_estimate"] = field
         try:
-            sim.refresh_ghosts(["_shape_estimate"], mirrored=mirror is None)
+            view.refresh(["_shape_estimate"], mirrored=mirror is None)
         finally:
             del p.arrays["_shape_estimate"]
         if mirror is not None and total > n:
             mirror(field[n:total], p.ghost_sign[n:total])
         flat = field[:total].reshape(total, int(np.prod(field.shape[1:])))
         mean = np.empty((n, flat.shape[1]))
-        chunks = row_chunks(nlist.offsets, n, sim.threads)
+        chunks = row_chunks(nlist.offsets, n, view.threads)
         run_chunks(lambda c: neighbour_mean(flat, n, nlist.offsets, nlist.neighbours, inside, mean, *chunks[c]),
                    len(chunks))
         field[:n] = mean.reshape((n,) + field.shape[1:])

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from pasph.core.config import BASE_SCHEMA, resolve
+from pasph.core.integrator import PassClock
 from pasph.core.particles import Particles
 from pasph.kernels.neighbours import neighbour_pairs
 from pasph.kernels.sph_kernel import KAPPA, KERNEL_IDS
@@ -112,8 +113,8 @@ class LatticeCentre:
         p.mass[1:len(pts) + 1] = 1.0
         nlist = SimpleNamespace(offsets=np.array([0, len(pts)]), neighbours=np.arange(1, len(pts) + 1))
         box3, per3 = np.ones(3), np.zeros(3, dtype=np.bool_)
-        self.smoothing.density(SimpleNamespace(p=p, nlist=nlist, step=0, geometry3=(box3, per3),
-                                               refresh_ghosts=self.refresh, threads=1, active_rows=lambda: None))
+        self.smoothing.density(SimpleNamespace(p=p, nlist=nlist, geometry3=(box3, per3), refresh=self.refresh,
+                                               threads=1, active_rows=lambda: None), PassClock(0))
         self.smoothing.finish(p, None, 1.0)
 
     def iterate(self, steps):
@@ -145,8 +146,9 @@ class Box:
         box3[:dim] = self.box
         per3 = np.zeros(3, dtype=np.bool_)
         per3[:dim] = True
-        self.sim = SimpleNamespace(p=p, geometry3=(box3, per3), refresh_ghosts=lambda names, mirrored=True: None, threads=1,
-                                   step=0, active_rows=lambda: None)
+        self.sim = SimpleNamespace(p=p, geometry3=(box3, per3), refresh=lambda names, mirrored=True: None, threads=1,
+                                   active_rows=lambda: None)
+        self.steps = 0
         self.set_h(np.eye(dim) * ETA * (np.prod(self.box) / n) ** (1.0 / dim))
 
     def set_h(self, hten):
@@ -167,9 +169,9 @@ class Box:
         self.smoothing.begin_steps(self.p, None)
         self.smoothing.predict(self.p, 1.0, 1.0)
         self.neighbours()
-        self.smoothing.density(self.sim)
+        self.smoothing.density(self.sim, PassClock(self.steps))
         self.smoothing.finish(self.p, None, 1.0)
-        self.sim.step += 1
+        self.steps += 1
 
     def iterate(self, steps):
         for _ in range(steps):
@@ -205,7 +207,7 @@ def test_shape_moment_kind_0_is_the_density_pass_moment(glass2d):
     b = Box(glass2d, np.ones(2), "normalised_moment", "none")
     b.set_h(np.diag([0.05, 0.03]))
     b.neighbours()
-    b.smoothing.density(b.sim)
+    b.smoothing.density(b.sim, PassClock(0))
     out, quartic = moment_buffers(0, b.n, 2)
     box3, per3 = b.sim.geometry3
     nlist = b.sim.nlist
@@ -333,7 +335,7 @@ def test_original_step_is_unchanged(glass2d):
     b.smoothing.begin_steps(b.p, None)
     b.smoothing.predict(b.p, 1.0, 1.0)
     b.neighbours()
-    b.smoothing.density(b.sim)
+    b.smoothing.density(b.sim, PassClock(0))
     p, n = b.p, b.n
     expected = np.empty((n, 2, 2))
     h_before = p.H[:n].copy()

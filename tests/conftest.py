@@ -5,23 +5,41 @@ PASPH_WARM_UP=0 to skip it)."""
 import os
 import subprocess
 import sys
+import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
 WARM_UP_AFTER = 50
+WARM_UP_LIMIT = 300     # s, all groups together
 
 
 def pytest_collection_finish(session):
-    if len(session.items) <= WARM_UP_AFTER or os.environ.get("PASPH_WARM_UP") == "0":
+    if (len(session.items) <= WARM_UP_AFTER or session.config.option.collectonly
+            or os.environ.get("PASPH_WARM_UP") == "0"):
         return
     from warm_up import GROUPS
 
     script = os.path.join(HERE, "warm_up.py")
-    runs = [subprocess.Popen([sys.executable, script, str(g)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                             text=True) for g in range(len(GROUPS))]
-    for run in runs:
-        _, err = run.communicate(timeout=600)
-        for line in err.splitlines():
-            if line.startswith("warm-up:"):
+    runs = []
+    try:
+        for g in range(len(GROUPS)):
+            runs.append(subprocess.Popen([sys.executable, script, str(g)], stdout=subprocess.DEVNULL,
+                                         stderr=subprocess.PIPE, text=True))
+        deadline = time.monotonic() + WARM_UP_LIMIT
+        for g, run in enumerate(runs):
+            try:
+                _, err = run.communicate(timeout=max(1.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                print(f"warm-up: group {g} passed {WARM_UP_LIMIT} s and was stopped", file=sys.stderr)
+                continue
+            notes = [line for line in err.splitlines() if line.startswith("warm-up:")]
+            if run.returncode:
+                notes.append(f"warm-up: group {g} ended with {run.returncode}: {err.strip()[-500:]}")
+            for line in notes:
                 print(line, file=sys.stderr)
+    finally:                         # a timeout or an interrupt leaves no warm-up running
+        for run in runs:
+            if run.poll() is None:
+                run.kill()
+                run.wait()

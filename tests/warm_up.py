@@ -33,9 +33,13 @@ def main(group):
             args = ["run", scene, "--quiet", "--out", os.path.join(tmp, str(k))]
             for s in sets:
                 args += ["--set", s]
-            if pasph(args):
+            code = pasph(args)
+            if code >= 128:                    # stopped by a signal: so is the warm-up
+                return code
+            if code:
                 print(f"warm-up: {scene} {' '.join(sets)} did not run (the tests will say why)", file=sys.stderr)
+    return 0
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]))
+    sys.exit(main(int(sys.argv[1])))

@@ -134,7 +134,7 @@ class Simulation:
         sph = SPHSmoothing(self.cfg, self.dim, self.kid, self.smoothing.h_max)
         self.nlist.support = sph.support
         self.nlist.build(self.p, self.geometry, self.boundaries, self.comm)
-        sph.density(self.view)
+        sph.density(self.view, self.integrator.pass_clock(self.step))
         self.smoothing.initialise(self.p, self.scene.initial_shape(self.cfg, self.p.ids[: self.p.n_local]))
         self.nlist.support = self.smoothing.support
         self.nlist.force_rebuild = True

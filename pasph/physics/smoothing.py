@@ -71,7 +71,7 @@ class SPHSmoothing:
         """h in support-2h units for the Courant condition."""
         return 0.5 * self.kappa * p.h[:n]
 
-    def density(self, view, clock=None):
+    def density(self, view, clock):
         """Density and h of the local particles (block steps: of the active ones; `clock` is ASPH's); rebuilds
         the list while some h outgrows it."""
         p, nlist, comm = view.p, view.nlist, view.comm
@@ -191,7 +191,7 @@ class ASPHSmoothing(SPHSmoothing):
         out[ok] = np.swapaxes(np.linalg.solve(np.swapaxes(c[ok], 1, 2), np.swapaxes(out[ok], 1, 2)), 1, 2)
         return out
 
-    def density(self, view, clock=None):
+    def density(self, view, clock):
         """Density (and the neighbours' moment or the shape estimate, where the ideal-H correction falls at the
         end of this step) of the local particles; block steps: of the active ones.  `clock` (the integrator's
         `PassClock`) says where the pass falls in the correction schedule."""

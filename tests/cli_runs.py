@@ -47,3 +47,28 @@ def refused(done, *words):
     assert len(lines) == 1 and lines[0].startswith("pasph: error:"), done.stderr
     assert all(w in lines[0] for w in words), lines[0]
     assert "Traceback" not in done.stdout + done.stderr
+
+
+def run_all(cmds, jobs=2, timeout=600):
+    """Run the argv lists `cmds` (independent serial runs) `jobs` at a time, as the machine's two cores
+    allow: a CompletedProcess each, in order (a test that compares several runs waits for the longest
+    pair instead of their sum)."""
+    done = [None] * len(cmds)
+    running = {}
+    pending = list(enumerate(cmds))
+    try:
+        while pending or running:
+            while pending and len(running) < jobs:
+                k, cmd = pending.pop(0)
+                running[k] = (cmd, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                                    env=MPI_ENV))
+            k = next(iter(running))
+            cmd, proc = running[k]
+            out, err = proc.communicate(timeout=timeout)
+            del running[k]
+            done[k] = subprocess.CompletedProcess(cmd, proc.returncode, out, err)
+    finally:
+        for _, proc in running.values():
+            proc.kill()
+            proc.wait()
+    return done

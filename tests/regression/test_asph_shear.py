@@ -16,15 +16,15 @@ def median_axis_ratio(out):
     return float(np.median(w[:, 1] / w[:, 0]))
 
 
-def test_gresho_asph_converges_and_keeps_h_round(run_scene):
+def test_gresho_asph_converges_and_keeps_h_round(run_scenes):
+    cases = [(n, method) for n in (48, 32) for method in ("asph", "sph")]       # the longest first
+    runs = run_scenes(*[("gresho2d", [f"initial.n_side={n}", f"smoothing.method={method}", "output.snapshots=2"],
+                         f"{method}{n}") for n, method in cases])
     errors = {}
-    for n in (32, 48):
-        for method in ("sph", "asph"):
-            summary, out = run_scene("gresho2d", f"initial.n_side={n}", f"smoothing.method={method}",
-                                     "output.snapshots=2", name=f"{method}{n}")
-            errors[method, n] = summary["diagnostics"]["vphi_l1"]
-            if method == "asph":
-                assert median_axis_ratio(out) < 1.4, n
+    for (n, method), (summary, out) in zip(cases, runs):
+        errors[method, n] = summary["diagnostics"]["vphi_l1"]
+        if method == "asph":
+            assert median_axis_ratio(out) < 1.4, n
     assert errors["asph", 48] < errors["asph", 32]
     for n in (32, 48):
         assert errors["asph", n] <= errors["sph", n], (n, errors)

@@ -5,22 +5,28 @@ gravity, dark matter and cosmology (the tilted pancake) the same shocks."""
 import pytest
 
 
-def errors_and_updates(run_scene, scene, sets, stepping):
-    summary, _ = run_scene(scene, *sets, "output.snapshots=2", f"time.stepping={stepping}", name=stepping)
-    updates = (summary["time_stepping"]["particle_updates"] if stepping == "block"
-               else summary["n_particles"] * summary["n_steps"])
-    return summary, updates
+def updates_of(summary):
+    """The gas particle updates of a run (global steps: particles x steps)."""
+    if summary["time_stepping"]["scheme"] == "block":
+        return summary["time_stepping"]["particle_updates"]
+    return summary["n_particles"] * summary["n_steps"]
+
+
+def global_and_block(run_scenes, scene, sets):
+    """The same run on global and on block steps, at once: ((summary, updates) of each)."""
+    runs = run_scenes(*[(scene, sets + ["output.snapshots=2", f"time.stepping={stepping}"], stepping)
+                        for stepping in ("global", "block")])
+    return [(summary, updates_of(summary)) for summary, _ in runs]
 
 
 # ASPH's ideal-H correction relaxes H per step of the particle's own, so cold gas on long steps relaxes
 # less per unit time than on the global step: its L1 is up to ~8% higher
 # ASPH's run is slow (17 s): its block-step path stays in the fast default with the Sod tube and the pancake
 @pytest.mark.parametrize("method, tolerance", [("sph", 1.05), pytest.param("asph", 1.12, marks=pytest.mark.slow)])
-def test_sedov_blast_on_block_steps_matches_the_global_step_at_a_third_of_the_updates(run_scene, method,
+def test_sedov_blast_on_block_steps_matches_the_global_step_at_a_third_of_the_updates(run_scenes, method,
                                                                                        tolerance):
     sets = ["initial.n_side=48", f"smoothing.method={method}"]
-    glob, glob_updates = errors_and_updates(run_scene, "sedov2d", sets, "global")
-    block, block_updates = errors_and_updates(run_scene, "sedov2d", sets, "block")
+    (glob, glob_updates), (block, block_updates) = global_and_block(run_scenes, "sedov2d", sets)
     for field in ("rho", "v", "P"):           # L1 against the Sedov-Taylor solution
         assert block["errors"][field] <= tolerance * glob["errors"][field], field
     assert block_updates < glob_updates / 3
@@ -33,10 +39,8 @@ def test_sedov_blast_on_block_steps_matches_the_global_step_at_a_third_of_the_up
 # ASPH in the slow set: 1D ASPH on block steps is its own compile (15 s); the pancake's block-step tests
 # keep ASPH on block steps in the default
 @pytest.mark.parametrize("method", ["sph", pytest.param("asph", marks=pytest.mark.slow)])
-def test_sod_tube_on_block_steps_keeps_the_global_step_error(run_scene, method):
-    sets = [f"smoothing.method={method}"]
-    glob, _ = errors_and_updates(run_scene, "sod1d", sets, "global")
-    block, _ = errors_and_updates(run_scene, "sod1d", sets, "block")
+def test_sod_tube_on_block_steps_keeps_the_global_step_error(run_scenes, method):
+    (glob, _), (block, _) = global_and_block(run_scenes, "sod1d", [f"smoothing.method={method}"])
     for field in ("rho", "v", "P"):
         assert block["errors"][field] <= 1.02 * glob["errors"][field], field
     assert abs(block["conservation"]["momentum"]) < 1e-6
@@ -100,12 +104,11 @@ def test_a_signal_stops_a_block_run_at_the_next_substep(tmp_path):
     assert read_snapshot(stopped.value.checkpoint).metadata["step"] == 21
 
 
-def test_tilted_pancake_on_block_steps_keeps_its_shocks(run_scene):
+def test_tilted_pancake_on_block_steps_keeps_its_shocks(run_scenes):
     """Gas and dark matter, PM gravity on the top step, comoving kicks: the accretion shocks sit where the
     global step puts them (within a sheet spacing), no preshock gas is heated, fewer gas updates."""
-    sets = ["initial.n_side=32"]
-    glob, glob_updates = errors_and_updates(run_scene, "pancake2d_tilted", sets, "global")
-    block, block_updates = errors_and_updates(run_scene, "pancake2d_tilted", sets, "block")
+    (glob, glob_updates), (block, block_updates) = global_and_block(run_scenes, "pancake2d_tilted",
+                                                                    ["initial.n_side=32"])
     spacing = 1.0 / 32
     for side in ("left", "right"):
         shift = block["diagnostics"]["shock"][side]["x_shock"] - glob["diagnostics"]["shock"][side]["x_shock"]

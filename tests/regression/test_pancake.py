@@ -41,14 +41,14 @@ def postshock_misfit(scene, cfg, snap, ref):
                   gas["Densities"] / cfg.initial.omega_b, ref, scene.u_per_kelvin(cfg))
 
 
-def test_tilted_pancake_after_the_caustic_asph_against_sph_and_the_reference(run_scene):
+def test_tilted_pancake_after_the_caustic_asph_against_sph_and_the_reference(run_scenes):
     """a / a_c = 1.5 (the paper's Fig. 3): ASPH with the caustic switch keeps the shock to about one
     particle per row and heats (almost) no preshock gas; standard SPH spreads it over several."""
     from pasph.analysis.pancake_reference import run_pancake_reference
 
-    asph, out_a = run_scene("pancake2d_tilted", "output.snapshots=2", name="asph")
-    sph, out_s = run_scene("pancake2d_tilted", "output.snapshots=2", "smoothing.method='sph'",
-                           "viscosity.switch='monaghan'", name="sph")
+    (asph, out_a), (sph, out_s) = run_scenes(
+        ("pancake2d_tilted", ["output.snapshots=2"], "asph"),
+        ("pancake2d_tilted", ["output.snapshots=2", "smoothing.method='sph'", "viscosity.switch='monaghan'"], "sph"))
     scene = get_scene("pancake2d_tilted")
     cfg = resolve(build_schema(scene), asph["parameters"])
     assert asph["final_scale_factor"] == pytest.approx(1.5 * A_C, rel=1e-12)

@@ -10,13 +10,13 @@ def check_conservation(summary, periodic=True):
     assert c["energy"] <= 1e-3
 
 
-def test_sod1d_default_resolution_and_convergence(run_scene):
-    base, _ = run_scene("sod1d", "output.snapshots=2")
+def test_sod1d_default_resolution_and_convergence(run_scenes):
+    (fine, _), (base, _) = run_scenes(("sod1d", ["initial.n_dense=3200", "output.snapshots=2"], "fine"),
+                                      ("sod1d", ["output.snapshots=2"], "base"))
     assert base["n_particles"] == 900
     assert base["final_time"] == pytest.approx(0.2, abs=1e-14)
     assert base["errors"]["rho"] <= 0.005
     check_conservation(base)
-    fine, _ = run_scene("sod1d", "initial.n_dense=3200", "output.snapshots=2", name="fine")
     assert fine["n_particles"] == 3600
     assert base["errors"]["rho"] / fine["errors"]["rho"] >= 2.0
     assert fine["errors"]["v"] < base["errors"]["v"] and fine["errors"]["P"] < base["errors"]["P"]

@@ -350,7 +350,7 @@ class TimeBins:
         sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)
         ends = np.empty(n, dtype=np.int64)
         nlist = sim.nlist
-        woken = wake_ends(n, p.n_total, nlist.offsets, nlist.neighbours, nlist.ghost_offsets, nlist.ghost_rows,
+        woken = wake_ends(n, p.n_total, nlist.offsets, nlist.neighbours, *nlist.ghosts_side(p.n_total),
                           p.tick_begin, p.tick_end, tick, self.factor, ends)
         cut = np.flatnonzero(ends != p.tick_end[:n])
         if len(cut):

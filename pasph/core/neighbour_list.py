@@ -31,8 +31,10 @@ def find_neighbours(pos, n_local, radius, dim, geometry, hint=0, threads=1, buff
 
 class PassView(NamedTuple):
     """What a pass over the particles reads besides the particles themselves: their neighbour list, the box
-    (`geometry`, the walls of `boundaries`), the communicator, the threads a pass may use and the driver's
-    ghost refresh, `refresh(names, mirrored=True)` (remote ghosts first, then the wall mirrors)."""
+    (`geometry`, the walls of `boundaries`), the communicator, the threads a pass may use, the driver's
+    ghost refresh, `refresh(names, mirrored=True)` (remote ghosts first, then the wall mirrors), and
+    `active_rows()`, the local slots the pass computes (None: every one; block steps: those whose step ends
+    now), asked again after a list build, which may migrate particles."""
     p: object
     nlist: "NeighbourList"
     geometry: object
@@ -62,8 +64,7 @@ class NeighbourList:
         self.imbalance = 1.0
         self.offsets = None
         self.neighbours = None
-        self.ghost_offsets = None   # the list from the ghosts' side (`ghost_rows`): the rows holding each ghost
-        self.ghost_rows = None
+        self.ghost_index = None     # the list from the ghosts' side (`ghosts_side`), made when first asked
         self.radius = None
         self.usable = None       # the largest support each slot may have now (set by is_stale / build)
         self.pos_at_build = None
@@ -98,12 +99,19 @@ class NeighbourList:
         release_freed_memory()
         self.offsets, self.neighbours = find_neighbours(particles.pos[:n], n_loc, self.radius, particles.dim,
                                                         geometry, hint, self.threads, self.pair_buffers)
-        self.ghost_offsets, self.ghost_rows = ghost_rows(self.offsets, self.neighbours, n_loc, n)
+        self.ghost_index = None
         self.pos_at_build = particles.pos[:n].copy()
         self.usable = self.radius.copy()
         self.steps_since_build = 0
         self.rebuilds += 1
         self.force_rebuild = False
+
+    def ghosts_side(self, n_total):
+        """(offsets, rows) of the local rows whose list holds each ghost slot (`kernels.neighbours.ghost_rows`),
+        made once per build, when the block steps' wake-up first reads it."""
+        if self.ghost_index is None:
+            self.ghost_index = ghost_rows(self.offsets, self.neighbours, len(self.offsets) - 1, n_total)
+        return self.ghost_index
 
     def forget(self):
         """Start over as a restart does: the next pass builds a new list, and its rebalance weighs every

@@ -21,11 +21,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..kernels.steps import bin_steps, limited_ends, wake_ends
+from ..kernels.steps import bin_steps, distinct_intervals, limited_ends, wake_ends
 from . import step_limits as limits
 
 HEADROOM_BINS = 2       # bins kept below the shortest step at a top step's start, for limits that shrink in it
 CLIPPED_HEADROOM = 0.9   # a top step clipped by the common limit: its shortest step's share of its limit
+DISTINCT_INTERVALS = 64    # the tick intervals `row_rates` tells apart by a scan (more: a sort)
 BIN_SLACK = 1e-9        # a limit within this of a bin's length takes that bin: round-off never picks the bin
 
 
@@ -98,10 +99,15 @@ class TimeBins:
         time itself without cosmology): one evaluation per distinct interval."""
         if not sim.cosmology.comoving:
             return (end - begin) * self.tick_dt
-        keys, inverse = np.unique(begin * (self.ticks + 1) + end, return_inverse=True)   # < 2^61 (max_bins <= 30)
+        width = self.ticks + 1                 # keys < 2^61 (max_bins <= 30)
+        keys, inverse = np.empty(DISTINCT_INTERVALS, dtype=np.int64), np.empty(len(begin), dtype=np.int64)
+        count = distinct_intervals(begin, end, width, keys, inverse)
+        if count < 0:
+            keys, inverse = np.unique(begin * width + end, return_inverse=True)
+            count = len(keys)
         rates = np.array([sim.cosmology.rate_dt(self.t0 + int(b) * self.tick_dt, int(e - b) * self.tick_dt)
-                          for b, e in zip(keys // (self.ticks + 1), keys % (self.ticks + 1))])
-        return rates[inverse.ravel()] if len(rates) else np.zeros(0)
+                          for b, e in zip(keys[:count] // width, keys[:count] % width)])
+        return rates[inverse.ravel()] if count else np.zeros(0)
 
     def shortest_rate(self, sim):
         """The rate step (int dt / a) of the shortest step any particle takes now, ending at this substep:

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..io.hygiene import remove_stale_temporaries
 from ..io.log import RunLog, get_logger, progress_bar
+from ..kernels.rows import every_row
 from ..kernels.sph_kernel import KAPPA, kernel_id
 from ..physics.cosmology import make_cosmology
 from ..physics.hydro import Hydro
@@ -153,15 +154,16 @@ class Simulation:
             self.rebuild_list()
         self.smoothing.density(self.view, self.integrator.pass_clock(self.step))
         n = p.n_local
-        rows, flags = self.active_rows(), None
-        if rows is not None:
+        rows = self.active_rows()
+        force_rows, flags = every_row(rows, n), None
+        if force_rows is not None:
             flags = np.zeros(p.n_total, dtype=np.int8)
             flags[rows] = 1
         dt, horizon = self.integrator.rates(self, rows)   # the caustic switch counts the global scheme's steps
         self.hydro.pressures(p)
         self.viscosity.update(p, self.smoothing, horizon, rows)
         self.refresh_ghosts(before_forces)
-        self.hydro.forces(self.view, rows, flags, self.cosmology.viscous_hubble(self.t))
+        self.hydro.forces(self.view, force_rows, flags, self.cosmology.viscous_hubble(self.t))
         self.cosmology.expansion_rates(p, n, self.t, self.cfg.hydro.gamma, rows)
         for module in self.modules:
             module.sources(self, rows)

@@ -23,6 +23,12 @@ def row_chunks(offsets, n_rows, parts, rows=None):
     return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
 
 
+def every_row(rows, n_rows):
+    """`rows` as a pass's kernels take it: None (every row, the faster loop) when the active slots of a
+    block substep are all [0, n_rows), as at a one-bin top step's end; else as it is."""
+    return None if rows is not None and len(rows) == n_rows else rows
+
+
 def run_chunks(work, n_chunks):
     """work(0), ..., work(n_chunks - 1), at once on a pool of that many threads (in this thread for one);
     the first exception raised is raised here."""

@@ -148,3 +148,23 @@ def wake_ends(n, n_total, offsets, neighbours, ghost_offsets, ghost_rows, tick_b
                 if tick_begin[i] < tick_now:
                     woken += 1
     return woken
+
+
+@njit(cache=True)
+def distinct_intervals(begin, end, width, keys, inverse):
+    """The distinct tick intervals [begin[k], end[k]) as keys begin * width + end, in order of first
+    appearance, into `keys`, and each k's position among them into `inverse`; returns their count, or -1
+    past len(keys) (the caller then sorts).  Block steps have a few, one per bin: a linear scan, no sort."""
+    count = 0
+    for k in range(begin.shape[0]):
+        key = begin[k] * width + end[k]
+        m = 0
+        while m < count and keys[m] != key:
+            m += 1
+        if m == count:
+            if count == keys.shape[0]:
+                return -1
+            keys[count] = key
+            count += 1
+        inverse[k] = m
+    return count

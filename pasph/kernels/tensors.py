@@ -6,7 +6,10 @@ so no LAPACK call or temporary array is made per particle.
 import math
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from .hydro import add_sym_outer, tensor_components, tensor_times
 from .neighbours import min_image
@@ -306,6 +309,70 @@ def set_from_metric(metric, n, dim, h_min, h_max, min_ratio, limit, hten, gten, 
                 hten[i, b, a] = sh
                 gten[i, a, b] = sg
                 gten[i, b, a] = sg
+    return changed
+
+
+@intrinsic
+def _fused_multiply_add(typingctx, a, b, c):
+    """a b + c rounded once (LLVM's fma), as the BLAS NumPy's matmul calls rounds its products."""
+    def codegen(context, builder, signature, args):
+        double = ir.DoubleType()
+        fma = cgutils.get_or_insert_function(builder.module, ir.FunctionType(double, [double] * 3), "llvm.fma.f64")
+        return builder.call(fma, args)
+    return types.float64(types.float64, types.float64, types.float64), codegen
+
+
+@njit(cache=True)
+def start_metrics(gten, rows, dim, out):
+    """out[i] = G_i G_i for the slots i in `rows`, rounded as NumPy's `G[rows] @ G[rows]` rounds it (its
+    BLAS sums each product with one fused multiply-add per term, in term order): block steps' step-start
+    metric M0, whose bits the block runs have always had, without the gather, the matmul's call per
+    matrix and the scatter (a third of a millisecond a substep on the tilted pancake)."""
+    for k in range(rows.shape[0]):
+        i = rows[k]
+        for a in range(dim):
+            for b in range(dim):
+                s = gten[i, a, 0] * gten[i, 0, b]
+                for m in range(1, dim):
+                    s = _fused_multiply_add(gten[i, a, m], gten[i, m, b], s)
+                out[i, a, b] = s
+
+
+@njit(cache=True)
+def finish_metrics(start, start_grad, end_grad, rows, half_steps, due, dim, h_min, h_max, min_ratio, hten, gten,
+                   det_g, h, axis_lo, axis_hi):
+    """The end of the steps of the slots `rows` (block steps): each one's step-start metric `start[i]`
+    advected over half its step with `start_grad[i]` and over the other half with `end_grad[k]` (rows in
+    order), then H, G, det G, h and the axes set from it (`set_from_metric`: limited unless `due[k]`, whose
+    ideal-H correction follows).  The same operations as advecting and setting the gathered rows (the same
+    bits), with no array of rows made outside.  Returns how many the limiter changed."""
+    k = rows.shape[0]
+    metric = np.empty((k, dim, dim))
+    grad = np.empty((k, dim, dim))
+    for m in range(k):
+        metric[m] = start[rows[m]]
+        grad[m] = start_grad[rows[m]]
+    half = np.empty((k, dim, dim))
+    advect_metric(metric, grad, k, dim, half_steps, half)
+    advect_metric(half, np.ascontiguousarray(end_grad), k, dim, half_steps, metric)
+    changed = 0
+    for flag in (False, True):                 # the limited rows first, then those corrected next
+        picked = np.flatnonzero(due == flag)
+        count = picked.shape[0]
+        if count == 0:
+            continue
+        sub = np.empty((count, dim, dim))
+        for m in range(count):
+            sub[m] = metric[picked[m]]
+        h_out, g_out = np.empty((count, dim, dim)), np.empty((count, dim, dim))
+        det_out, h_mean, lo, hi = np.empty(count), np.empty(count), np.empty(count), np.empty(count)
+        changed += set_from_metric(sub, count, dim, h_min, h_max, min_ratio, not flag, h_out, g_out, det_out, h_mean,
+                                   lo, hi)
+        for m in range(count):
+            i = rows[picked[m]]
+            hten[i] = h_out[m]
+            gten[i] = g_out[m]
+            det_g[i], h[i], axis_lo[i], axis_hi[i] = det_out[m], h_mean[m], lo[m], hi[m]
     return changed
 
 

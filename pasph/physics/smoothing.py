@@ -15,12 +15,12 @@ import numpy as np
 from ..core.fields import dataset
 from ..core.config import ConfigError
 from ..kernels.hydro import PairList, aniso_density, density_h, h_solve, metric_squares
-from ..kernels.rows import row_chunks, run_chunks
+from ..kernels.rows import every_row, row_chunks, run_chunks
 from ..kernels.sph_kernel import KAPPA
-from ..kernels.tensors import (SHAPE_KINDS, advect_metric, axis_extremes, blend_to_shape, ideal_correction,
-                               mirror_response, moment_buffers, neighbour_mean, newton_shape, real_shape,
-                               response_buffer, set_from_metric, shape_calibration, shape_moment,
-                               shape_response)
+from ..kernels.tensors import (SHAPE_KINDS, advect_metric, axis_extremes, blend_to_shape, finish_metrics,
+                               ideal_correction, mirror_response, moment_buffers, neighbour_mean, newton_shape,
+                               real_shape, response_buffer, set_from_metric, shape_calibration, shape_moment,
+                               shape_response, start_metrics)
 
 
 class Limiter:
@@ -80,7 +80,7 @@ class SPHSmoothing:
             n = p.n_local
             outside = np.zeros(n, dtype=np.int8)
             usable = nlist.usable
-            active = view.active_rows()       # again after a build: it may have migrated particles
+            active = every_row(view.active_rows(), n)    # again after a build: it may have migrated particles
             chunks = row_chunks(nlist.offsets, n, view.threads, active)
             results = [None] * len(chunks)
             pairs = PairList(nlist.offsets, nlist.neighbours)
@@ -181,13 +181,15 @@ class ASPHSmoothing(SPHSmoothing):
     def smallest_h(self, p, n):
         return 0.5 * self.kappa * self.axis_extremes(p, n)[0]
 
-    def velocity_gradient(self, p, n):
-        """L of the local particles: the SPH estimate, or linearly corrected L C^-1."""
+    def velocity_gradient(self, p, n, rows=None):
+        """L of the local particles (`rows`: of those slots, in order): the SPH estimate, or linearly
+        corrected L C^-1 (each particle's own solve: a subset has the bits it has in the whole)."""
+        sel = slice(0, n) if rows is None else rows
         if not self.corrected_gradient:
-            return p.vgrad[:n]
-        c = p.vcorr[:n]
+            return p.vgrad[sel]
+        c = p.vcorr[sel]
         ok = np.abs(np.linalg.det(c)) > 1e-6
-        out = p.vgrad[:n].copy()
+        out = p.vgrad[sel].copy()
         out[ok] = np.swapaxes(np.linalg.solve(np.swapaxes(c[ok], 1, 2), np.swapaxes(out[ok], 1, 2)), 1, 2)
         return out
 
@@ -204,6 +206,7 @@ class ASPHSmoothing(SPHSmoothing):
         else:
             self.due, self.correcting = self.block_corrections(p, rows, clock)    # the shape estimate is collective
         want_moment = self.correcting and not self.shape_estimate      # the original step reads the pass's moment
+        rows = every_row(rows, p.n_local)
         chunks = row_chunks(view.nlist.offsets, p.n_local, view.threads, rows)
         pairs = PairList(view.nlist.offsets, view.nlist.neighbours)
         run_chunks(lambda c: aniso_density(p.pos, p.mass, p.G, p.det_g, p.rho, p.moment, p.n_local, pairs, self.dim,
@@ -315,9 +318,8 @@ class ASPHSmoothing(SPHSmoothing):
             if self.mode != "ideal":
                 p.L0[:n] = self.velocity_gradient(p, n)
             return
-        g = p.G[rows]
-        p.M0[rows] = g @ g
-        p.L0[rows] = self.velocity_gradient(p, n)[rows]
+        start_metrics(p.G, rows, self.dim, p.M0)
+        p.L0[rows] = self.velocity_gradient(p, n, rows)
 
     def predict(self, p, dt, elapsed):
         """H of every local particle at the end of a substep: its step's starting metric advected with the
@@ -360,11 +362,11 @@ class ASPHSmoothing(SPHSmoothing):
         """`finish` of the slots `rows` on block steps: the ideal-H correction of those due
         (`block_corrections`), each by the weight of the steps it stands for."""
         due = self.due
-        if self.mode != "ideal":
-            metric = self.advect(self.advect(p.M0[rows], p.L0[rows], 0.5 * dt),
-                                 self.velocity_gradient(p, p.n_local)[rows], 0.5 * dt)
-            self.set_metric_rows(p, rows[~due], metric[~due], limit=True)
-            self.set_metric_rows(p, rows[due], metric[due], limit=False)
+        if self.mode != "ideal" and len(rows):
+            lim = self.limiter
+            lim.actions += finish_metrics(p.M0, p.L0, self.velocity_gradient(p, p.n_local, rows), rows, 0.5 * dt, due,
+                                          self.dim, lim.h_min, lim.h_max, lim.min_axis_ratio, p.H, p.G, p.det_g, p.h,
+                                          p.h_lo, p.h_hi)
         corrected = rows[due]
         counts = p.uncorrected[corrected] + 1
         for count in np.unique(counts):

@@ -5,7 +5,8 @@ import pytest
 from pasph.cli import load_scene
 from pasph.core.integrator import BIN_SLACK, TimeBins
 from pasph.kernels.neighbours import ghost_rows
-from pasph.kernels.steps import limited_ends, wake_ends
+from pasph.kernels.steps import distinct_intervals, limited_ends, wake_ends
+from pasph.kernels.tensors import advect_metric, finish_metrics, set_from_metric, start_metrics
 
 
 def test_the_limiter_keeps_the_largest_power_of_two_within_its_cap_up_to_2_to_the_61():
@@ -137,3 +138,60 @@ def test_a_top_step_clipped_by_the_common_limit_keeps_the_shortest_step_and_its_
     else:                                               # the old cut: the top step is the limit itself
         assert top == common * span and shortest <= 1.0
     assert (steps.end < steps.ticks) == (CLIPPED_HEADROOM * 1.0 <= common * span < CLIPPED_HEADROOM * span)
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_the_step_start_metric_has_the_bits_of_numpys_matmul(dim):
+    """M0 = G G of the rows that start a step (`start_metrics`) rounds as `G[rows] @ G[rows]` does (the bits
+    the block runs had before it replaced the matmul), over a wide range of scales, other rows untouched."""
+    rng = np.random.default_rng(dim)
+    g = rng.normal(size=(20000, dim, dim)) * rng.lognormal(sigma=3.0, size=(20000, 1, 1))
+    g = 0.5 * (g + np.swapaxes(g, 1, 2))
+    rows = np.flatnonzero(rng.random(20000) < 0.4)
+    out = np.full_like(g, -7.0)
+    start_metrics(g, rows, dim, out)
+    assert np.array_equal(out[rows], g[rows] @ g[rows])
+    untouched = np.setdiff1d(np.arange(20000), rows)
+    assert np.all(out[untouched] == -7.0)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_the_step_end_metrics_equal_advecting_and_setting_the_gathered_rows(dim):
+    """`finish_metrics` (one kernel over the rows) gives the bits of advecting the gathered rows twice and
+    setting H from them, limited except where `due`, and counts the same limiter actions."""
+    rng = np.random.default_rng(10 + dim)
+    n = 3000
+    g = rng.normal(size=(n, dim, dim)) * 0.2
+    metric = g @ np.swapaxes(g, 1, 2) + np.eye(dim) * rng.lognormal(sigma=2.0, size=(n, 1, 1))
+    grad0, grad1 = rng.normal(size=(n, dim, dim)), rng.normal(size=(n, dim, dim))
+    rows = np.flatnonzero(rng.random(n) < 0.5)
+    due = rng.random(len(rows)) < 0.3
+    half = rng.random(len(rows)) * 0.2
+    h_min, h_max, ratio = 0.05, 3.0, 0.1
+    got = [np.zeros((n, dim, dim)), np.zeros((n, dim, dim))] + [np.zeros(n) for _ in range(4)]
+    changed = finish_metrics(metric, grad0, grad1[rows], rows, half, due, dim, h_min, h_max, ratio, *got)
+    mid, end = np.empty((len(rows), dim, dim)), np.empty((len(rows), dim, dim))
+    advect_metric(metric[rows], grad0[rows], len(rows), dim, half, mid)
+    advect_metric(mid, grad1[rows], len(rows), dim, half, end)
+    want = [np.zeros((n, dim, dim)), np.zeros((n, dim, dim))] + [np.zeros(n) for _ in range(4)]
+    expected = 0
+    for limit, pick in ((True, ~due), (False, due)):
+        k = int(pick.sum())
+        parts = [np.empty((k, dim, dim)), np.empty((k, dim, dim))] + [np.empty(k) for _ in range(4)]
+        expected += set_from_metric(np.ascontiguousarray(end[pick]), k, dim, h_min, h_max, ratio, limit, *parts)
+        for full, part in zip(want, parts):
+            full[rows[pick]] = part
+    assert changed == expected > 0
+    assert all(np.array_equal(a, b) for a, b in zip(got, want))
+
+
+def test_the_distinct_intervals_scan_agrees_with_a_sort():
+    """`distinct_intervals` finds each row's interval among the distinct ones (or says there are too many)."""
+    rng = np.random.default_rng(5)
+    begin = rng.choice([0, 8, 16, 64, 96], 5000).astype(np.int64)
+    end = begin + rng.choice([8, 32], 5000).astype(np.int64)
+    keys, inverse = np.empty(64, dtype=np.int64), np.empty(5000, dtype=np.int64)
+    count = distinct_intervals(begin, end, 4097, keys, inverse)
+    assert count == len(np.unique(begin * 4097 + end))
+    assert np.array_equal(keys[:count][inverse], begin * 4097 + end)
+    assert distinct_intervals(begin, end, 4097, np.empty(3, dtype=np.int64), inverse) == -1

@@ -163,10 +163,9 @@ class TimeBins:
         2^k of the shortest step, k up to max_bins - 2 (two bins kept for limits that shrink within it) or the
         range of the particles' limits (global steps: k = 0), clipped to the next output and to the steps
         every particle must take (the expansion's, the modules', and the long-range acceleration's;
-        `set_ticks`); a signal
-        or a due checkpoint ends it early, at the next substep (`end_early`; with long-range forces, at its
-        end).  On block steps the modules' forces (PM gravity, external gravity) kick on the top step: half
-        at its start, half at its end, between them the gas's hydro kicks on its own bins."""
+        `set_ticks`); a signal or a due checkpoint ends it early, at the next substep (`end_early`; with
+        long-range forces, at its end).  On block steps the modules' forces (PM gravity, external gravity) kick
+        on the top step: half at its start, half at its end, between them the gas's hydro kicks on its own bins."""
         p, comm, nlist, cosmo = sim.p, sim.comm, sim.nlist, sim.cosmology
         self.long_range = self.binned and "acc_long" in p.arrays
         if self.long_range:
@@ -178,7 +177,8 @@ class TimeBins:
             sim.rebuild_list()
         n = p.n_local
         own = limits.own_steps(sim)
-        shortest, common, longest = limits.shortest_steps(sim, own, self.long_range)
+        due = self.binned and sim.smoothing.corrections_due(p)        # ASPH's, at the top step's end
+        shortest, common, longest, due = limits.shortest_steps(sim, own, self.long_range, due)
         self.end = self.ticks
         top = self.set_ticks(longest, shortest, sim.output_time(sim.next_output) - sim.t, common)
         self.t0 = sim.t
@@ -186,7 +186,7 @@ class TimeBins:
         rows = None
         if self.binned:
             rows = np.arange(n)
-            self.first_bins(sim, own, rows)
+            self.first_bins(sim, own, rows, due if self.one_bin(shortest) else None)
         a0 = cosmo.a(self.t0)
         momentum = p.vel[:n] * a0                           # canonical p = a v
         if self.long_range:
@@ -208,13 +208,13 @@ class TimeBins:
     def set_ticks(self, longest, shortest, to_output, common):
         """The tick and the end (in ticks) of a top step; returns its length.  It spans 2^k of the shortest
         limit, k up to max_bins - 2 or the range of the limits (global steps: k = 0, one tick), on 2^max_bins
-        ticks, and ends at the next output if that comes first.  Clipped by the common limit (the expansion's, the modules', the
-        long-range acceleration's) to a length that still holds the shortest particle's bin, it keeps the
-        tick of a top step of 2^k times CLIPPED_HEADROOM of the shortest limit and ends at the last tick
-        within the common limit: the shortest particle's step is then that share of its limit, where cutting
-        2^max_bins ticks into the clipped length rounded it down by up to 2x (1.3x more substeps than global
-        steps on the tilted pancake).  Clipped shorter than that bin (every particle in one bin) or by less
-        than the headroom, it is cut into 2^max_bins ticks as it is."""
+        ticks, and ends at the next output if that comes first.  Clipped by the common limit (the expansion's,
+        the modules', the long-range acceleration's) to a length that still holds the shortest particle's bin,
+        it keeps the tick of a top step of 2^k times CLIPPED_HEADROOM of the shortest limit and ends at the
+        last tick within the common limit: the shortest particle's step is then that share of its limit, where
+        cutting 2^max_bins ticks into the clipped length rounded it down by up to 2x (1.3x more substeps than
+        global steps on the tilted pancake).  Clipped shorter than that bin (every particle in one bin) or by
+        less than the headroom, it is cut into 2^max_bins ticks as it is."""
         spread = math.ceil(math.log2(longest / shortest)) if longest < math.inf else self.ticks
         span = 2.0 ** min(spread, self.ticks.bit_length() - 1 - self.headroom)
         top = min(shortest * span, to_output, common)
@@ -229,13 +229,24 @@ class TimeBins:
                 return end * tick
         return top
 
-    def first_bins(self, sim, own, rows):
+    def one_bin(self, shortest):
+        """Whether the shortest own limit of all takes the whole top step: every particle's then does, and the
+        bin limiter (a step at most a multiple of its neighbours') has nothing to cut."""
+        step = np.empty(1, dtype=np.int64)
+        bin_steps(np.array([shortest]), 0, self.tick_dt, self.ticks, self.end, BIN_SLACK, step)
+        return int(step[0]) == self.end
+
+    def first_bins(self, sim, own, rows, one_bin_due=None):
         """Every particle's first step of the top step (`rows`: every local slot): its own bin, then the bin
-        limiter over the whole set until no step shortens."""
+        limiter over the whole set until no step shortens.  A top step of one bin (`one_bin_due` not None:
+        whether corrections fall due at its end on some rank) needs neither: its plan is its end."""
         p = sim.p
         n = p.n_local
         p.tick_begin[:n] = 0
         p.tick_end[:n] = self.bin_ticks(own, 0)
+        if one_bin_due is not None:
+            self.read_plan(np.array([[self.end, self.end, self.end, one_bin_due]]))
+            return
         while True:
             sim.refresh_ghosts(["tick_begin", "tick_end"], mirrored=False)
             capped = self.limited(p, sim.nlist, rows, 0)

@@ -5,7 +5,6 @@ its one-bin case); `compute_forces` is everything between two kicks.  A run star
 (core/start.py), checks itself each step (core/health.py) and writes through core/output.py.  All
 communication goes through `comm` (a no-op on one rank).
 """
-import math
 import os
 import time as wallclock
 
@@ -72,7 +71,7 @@ class Simulation:
         self.geometry = Geometry(self.boundaries.lo, self.boundaries.box, periodic)
         self.kid = kernel_id(cfg.kernel.name)
         self.kappa = float(KAPPA[self.kid])
-        self.smoothing = make_smoothing(cfg, self.dim, self.kid, self._h_max())
+        self.smoothing = make_smoothing(cfg, self.dim, self.kid, self.boundaries.periodic, self.geometry.box)
         self.ghost_passes = self._ghost_passes()
         self.viscosity = Viscosity(cfg, self.dim)
         # the full velocity gradient costs ~1.5x in the SPH force loop: only where something reads it
@@ -120,13 +119,6 @@ class Simulation:
         rest = tuple(name for name in GHOST_SCALARS + GHOST_TENSORS if name not in fixed
                      and (name not in geometry or name in self.smoothing.density_changes))
         return list(geometry), ["vel", *rest]
-
-    def _h_max(self):
-        h_max = self.cfg.smoothing.h_max or math.inf
-        for d in range(self.dim):
-            if self.boundaries.periodic[d]:
-                h_max = min(h_max, 0.45 * self.geometry.box[d] / (self.kappa * (1.0 + self.cfg.neighbours.skin)))
-        return h_max
 
     # ---- physics ------------------------------------------------------------------------
     def start_asph(self):

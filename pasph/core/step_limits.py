@@ -38,21 +38,23 @@ def local_common_limit(sim, long_range):
     return dt
 
 
-def shortest_steps(sim, own, long_range=False):
-    """(the shortest and the longest of the particles' own limits `own`, the common limit) over every rank
-    in one collective (a NaN anywhere is NaN everywhere), the step they allow checked against dt_min."""
+def shortest_steps(sim, own, long_range=False, flag=False):
+    """(the shortest and the longest of the particles' own limits `own`, the common limit, whether `flag` is
+    true on some rank) over every rank in one collective (a NaN anywhere is NaN everywhere), the step they
+    allow checked against dt_min."""
     n = len(own)
-    row = [float(own.min()) if n else math.inf, local_common_limit(sim, long_range), float(own.max()) if n else 0.0]
+    row = [float(own.min()) if n else math.inf, local_common_limit(sim, long_range), float(own.max()) if n else 0.0,
+           float(flag)]
     table = sim.comm.allgather_row(row)
     shortest, common, longest = float(np.min(table[:, 0])), float(np.min(table[:, 1])), float(np.max(table[:, 2]))
     check_step(sim, math.nan if math.isnan(shortest) or math.isnan(common) else min(shortest, common))
-    return shortest, common, longest
+    return shortest, common, longest, bool(table[:, 3].max())
 
 
 def shortest_step(sim):
     """The shortest step any particle must take now: the global step, before the clip to the next output
     (collective)."""
-    shortest, common, _ = shortest_steps(sim, own_steps(sim))
+    shortest, common, *_ = shortest_steps(sim, own_steps(sim))
     return min(shortest, common)
 
 

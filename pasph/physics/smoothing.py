@@ -10,6 +10,8 @@ rotation of the axes (it is the method note's G form with its Omega term);
 then optionally corrects H toward the ideal H of its neighbours, and clamps
 the axes (the limiter).
 """
+import math
+
 import numpy as np
 
 from ..core.fields import dataset
@@ -419,5 +421,11 @@ def vorticity_fraction(vgrad, floor):
     return np.where(denom > 0.0, vort / np.where(denom > 0.0, denom, 1.0), 0.0)
 
 
-def make_smoothing(cfg, dim, kid, h_max):
+def make_smoothing(cfg, dim, kid, periodic, box):
+    """The run's smoothing scheme, its largest h smoothing.h_max or less: at most 0.45 of a periodic side
+    over the list's reach kappa (1 + skin), so that a particle never meets its own periodic image."""
+    h_max = cfg.smoothing.h_max or math.inf
+    for d in range(dim):
+        if periodic[d]:
+            h_max = min(h_max, 0.45 * box[d] / (float(KAPPA[kid]) * (1.0 + cfg.neighbours.skin)))
     return {"sph": SPHSmoothing, "asph": ASPHSmoothing}[cfg.smoothing.method](cfg, dim, kid, h_max)

@@ -195,3 +195,15 @@ def test_the_distinct_intervals_scan_agrees_with_a_sort():
     assert count == len(np.unique(begin * 4097 + end))
     assert np.array_equal(keys[:count][inverse], begin * 4097 + end)
     assert distinct_intervals(begin, end, 4097, np.empty(3, dtype=np.int64), inverse) == -1
+
+
+@pytest.mark.parametrize("common, one", [(0.3, True), (0.95, False), (3.0, False), (1e9, False)])
+def test_a_top_step_is_one_bin_exactly_when_its_shortest_limit_takes_all_of_it(common, one):
+    """`one_bin` (the top step's plan without the limiter's collective) holds exactly when every particle's
+    own bin, and so the one its shortest limit takes, is the whole top step."""
+    steps = block_steps(max_bins=12)
+    steps.end = steps.ticks
+    steps.set_ticks(1.5, 1.0, 1e9, common)
+    own = np.array([1.0, 1.2, 1.5])
+    whole = bool(np.all(steps.bin_ticks(own, 0) == steps.end))
+    assert steps.one_bin(1.0) == whole == one      # clipped below the limits, or a top step of two bins

@@ -347,32 +347,35 @@ def finish_metrics(start, start_grad, end_grad, rows, half_steps, due, dim, h_mi
     ideal-H correction follows).  The same operations as advecting and setting the gathered rows (the same
     bits), with no array of rows made outside.  Returns how many the limiter changed."""
     k = rows.shape[0]
-    metric = np.empty((k, dim, dim))
-    grad = np.empty((k, dim, dim))
+    order = np.concatenate((np.flatnonzero(~due), np.flatnonzero(due)))   # the limited rows first, as one block
+    metric, grad, steps = np.empty((k, dim, dim)), np.empty((k, dim, dim)), np.empty(k)
+    late = np.empty((k, dim, dim))
     for m in range(k):
-        metric[m] = start[rows[m]]
-        grad[m] = start_grad[rows[m]]
+        i, j = rows[order[m]], order[m]
+        steps[m] = half_steps[j]
+        for a in range(dim):
+            for b in range(dim):
+                metric[m, a, b] = start[i, a, b]
+                grad[m, a, b] = start_grad[i, a, b]
+                late[m, a, b] = end_grad[j, a, b]
     half = np.empty((k, dim, dim))
-    advect_metric(metric, grad, k, dim, half_steps, half)
-    advect_metric(half, np.ascontiguousarray(end_grad), k, dim, half_steps, metric)
-    changed = 0
-    for flag in (False, True):                 # the limited rows first, then those corrected next
-        picked = np.flatnonzero(due == flag)
-        count = picked.shape[0]
-        if count == 0:
-            continue
-        sub = np.empty((count, dim, dim))
-        for m in range(count):
-            sub[m] = metric[picked[m]]
-        h_out, g_out = np.empty((count, dim, dim)), np.empty((count, dim, dim))
-        det_out, h_mean, lo, hi = np.empty(count), np.empty(count), np.empty(count), np.empty(count)
-        changed += set_from_metric(sub, count, dim, h_min, h_max, min_ratio, not flag, h_out, g_out, det_out, h_mean,
-                                   lo, hi)
-        for m in range(count):
-            i = rows[picked[m]]
-            hten[i] = h_out[m]
-            gten[i] = g_out[m]
-            det_g[i], h[i], axis_lo[i], axis_hi[i] = det_out[m], h_mean[m], lo[m], hi[m]
+    advect_metric(metric, grad, k, dim, steps, half)
+    advect_metric(half, late, k, dim, steps, metric)
+    limited = k - np.count_nonzero(due)
+    out_h, out_g = np.empty((k, dim, dim)), np.empty((k, dim, dim))
+    out_det, out_mean, out_lo, out_hi = np.empty(k), np.empty(k), np.empty(k), np.empty(k)
+    changed = set_from_metric(metric[:limited], limited, dim, h_min, h_max, min_ratio, True, out_h[:limited],
+                              out_g[:limited], out_det[:limited], out_mean[:limited], out_lo[:limited],
+                              out_hi[:limited])
+    set_from_metric(metric[limited:], k - limited, dim, h_min, h_max, min_ratio, False, out_h[limited:],
+                    out_g[limited:], out_det[limited:], out_mean[limited:], out_lo[limited:], out_hi[limited:])
+    for m in range(k):
+        i = rows[order[m]]
+        for a in range(dim):
+            for b in range(dim):
+                hten[i, a, b] = out_h[m, a, b]
+                gten[i, a, b] = out_g[m, a, b]
+        det_g[i], h[i], axis_lo[i], axis_hi[i] = out_det[m], out_mean[m], out_lo[m], out_hi[m]
     return changed
 
 

@@ -324,18 +324,19 @@ def _fused_multiply_add(typingctx, a, b, c):
 
 @njit(cache=True)
 def start_metrics(gten, rows, dim, out):
-    """out[i] = G_i G_i for the slots i in `rows`, rounded as NumPy's `G[rows] @ G[rows]` rounds it (its
-    BLAS sums each product with one fused multiply-add per term, in term order): block steps' step-start
-    metric M0, whose bits the block runs have always had, without the gather, the matmul's call per
-    matrix and the scatter (a third of a millisecond a substep on the tilted pancake)."""
+    """out[i] = G_i G_i for the slots i in `rows`, rounded as NumPy's `G[rows] @ G[rows]` rounds it where its
+    BLAS has a fused kernel, as OpenBLAS has on any x86-64 CPU with FMA (a sum from +0, one fused
+    multiply-add per term in term order, a +0 added on the store, so a zero comes out +0): block steps'
+    step-start metric M0, whose bits the block runs have always had, without the gather, the matmul's
+    call per matrix and the scatter (a third of a millisecond a substep on the tilted pancake)."""
     for k in range(rows.shape[0]):
         i = rows[k]
         for a in range(dim):
             for b in range(dim):
-                s = gten[i, a, 0] * gten[i, 0, b]
-                for m in range(1, dim):
+                s = 0.0
+                for m in range(dim):
                     s = _fused_multiply_add(gten[i, a, m], gten[i, m, b], s)
-                out[i, a, b] = s
+                out[i, a, b] = s + 0.0
 
 
 @njit(cache=True)

@@ -146,11 +146,14 @@ def test_the_step_start_metric_has_the_bits_of_numpys_matmul(dim):
     the block runs had before it replaced the matmul), over a wide range of scales, other rows untouched."""
     rng = np.random.default_rng(dim)
     g = rng.normal(size=(20000, dim, dim)) * rng.lognormal(sigma=3.0, size=(20000, 1, 1))
-    g = 0.5 * (g + np.swapaxes(g, 1, 2))
+    g[:10000] = 0.5 * (g[:10000] + np.swapaxes(g[:10000], 1, 2))       # G is symmetric; the rest are not
+    g[::7, 0, -1] = -0.0                                                # signed zeros, and products that underflow
+    g[::11] *= 1e-160
+    g[5, 0, 0] = np.nan
     rows = np.flatnonzero(rng.random(20000) < 0.4)
     out = np.full_like(g, -7.0)
     start_metrics(g, rows, dim, out)
-    assert np.array_equal(out[rows], g[rows] @ g[rows])
+    assert np.array_equal(out[rows].view(np.uint64), (g[rows] @ g[rows]).view(np.uint64))   # every bit, zeros' sign too
     untouched = np.setdiff1d(np.arange(20000), rows)
     assert np.all(out[untouched] == -7.0)
 

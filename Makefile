@@ -5,6 +5,8 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/pancake2d_tilted
 PYTEST_ARGS ?=
+# pytest-xdist workers of `make test` and `make test-all` (0: the tests in one process)
+TEST_WORKERS ?= 2
 
 .PHONY: setup setup-parallel-hdf5 run test test-all test-mpiio bench bench-asph bench-shear bench-switches bench-hdm bench-hdm3d bench-slabs bench-independent bench-hdm-transfer bench-extremes bench-memory bench-peers bench-trade bench-advise bench-blocks bench-bitwise clean
 
@@ -49,12 +51,14 @@ run: setup
 		--set smoothing.method=sph --set viscosity.switch=monaghan
 	$(BIN)/pasph plot $(OUT)/asph --compare $(OUT)/sph --output $(OUT)/fig3.png
 
-# The fast default (under ~10 minutes on 2 cores); `make test-all` adds the cases marked slow (minutes each).
+# The fast default (about 6 minutes on 2 cores, two workers, each test file on one of them);
+# `make test-all` adds the cases marked slow (minutes each).
+TEST_RUN = $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
 test: setup
-	$(BIN)/python -m pytest tests -m "not slow" $(PYTEST_ARGS)
+	$(TEST_RUN) tests -m "not slow" $(PYTEST_ARGS)
 
 test-all: setup
-	$(BIN)/python -m pytest tests $(PYTEST_ARGS)
+	$(TEST_RUN) tests $(PYTEST_ARGS)
 
 bench: setup
 	$(BIN)/python bench/run_bench.py

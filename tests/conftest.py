@@ -1,7 +1,9 @@
 """Every test directory imports the shared command-line helpers of `cli_runs.py` from here.  A session of
 more than WARM_UP_AFTER tests first fills Numba's cache with the kernels' main code paths, the groups of
 `warm_up.py` in parallel processes (~50 s on a fresh clone's empty cache, ~4 s when it is full; set
-PASPH_WARM_UP=0 to skip it)."""
+PASPH_WARM_UP=0 to skip it).  Under pytest-xdist (`make test` runs two workers) the first worker to take
+the run's lock warms up and the others wait for it, so the cache is filled once, not once per worker."""
+import fcntl
 import os
 import subprocess
 import sys
@@ -18,6 +20,22 @@ def pytest_collection_finish(session):
     if (len(session.items) <= WARM_UP_AFTER or session.config.option.collectonly
             or os.environ.get("PASPH_WARM_UP") == "0"):
         return
+    if not hasattr(session.config, "workerinput"):
+        warm_up()
+        return
+    # an xdist worker's base temporary directory is <the run's>/popen-gwN: the parent is the run's own
+    lock_path = session.config._tmp_path_factory.getbasetemp().parent / "warm-up.lock"
+    with open(lock_path, "a+") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)      # released when its holder ends, even by a crash
+        lock.seek(0)
+        if lock.read() != "done":
+            warm_up()
+            lock.write("done")
+            lock.flush()
+
+
+def warm_up():
+    """Run the groups of `warm_up.py` at once, one process each, within WARM_UP_LIMIT."""
     from warm_up import GROUPS
 
     script = os.path.join(HERE, "warm_up.py")

@@ -6,6 +6,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -49,10 +50,23 @@ def refused(done, *words):
     assert "Traceback" not in done.stdout + done.stderr
 
 
-def run_all(cmds, jobs=2, timeout=600):
-    """Run the argv lists `cmds` (independent serial runs) `jobs` at a time, as the machine's two cores
-    allow: a CompletedProcess each, in order (a test that compares several runs waits for the longest
-    pair instead of their sum)."""
+def day_seed():
+    """The seed of the day's sample of cases (tests/every_param.py): PASPH_PARAM_SEED, else the UTC date."""
+    day = time.gmtime()
+    return int(os.environ.get("PASPH_PARAM_SEED", day.tm_yday + 1000 * day.tm_year))
+
+
+def parallel_jobs():
+    """The runs `run_all` keeps going at once: the cores over the pytest-xdist workers sharing them."""
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    return max(1, (os.cpu_count() or 1) // workers)
+
+
+def run_all(cmds, jobs=None, timeout=600):
+    """Run the argv lists `cmds` (independent serial runs) `jobs` at a time (default: as many as the cores
+    the test workers share allow): a CompletedProcess each, in order (a test that compares several runs
+    waits for the longest of each batch instead of their sum)."""
+    jobs = jobs or parallel_jobs()
     done = [None] * len(cmds)
     running = {}
     pending = list(enumerate(cmds))

@@ -16,6 +16,14 @@ WARM_UP_AFTER = 50
 WARM_UP_LIMIT = 300     # s, all groups together
 
 
+def pytest_configure(config):
+    """Under pytest-xdist every worker collects the same day's sample (tests/every_param.py), even across
+    midnight UTC: the controller fixes the seed before the workers start."""
+    if not hasattr(config, "workerinput") and "PASPH_PARAM_SEED" not in os.environ:
+        from cli_runs import day_seed
+        os.environ["PASPH_PARAM_SEED"] = str(day_seed())
+
+
 def pytest_collection_finish(session):
     if (len(session.items) <= WARM_UP_AFTER or session.config.option.collectonly
             or os.environ.get("PASPH_WARM_UP") == "0"):

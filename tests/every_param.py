@@ -15,6 +15,7 @@ import os
 import random
 import time
 
+from cli_runs import day_seed
 from pasph.cli import main
 from pasph.core.config import ConfigError, build_schema
 from pasph.scenes import SCENES
@@ -109,8 +110,7 @@ def chosen(count):
     every = cases()
     if os.environ.get("PASPH_EVERY_PARAM") == "all":
         return every
-    seed = int(os.environ.get("PASPH_PARAM_SEED", time.gmtime().tm_yday + 1000 * time.gmtime().tm_year))
-    return random.Random(seed).sample(every, min(count, len(every)))
+    return random.Random(day_seed()).sample(every, min(count, len(every)))
 
 
 def case_id(case):

@@ -7,8 +7,12 @@ import sys
 
 
 def _stopped_at_start(signum, frame):
+    """One line and exit 128 + signum, at once.  The signal may land inside an import, where a raised
+    SystemExit can be caught and lost; nothing has been written before `cli.main` installs the run's own
+    handlers, so there is nothing to clean up."""
     print(f"pasph: stopped by {signal.Signals(signum).name} while starting", file=sys.stderr)
-    sys.exit(128 + signum)
+    sys.stderr.flush()
+    os._exit(128 + signum)
 
 
 def run():

@@ -24,9 +24,10 @@ def command(*args, ranks=0, sets=(), script=None):
     return ([MPIEXEC, "-n", str(ranks)] if ranks else []) + cmd
 
 
-def launch(cmd, cwd=None, timeout=60):
-    """Run argv `cmd` with the MPI environment: the CompletedProcess, text output."""
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=MPI_ENV, cwd=cwd)
+def launch(cmd, cwd=None, timeout=60, env=None):
+    """Run argv `cmd` with the MPI environment (and `env`'s entries): the CompletedProcess, text output."""
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env={**MPI_ENV, **(env or {})},
+                          cwd=cwd)
 
 
 def pasph(*args, ranks=0, sets=(), cwd=None, timeout=60):

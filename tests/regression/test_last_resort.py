@@ -20,7 +20,9 @@ PHASES = {
 
 
 def inject(target, rank, args, ranks, cwd):
-    return launch(command(target, rank, *args, ranks=ranks, script=os.path.join(HERE, "fault_runner.py")), cwd=cwd)
+    """The run of `args` with `target` raising on `rank`; its system temporary directory is `cwd`."""
+    return launch(command(target, rank, *args, ranks=ranks, script=os.path.join(HERE, "fault_runner.py")), cwd=cwd,
+                  env={"TMPDIR": str(cwd)})
 
 
 def internal_error(done, target):
@@ -46,7 +48,9 @@ def test_an_exception_in_a_run_phase_ends_every_rank_with_one_line(tmp_path, pha
     rank = 1 if ranks else 0                  # on 2 ranks the other rank is left waiting in a collective
     done = inject(PHASES[phase], rank, RUN + ["--out", str(out)], ranks, tmp_path)
     report = internal_error(done, PHASES[phase])
-    if phase != "setup":
+    if phase == "setup":                      # no output directory yet: the system's temporary directory
+        assert os.path.dirname(report) == str(tmp_path)
+    else:
         assert os.path.dirname(report) == str(out)
         assert (out / "snapshot_0000.h5").exists() or phase == "snapshot"
     if phase == "diagnostics":

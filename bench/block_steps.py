@@ -6,9 +6,10 @@ particles x steps; block: the active particles summed over substeps), what judge
 against the scene's exact solution; the pancake's shock positions and heated preshock gas; the HDM
 universe's shocked fraction) and the wall-time ratio global / block.  Then the tilted pancake at its
 defaults (to a/a_c = 1.5 with its 26 snapshots) on 1 and 2 ranks on the real command line (`mpiexec`),
-block and global in RANK_PAIRS interleaved pairs: the median over the pairs of global / block wall time
-(summary.json `wall_s`, the run loop: steps and snapshots) with its range, so that a busy moment of the
-machine (this one is shared) falls on both runs of a pair.  Writes bench/block_steps.json and .md, and
+block and global in interleaved pairs (RANK_SIZES: the default 64^2 gas particles, and 128^2, where a
+substep's fixed cost weighs less): the median over the pairs of global / block wall time (summary.json
+`wall_s`, the run loop: steps and snapshots) with its range, so that a busy moment of the machine (this one
+is shared) falls on both runs of a pair.  Writes bench/block_steps.json and .md, and
 bench/block_ranks.json and .md.  Arguments: scene names, to run only their cases ("ranks": only the
 pancake on 1 and 2 ranks).
 """
@@ -38,7 +39,7 @@ CASES = (
     ("hdm2d", []),
 )
 REPEATS = 2
-RANK_PAIRS = 7
+RANK_SIZES = ((None, 7), (128, 3))     # (initial.n_side, None: the scene's default; interleaved pairs)
 MPIEXEC = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
 ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
 
@@ -69,52 +70,59 @@ def judged(r):
     return f"shocked {r['shocked_fraction']:.4f}"
 
 
-def pancake_run(ranks, stepping):
-    """summary.json of the default tilted pancake on `ranks` ranks (`mpiexec ... pasph run`)."""
+def pancake_run(ranks, stepping, n_side=None):
+    """summary.json of the tilted pancake (its defaults, or `n_side` gas particles a side) on `ranks` ranks
+    (`mpiexec ... pasph run`)."""
+    size = [] if n_side is None else ["--set", f"initial.n_side={n_side}"]
     with tempfile.TemporaryDirectory() as out:
         subprocess.run([MPIEXEC, "-n", str(ranks), sys.executable, "-m", "pasph", "run", "pancake2d_tilted",
-                        "--out", out, "--quiet", "--set", f"time.stepping={stepping}"], check=True,
+                        "--out", out, "--quiet", "--set", f"time.stepping={stepping}", *size], check=True,
                        capture_output=True, env=ENV, timeout=1800)
         with open(os.path.join(out, "summary.json")) as fh:
             return json.load(fh)
 
 
-def pancake_ranks(ranks=(1, 2), pairs=RANK_PAIRS):
-    """Block against global steps on the default tilted pancake on each rank count, in interleaved pairs
+def pancake_ranks(ranks=(1, 2), sizes=RANK_SIZES):
+    """Block against global steps on the tilted pancake at each size on each rank count, in interleaved pairs
     (after one pair not counted, which compiles): per pair the wall ratio global / block; the median,
     the range, each scheme's median wall time, and the shocks and updates of the last pair."""
     rows = []
-    for n in ranks:
-        pancake_run(n, "block"), pancake_run(n, "global")
-        ratios, walls = [], {"global": [], "block": []}
-        for _ in range(pairs):
-            got = {stepping: pancake_run(n, stepping) for stepping in ("block", "global")}
-            for stepping, s in got.items():
-                walls[stepping].append(s["wall_s"])
-            ratios.append(got["global"]["wall_s"] / got["block"]["wall_s"])
-        shocks = {k: [got[k]["diagnostics"]["shock"][side]["x_shock"] for side in ("left", "right")] for k in got}
-        rows.append({"ranks": n, "pairs": pairs, "ratio_median": statistics.median(ratios), "ratios": ratios,
-                     "wall_global_s": statistics.median(walls["global"]),
-                     "wall_block_s": statistics.median(walls["block"]), "steps": got["global"]["n_steps"],
-                     "substeps": got["block"]["time_stepping"]["substeps"],
-                     "top_steps": got["block"]["time_stepping"]["top_steps"],
-                     "update_ratio": got["global"]["n_particles"] * got["global"]["n_steps"]
-                     / got["block"]["time_stepping"]["particle_updates"],
-                     "x_shock": shocks, "preshock_heated": {k: got[k]["diagnostics"]["shock"]["preshock_heated"]
-                                                            for k in got}})
-        r = rows[-1]
-        print(f"pancake2d_tilted on {n} rank(s): global / block {r['ratio_median']:.3f} "
-              f"({min(ratios):.3f}-{max(ratios):.3f})", flush=True)
+    for n_side, pairs in sizes:
+        for n in ranks:
+            rows.append(pancake_pairs(n, n_side, pairs))
     return rows
 
 
+def pancake_pairs(n, n_side, pairs):
+    """One row of `pancake_ranks`: `pairs` interleaved pairs on `n` ranks, after a warm pair."""
+    pancake_run(n, "block", n_side), pancake_run(n, "global", n_side)
+    ratios, walls = [], {"global": [], "block": []}
+    for _ in range(pairs):
+        got = {stepping: pancake_run(n, stepping, n_side) for stepping in ("block", "global")}
+        for stepping, s in got.items():
+            walls[stepping].append(s["wall_s"])
+        ratios.append(got["global"]["wall_s"] / got["block"]["wall_s"])
+    shocks = {k: [got[k]["diagnostics"]["shock"][side]["x_shock"] for side in ("left", "right")] for k in got}
+    side = round(got["global"]["n_particles"] ** 0.5)
+    row = {"ranks": n, "n_side": side, "pairs": pairs, "ratio_median": statistics.median(ratios), "ratios": ratios,
+           "wall_global_s": statistics.median(walls["global"]), "wall_block_s": statistics.median(walls["block"]),
+           "steps": got["global"]["n_steps"], "substeps": got["block"]["time_stepping"]["substeps"],
+           "top_steps": got["block"]["time_stepping"]["top_steps"],
+           "update_ratio": got["global"]["n_particles"] * got["global"]["n_steps"]
+           / got["block"]["time_stepping"]["particle_updates"],
+           "x_shock": shocks, "preshock_heated": {k: got[k]["diagnostics"]["shock"]["preshock_heated"] for k in got}}
+    print(f"pancake2d_tilted {side}^2 on {n} rank(s): global / block {row['ratio_median']:.3f} "
+          f"({min(ratios):.3f}-{max(ratios):.3f})", flush=True)
+    return row
+
+
 def ranks_table(rows):
-    lines = ["| pancake2d_tilted (defaults) | global steps | top steps / substeps | update ratio | median wall "
+    lines = ["| pancake2d_tilted (to its default end) | global steps | top steps / substeps | update ratio | median wall "
              "global / block s | global / block: median (range) over pairs | x_shock global / block |",
              "|---|---|---|---|---|---|---|"]
     for r in rows:
         xs = r["x_shock"]
-        lines.append(f"| {r['ranks']} rank(s), {r['pairs']} pairs | {r['steps']} | {r['top_steps']} / "
+        lines.append(f"| {r['n_side']}^2 gas, {r['ranks']} rank(s), {r['pairs']} pairs | {r['steps']} | {r['top_steps']} / "
                      f"{r['substeps']} | {r['update_ratio']:.2f} | {r['wall_global_s']:.2f} / {r['wall_block_s']:.2f} | "
                      f"**{r['ratio_median']:.2f}** ({min(r['ratios']):.2f}-{max(r['ratios']):.2f}) | "
                      f"{xs['global'][0]:.4f}, {xs['global'][1]:.4f} / {xs['block'][0]:.4f}, {xs['block'][1]:.4f} |")

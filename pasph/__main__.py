@@ -5,6 +5,11 @@ import os
 import signal
 import sys
 
+# One BLAS thread a process, set before NumPy loads: pasph's threads are its own (`parallel.threads`), and with
+# a rank per core OpenBLAS's pools would put ranks x cores threads on the cores (its dot product over more
+# than 10 000 particles then waits milliseconds for them when the cores are busy).  A user's setting stands.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 
 def _stopped_at_start(signum, frame):
     """One line and exit 128 + signum, at once.  The signal may land inside an import, where a raised

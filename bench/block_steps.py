@@ -25,6 +25,7 @@ import tempfile
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
+import pasph.__main__  # noqa: E402,F401  (first: the in-process cases on one BLAS thread, as `pasph` runs)
 from pasph.cli import load_scene  # noqa: E402
 from pasph.core.simulation import Simulation  # noqa: E402
 from pasph.parallel.comm import Comm  # noqa: E402
@@ -117,13 +118,14 @@ def pancake_pairs(n, n_side, pairs):
 
 
 def ranks_table(rows):
-    lines = ["| pancake2d_tilted (to its default end) | global steps | top steps / substeps | update ratio | median wall "
-             "global / block s | global / block: median (range) over pairs | x_shock global / block |",
+    lines = ["| pancake2d_tilted (to its default end) | global steps | top steps / substeps | update ratio "
+             "| median wall global / block s | global / block: median (range) over pairs | x_shock global / block |",
              "|---|---|---|---|---|---|---|"]
     for r in rows:
         xs = r["x_shock"]
-        lines.append(f"| {r['n_side']}^2 gas, {r['ranks']} rank(s), {r['pairs']} pairs | {r['steps']} | {r['top_steps']} / "
-                     f"{r['substeps']} | {r['update_ratio']:.2f} | {r['wall_global_s']:.2f} / {r['wall_block_s']:.2f} | "
+        lines.append(f"| {r['n_side']}^2 gas, {r['ranks']} rank(s), {r['pairs']} pairs | {r['steps']} | "
+                     f"{r['top_steps']} / {r['substeps']} | {r['update_ratio']:.2f} | "
+                     f"{r['wall_global_s']:.2f} / {r['wall_block_s']:.2f} | "
                      f"**{r['ratio_median']:.2f}** ({min(r['ratios']):.2f}-{max(r['ratios']):.2f}) | "
                      f"{xs['global'][0]:.4f}, {xs['global'][1]:.4f} / {xs['block'][0]:.4f}, {xs['block'][1]:.4f} |")
     return lines

@@ -13,40 +13,15 @@ if not any(name in os.environ for name in ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THR
     os.environ["OPENBLAS_NUM_THREADS"] = "1"
 
 
-def _say_stopped(signum, when):
-    """The one line, written straight to stderr's descriptor (a handler may interrupt a write to sys.stderr)."""
-    try:
-        os.write(2, f"pasph: stopped by {signal.Signals(signum).name} {when}\n".encode())
-    except OSError:
-        pass
-
-
-def _stopped_at_start(signum, frame):
-    """One line and exit 128 + signum, at once.  The signal may land inside an import, where a raised
-    SystemExit can be caught and lost; nothing has been written before `cli.main` installs the run's own
-    handlers, so there is nothing to clean up."""
-    try:
-        _say_stopped(signum, "while starting")
-    finally:
-        os._exit(128 + signum)
-
-
-def _stopped_at_end(signum, frame):
-    """After `cli.main` has returned: one line, and exit 128 + signum through the interpreter's own shutdown,
-    which flushes what stdout still holds."""
-    _say_stopped(signum, "while finishing")
-    raise SystemExit(128 + signum)
-
-
 def run():
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, _stopped_at_start)
+    from .core import stop
+
+    stop.starting()
     from .cli import main
 
     try:
         code = main()
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, _stopped_at_end)
+        stop.finishing()
         sys.stdout.flush()
     except BrokenPipeError:
         # nothing more reaches the reader; point stdout at /dev/null so the interpreter's own final

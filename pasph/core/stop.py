@@ -3,7 +3,8 @@ the run loop checks it collectively (every rank stops at the same step) and rais
 no exception is thrown into arbitrary code (a destructor, an HDF5 write).  A second signal stops at once:
 with one line, and on N ranks by ending the process without MPI's finalize, so that mpiexec ends the
 other ranks instead of leaving them in a collective.  The verbs that only read (plot, export, advise,
-scenes) stop at the first signal (`immediate`)."""
+scenes) stop at the first signal (`immediate`).  Before `install` (the imports) and after `restore` (the
+interpreter's shutdown) the entry point's handlers stand: `starting` and `finishing`."""
 import os
 import signal
 import sys
@@ -20,13 +21,52 @@ class Interrupted(Exception):
         self.signum = signum
 
 
+def _say(line):
+    """One line written straight to stderr's descriptor (a handler may interrupt a write to sys.stderr)."""
+    try:
+        os.write(2, f"pasph: {line}\n".encode())
+    except OSError:
+        pass
+
+
+def _handle_with(handler):
+    """`handler` for SIGINT and SIGTERM; returns the handlers it replaced."""
+    return {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+
+def _stopped_while_starting(signum, frame):
+    """One line and exit 128 + signum, at once.  The signal may land inside an import, where a raised
+    SystemExit can be caught and lost; nothing has been written before `install`, so there is nothing to
+    clean up."""
+    try:
+        _say(f"stopped by {signal.Signals(signum).name} while starting")
+    finally:
+        os._exit(128 + signum)
+
+
+def _stopped_while_finishing(signum, frame):
+    """One line, and exit 128 + signum through the interpreter's own shutdown, which flushes what stdout
+    still holds."""
+    _say(f"stopped by {signal.Signals(signum).name} while finishing")
+    raise SystemExit(128 + signum)
+
+
+def starting():
+    """The handlers of the start-up, before the imports of the run's code."""
+    _handle_with(_stopped_while_starting)
+
+
+def finishing():
+    """The handlers once the command has returned."""
+    _handle_with(_stopped_while_finishing)
+
+
 def _record(signum, frame):
     if _mode["immediate"]:
         raise Interrupted(signum)
     if _received:                       # the second signal: now
-        name = signal.Signals(signum).name
-        os.write(2, f"pasph: a second {name}: stopped at once (a snapshot being written may be incomplete)\n"
-                 .encode())
+        _say(f"a second {signal.Signals(signum).name}: stopped at once (a snapshot being written may be "
+             "incomplete)")
         if _mode["ranks"] > 1:
             os._exit(128 + signum)      # no finalize: mpiexec ends the other ranks
         sys.exit(128 + signum)
@@ -39,7 +79,7 @@ def install(ranks=1, immediate=False):
     what to give back to `restore`."""
     _received.clear()
     _mode.update(ranks=ranks, immediate=immediate)
-    return {sig: signal.signal(sig, _record) for sig in (signal.SIGINT, signal.SIGTERM)}
+    return _handle_with(_record)
 
 
 def restore(previous):
